@@ -1,0 +1,1 @@
+"""Benchmarks behind ``genmos bench``: never run as timed tests."""

@@ -1,0 +1,123 @@
+"""``genmos bench core``: speed of the 3D belief engine.
+
+Scene: a 3.2 m cube with a table, a shelf and a wall given as a point cloud; octrees of 32, 64
+and 128 voxels a side over it; a 60 deg camera (near 0.2 m, far 2.0 m) looking across the
+furniture. Each figure is the median of repeated runs; a fresh belief is used for every timed
+update, so the update includes splitting the untouched octree.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from statistics import median
+
+import numpy as np
+
+from genmos.geometry import Box3D, look_at
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.observation import Detection, DetectorModel, update_beliefs
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.octree_belief import OctreeBelief
+from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.scene import boxes_points, shelf, table, wall
+
+SIZES = (32, 64, 128)
+
+
+def scene_points() -> np.ndarray:
+    boxes = table(2.0, 1.2, 1.2, 0.8, 0.75) + shelf(2.6, 2.6, 0.9, 0.4, 1.8) + wall((3.0, 0.0, 0.0), (3.1, 2.0, 2.4))
+    return boxes_points(boxes, spacing=0.015)
+
+
+def _camera_poses(n: int) -> list:
+    return [look_at([0.6, 0.8 + 0.15 * i, 1.1], [2.4, 1.6 + 0.1 * i, 0.6]) for i in range(n)]
+
+
+def _timed(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return median(times) * 1e3
+
+
+def run(repeats: int = 7) -> dict:
+    camera = FrustumCamera(60, 1.0, 0.2, 2.0)
+    points = scene_points()
+    model = DetectorModel(alpha=1e7, beta=0.1)
+    result: dict = {"belief_update_ms": {}, "visible_volume_ms": {}}
+    poses = _camera_poses(repeats)
+    for m in SIZES:
+        grid = VoxelGrid((0.0, 0.0, 0.0), 3.2 / m, m)
+        occ = OccupancyOctree(grid)
+        occ.add_points(points)
+        occ.dense(0)  # the occupancy grid is built once per map, not per frame
+        prior = region_belief(region_mask(grid), [occupancy_prior(occ)])
+        camera.visible_volume(poses[0], grid, occ)  # compile / warm up the kernel
+        it = iter(range(10**9))
+        result["visible_volume_ms"][str(m)] = _timed(
+            lambda: camera.visible_volume(poses[next(it) % repeats], grid, occ), repeats)
+        det = Detection("book", Box3D([2.0, 1.2, 0.82], [0.14, 0.08, 0.10]))
+        times = []
+        for i in range(repeats):
+            beliefs = {"book": prior.copy(), "cup": prior.copy()}
+            t0 = time.perf_counter()
+            volume = camera.visible_volume(poses[i], grid, occ)
+            update_beliefs(beliefs, volume, [det], model)
+            times.append(time.perf_counter() - t0)
+        result["belief_update_ms"][str(m)] = median(times) * 1e3
+
+    xyz = np.stack(np.meshgrid(*[np.arange(64)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    values = np.random.default_rng(0).random(len(xyz)) + 0.5
+    result["octree_full_insert_64_ms"] = _timed(lambda: OctreeBelief(64).set_values(0, xyz, values), repeats)
+
+    belief = prior  # the 128^3 occupancy prior, after the loop
+    rng = np.random.default_rng(0)
+    n = 1_000_000
+    belief.sample(rng, 1000)
+    result["sample_batch_per_s"] = n / (_timed(lambda: belief.sample(rng, n), 5) / 1e3)
+    k = 20000
+    result["sample_single_us"] = _timed(lambda: [belief.sample_one(rng) for _ in range(k)], 5) / k * 1e3
+    result["untouched_256_mb"] = OctreeBelief(256).nbytes / 2**20
+    return result
+
+
+def print_table(result: dict, console) -> None:
+    from rich.table import Table
+
+    t = Table(title="genmos bench core (medians)")
+    t.add_column("measure")
+    for m in SIZES:
+        t.add_column(f"{m}^3", justify="right")
+    t.add_column("target", justify="right")
+    t.add_row("belief update (visible volume + 2 targets), ms",
+              *[f"{result['belief_update_ms'][str(m)]:.1f}" for m in SIZES], "5 / 30 / 250")
+    t.add_row("visible volume (occlusion-aware), ms",
+              *[f"{result['visible_volume_ms'][str(m)]:.1f}" for m in SIZES], "")
+    console.print(t)
+    s = Table()
+    s.add_column("measure")
+    s.add_column("value", justify="right")
+    s.add_column("target", justify="right")
+    s.add_row("full 64^3 insert, ms", f"{result['octree_full_insert_64_ms']:.1f}", "<= 50")
+    s.add_row("batched samples / s", f"{result['sample_batch_per_s']:,.0f}", ">= 1,000,000")
+    s.add_row("single sample, us", f"{result['sample_single_us']:.2f}", "<= 10")
+    s.add_row("untouched 256^3 belief, MB", f"{result['untouched_256_mb']:.6f}", "< 10")
+    console.print(s)
+
+
+def main(args) -> int:
+    from rich.console import Console
+
+    console = Console()
+    with console.status("measuring the belief engine..."):
+        result = run(repeats=args.repeats)
+    print_table(result, console)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+        console.print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,138 @@
+"""FrustumCamera: a pinhole camera's viewing frustum, and the volume it sees from a pose.
+
+``FrustumCamera(fov, aspect, near, far)``: ``fov`` is the *vertical* field of view in degrees
+(as in gluPerspective), ``aspect`` is width / height, ``near``/``far`` bound the depth (m).
+The camera looks along +z of its optical frame (see :mod:`genmos.geometry`).
+
+:meth:`FrustumCamera.visible_volume` returns a :class:`VisibleVolume`: the voxels at a chosen
+level whose centres are in the frustum and in line of sight (occluded voxels are left out, i.e.
+UNKNOWN). One volume per camera frame is shared by the belief updates of all targets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from genmos.geometry import Pose
+from genmos.local3d import morton
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.visibility import frustum_mask
+
+
+@dataclass(frozen=True)
+class FrustumCamera:
+    """Viewing frustum: vertical ``fov`` (deg), ``aspect`` = width/height, ``near``/``far`` (m)."""
+
+    fov: float = 60.0
+    aspect: float = 1.0
+    near: float = 0.2
+    far: float = 2.0
+
+    def __post_init__(self):
+        if not 0 < self.fov < 180:
+            raise ValueError(f"fov: expected degrees in (0, 180), got {self.fov}")
+        if not self.aspect > 0:
+            raise ValueError(f"aspect: expected width/height > 0, got {self.aspect}")
+        if not 0 <= self.near < self.far:
+            raise ValueError(f"near/far: expected 0 <= near < far (m), got near={self.near}, far={self.far}")
+
+    @property
+    def tan_v(self) -> float:
+        return float(np.tan(np.radians(self.fov) / 2))
+
+    @property
+    def tan_h(self) -> float:
+        return self.aspect * self.tan_v
+
+    def corners(self, pose: Pose) -> np.ndarray:
+        """The 8 world corners of the frustum (near plane first)."""
+        local = []
+        for depth in (self.near, self.far):
+            for sx in (-1, 1):
+                for sy in (-1, 1):
+                    local.append([sx * depth * self.tan_h, sy * depth * self.tan_v, depth])
+        return pose.transform(np.array(local))
+
+    def in_frustum(self, pose: Pose, points: np.ndarray) -> np.ndarray:
+        """Whether world points (N, 3) lie inside the frustum."""
+        p = pose.inverse_transform(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        z = p[:, 2]
+        return (z >= self.near) & (z <= self.far) & (np.abs(p[:, 0]) <= z * self.tan_h) & (
+            np.abs(p[:, 1]) <= z * self.tan_v
+        )
+
+    def visible_volume(
+        self, pose: Pose, grid: VoxelGrid, occupancy=None, level: int = 0, occlusion: bool = True
+    ) -> VisibleVolume:
+        """Voxels at ``level`` in the frustum and in line of sight from ``pose``.
+
+        Args:
+            pose: camera pose (optical frame) in the world.
+            grid: where the octree sits.
+            occupancy: an :class:`~genmos.local3d.occupancy.OccupancyOctree` (or a dense bool
+                array at ``level``); ``None`` means nothing occludes.
+            level: resolution level of the returned voxels (0 = ground).
+            occlusion: set False to ignore occupancy (the reference's planning model did).
+        """
+        side = grid.side(level)
+        vs = grid.voxel_size(level)
+        if occupancy is None:
+            occ = np.zeros((1, 1, 1), dtype=np.bool_)
+            occlusion = False
+        elif isinstance(occupancy, np.ndarray):
+            occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+        else:
+            occ = occupancy.dense(level)
+        corners = self.corners(pose)
+        blo = np.clip(np.floor((corners.min(axis=0) - grid.lo) / vs).astype(np.int64), 0, side)
+        bhi = np.clip(np.ceil((corners.max(axis=0) - grid.lo) / vs).astype(np.int64) + 1, 0, side)
+        if np.any(bhi <= blo):
+            return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
+        mask = frustum_mask(
+            occ, grid.lo, vs, pose.position, np.ascontiguousarray(pose.rotation.T),
+            self.tan_h, self.tan_v, self.near, self.far, blo, bhi, bool(occlusion),
+        )
+        return VisibleVolume(level, np.argwhere(mask) + blo, grid)
+
+
+@dataclass(frozen=True)
+class VisibleVolume:
+    """The voxels (at ``level``) a camera saw in one frame, as (K, 3) integer coordinates."""
+
+    level: int
+    coords: np.ndarray
+    grid: VoxelGrid
+
+    def __len__(self) -> int:
+        return len(self.coords)
+
+    @property
+    def codes(self) -> np.ndarray:
+        """Sorted Morton codes of the voxels (cached), for fast membership tests."""
+        cached = self.__dict__.get("_codes")
+        if cached is None:
+            cached = np.sort(morton.encode_xyz(self.coords))
+            object.__setattr__(self, "_codes", cached)
+        return cached
+
+    def contains(self, coords: np.ndarray, level: int | None = None) -> np.ndarray:
+        """Whether voxels (N, 3) (given at ``level``, default this volume's level) were seen.
+
+        A finer voxel counts as seen when the voxel of this volume containing it was seen.
+        """
+        coords = np.asarray(coords, dtype=np.int64).reshape(-1, 3)
+        level = self.level if level is None else level
+        if level < self.level:
+            coords = coords >> (self.level - level)
+        elif level > self.level:
+            raise ValueError("contains: coords must be at this volume's level or finer")
+        q = morton.encode_xyz(coords)
+        codes = self.codes
+        if codes.size == 0:
+            return np.zeros(len(q), dtype=bool)
+        return codes[np.minimum(np.searchsorted(codes, q), codes.size - 1)] == q
+
+    def centers(self) -> np.ndarray:
+        return self.grid.center(self.coords, self.level)

@@ -1,0 +1,88 @@
+"""Detections and the octree-belief update from one camera frame.
+
+The paper's observation model: within the visible volume V every voxel is labelled with an
+object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). For target i,
+``Val(v) *= alpha`` where v is labelled i and ``Val(v) *= beta`` where v is labelled FREE;
+UNKNOWN voxels keep their value. A detection with a 3D box labels the voxels overlapping the box
+(seen or hidden by the object's own surface); a label-only detection labels all of V; no
+detection leaves all of V FREE for that target. One visible volume serves every target.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from genmos.geometry import Box3D
+from genmos.local3d import morton
+from genmos.local3d.camera import VisibleVolume
+from genmos.local3d.octree_belief import OctreeBelief
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A detector's claim that ``object_id`` is seen, inside ``box`` (None: label only)."""
+
+    object_id: str
+    box: Box3D | None = None
+    score: float = 1.0
+
+
+@dataclass(frozen=True)
+class DetectorModel:
+    """Detector quality: ``alpha`` scales voxels labelled the object, ``beta`` free ones."""
+
+    alpha: float = 1e7
+    beta: float = 0.1
+
+    def __post_init__(self):
+        if not (np.isfinite(self.alpha) and self.alpha > 0 and np.isfinite(self.beta) and self.beta > 0):
+            raise ValueError(f"detector alpha and beta must be finite and > 0, got {self.alpha}, {self.beta}")
+
+
+@dataclass
+class UpdateReport:
+    """What one frame did: visible voxel count, labelled voxels per target, ignored detections."""
+
+    visible: int = 0
+    labelled: dict[str, int] = field(default_factory=dict)
+    ignored: list[tuple[Detection, str]] = field(default_factory=list)
+
+
+def labelled_codes(volume: VisibleVolume, detection: Detection) -> np.ndarray:
+    """Sorted Morton codes (at the volume's level) of the voxels a detection labels."""
+    if detection.box is None:
+        return volume.codes
+    coords = volume.grid.box_voxels(detection.box.min, detection.box.max, volume.level)
+    return np.sort(morton.encode_xyz(coords))
+
+
+def update_beliefs(
+    beliefs: Mapping[str, OctreeBelief],
+    volume: VisibleVolume,
+    detections: Sequence[Detection],
+    model: DetectorModel,
+) -> UpdateReport:
+    """Update every target's belief from one frame's visible volume and detections."""
+    report = UpdateReport(visible=len(volume))
+    per_target: dict[str, list[np.ndarray]] = {oid: [] for oid in beliefs}
+    for det in detections:
+        if det.object_id not in beliefs:
+            report.ignored.append((det, f"object_id {det.object_id!r} is not a target of this search"))
+            continue
+        codes = labelled_codes(volume, det)
+        if codes.size == 0:
+            report.ignored.append((det, "its box lies outside the search region's octree"))
+            continue
+        per_target[det.object_id].append(codes)
+    for oid, belief in beliefs.items():
+        labelled = np.unique(np.concatenate(per_target[oid])) if per_target[oid] else np.zeros(0, np.int64)
+        report.labelled[oid] = int(labelled.size)
+        codes = np.union1d(volume.codes, labelled)
+        if codes.size == 0:
+            continue
+        factors = np.where(np.isin(codes, labelled, assume_unique=True), model.alpha, model.beta)
+        belief.update_codes(volume.level, codes, factors)
+    return report

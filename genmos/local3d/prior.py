@@ -1,0 +1,104 @@
+"""Initial beliefs over an irregular search region (the paper's Algorithm 1, made exact).
+
+The paper sets the default value of every ground voxel to 0 and then *samples* N voxels to turn
+the in-region ones back to 1; the reference implementation left about 5% of the region at
+probability 0 that way, so a target there was never found. Here the region is given as a mask
+and the belief is built from it directly (:meth:`LinearOctree.from_dense` merges equal children
+bottom up), so every in-region voxel has its value and every other voxel has 0, exactly.
+
+Prior values (``PriorVal``) are given per node at some level; a node's value is spread over its
+*in-region* ground voxels at ``value / |Ch^0(node)|`` each. With the paper's occupancy prior
+(``100 * (2**k)**3`` at level k = 2 for occupied nodes) every in-region voxel of an occupied node
+is worth 100 ordinary ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.octree import LinearOctree
+from genmos.local3d.octree_belief import OctreeBelief
+
+
+@dataclass(frozen=True)
+class PriorValues:
+    """Initial values ``PriorVal(g^l)`` for nodes (K, 3) at one level."""
+
+    level: int
+    coords: np.ndarray
+    values: np.ndarray
+
+
+def region_mask(
+    grid: VoxelGrid,
+    box: tuple[Sequence[float], Sequence[float]] | None = None,
+    occupancy: OccupancyOctree | None = None,
+    fill_below_obstacles: bool = False,
+) -> np.ndarray:
+    """The search region G* as a bool array [x, y, z] of ground voxels.
+
+    Args:
+        box: world (min, max) corners of the region; voxels whose centre is inside count.
+            ``None`` is the whole grid.
+        occupancy: needed for ``fill_below_obstacles``.
+        fill_below_obstacles: the paper's ``occupancy_fill_height``: the space below every
+            occupied voxel (down to the bottom of the grid) belongs to the region too, even
+            outside ``box`` (under tables, shelves and couches is where things hide).
+    """
+    m = grid.size
+    if box is None:
+        mask = np.ones((m, m, m), dtype=bool)
+    else:
+        lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
+        if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
+            raise ValueError(f"region box: expected (min xyz, max xyz) with max > min, got {box!r}")
+        axes = [grid.lo[i] + (np.arange(m) + 0.5) * grid.resolution for i in range(3)]
+        inside = [(a >= lo[i]) & (a <= hi[i]) for i, a in enumerate(axes)]
+        mask = inside[0][:, None, None] & inside[1][None, :, None] & inside[2][None, None, :]
+    if fill_below_obstacles:
+        if occupancy is None:
+            raise ValueError("fill_below_obstacles needs the occupancy octree")
+        occ = occupancy.dense(0)
+        below = np.flip(np.logical_or.accumulate(np.flip(occ, axis=2), axis=2), axis=2)
+        mask = mask | below
+    return mask
+
+
+def occupancy_prior(occupancy: OccupancyOctree, level: int = 2, weight: float = 100.0) -> PriorValues:
+    """The paper's occupancy prior: each occupied node at ``level`` gets ``weight * (2**level)**3``."""
+    coords = occupancy.occupied_voxels(level)
+    return PriorValues(level, coords, np.full(len(coords), weight * (1 << level) ** 3))
+
+
+def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> OctreeBelief:
+    """An OctreeBelief that is 1 per in-region voxel, 0 outside, with prior values applied.
+
+    Raises ValueError if the region is empty.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    m = mask.shape[0]
+    if not mask.any():
+        raise ValueError("the search region is empty: no voxel of the octree lies inside it")
+    density = mask.astype(np.float64)
+    for prior in priors:
+        side, k = m >> prior.level, 1 << prior.level
+        coords = np.asarray(prior.coords, dtype=np.int64).reshape(-1, 3)
+        values = np.broadcast_to(np.asarray(prior.values, dtype=np.float64), (len(coords),))
+        if not np.all(np.isfinite(values) & (values >= 0)):
+            raise ValueError("prior values must be finite and >= 0")
+        if len(coords) and (coords.min() < 0 or coords.max() >= side):
+            raise ValueError(f"prior coords out of range for level {prior.level}: each must be in [0, {side})")
+        node = np.full((side, side, side), np.nan)
+        node[tuple(coords.T)] = values / k**3
+        fine = node.repeat(k, 0).repeat(k, 1).repeat(k, 2)
+        given = ~np.isnan(fine) & mask
+        density[given] = fine[given]
+    if not density.any():
+        raise ValueError("the prior gives every in-region voxel the value 0")
+    with np.errstate(divide="ignore"):
+        return OctreeBelief(m, tree=LinearOctree.from_dense(np.log(density)))

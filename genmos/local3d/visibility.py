@@ -1,0 +1,89 @@
+"""The line-of-sight kernel: which voxels of a frustum the camera really sees.
+
+For every voxel (at some level) whose centre lies in the frustum, a 3D DDA (Amanatides & Woo)
+walks the voxels between the camera and that centre; the voxel is visible unless one of them is
+occupied. One line of sight per voxel makes the result deterministic and complete: no random
+rays, no holes at the far plane. The first occupied voxel on a line (a surface) is itself
+visible; the camera's own voxel never occludes.
+
+Walking a line per voxel is a loop that numpy cannot express, so this module is compiled with
+numba (``parallel=True`` over slabs of the frustum's bounding box). It is the only compiled
+kernel in genmos; keep it tiny.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, inline="always")
+def _clear(occ, c0, c1, c2, i, j, k):
+    """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k)."""
+    n0, n1, n2 = occ.shape
+    x, y, z = int(np.floor(c0)), int(np.floor(c1)), int(np.floor(c2))
+    d0, d1, d2 = i + 0.5 - c0, j + 0.5 - c1, k + 0.5 - c2
+    s0 = 1 if d0 > 0 else -1
+    s1 = 1 if d1 > 0 else -1
+    s2 = 1 if d2 > 0 else -1
+    inf = np.inf
+    t0 = ((x + 1 - c0) / d0 if d0 > 0 else (c0 - x) / -d0) if d0 != 0 else inf
+    t1 = ((y + 1 - c1) / d1 if d1 > 0 else (c1 - y) / -d1) if d1 != 0 else inf
+    t2 = ((z + 1 - c2) / d2 if d2 > 0 else (c2 - z) / -d2) if d2 != 0 else inf
+    e0 = abs(1.0 / d0) if d0 != 0 else inf
+    e1 = abs(1.0 / d1) if d1 != 0 else inf
+    e2 = abs(1.0 / d2) if d2 != 0 else inf
+    steps = abs(i - x) + abs(j - y) + abs(k - z)
+    for _ in range(steps):
+        if t0 <= t1 and t0 <= t2:
+            x += s0
+            t0 += e0
+        elif t1 <= t2:
+            y += s1
+            t1 += e1
+        else:
+            z += s2
+            t2 += e2
+        if x == i and y == j and z == k:
+            return True
+        if 0 <= x < n0 and 0 <= y < n1 and 0 <= z < n2 and occ[x, y, z]:
+            return False
+    return True
+
+
+@njit(cache=True, parallel=True)
+def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion):
+    """uint8 mask over the box [blo, bhi) of voxels in the frustum (and in line of sight).
+
+    Args:
+        occ: bool occupancy at the chosen level, indexed [x, y, z].
+        lo: world position of the grid's minimum corner; vs: voxel size at this level (m).
+        cam: camera position (world); rot_wc: world-to-camera rotation (optical frame rows).
+        tan_h, tan_v: tangents of the half field of view, horizontal and vertical.
+        blo, bhi: the box of voxels to test (the frustum's bounding box, clipped to the grid).
+        occlusion: if False, only the frustum test is made.
+    """
+    nx, ny, nz = bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]
+    out = np.zeros((nx, ny, nz), dtype=np.uint8)
+    c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
+    for a in prange(nx):
+        i = blo[0] + a
+        px = lo[0] + (i + 0.5) * vs - cam[0]
+        for b in range(ny):
+            j = blo[1] + b
+            py = lo[1] + (j + 0.5) * vs - cam[1]
+            for c in range(nz):
+                k = blo[2] + c
+                pz = lo[2] + (k + 0.5) * vs - cam[2]
+                zc = rot_wc[2, 0] * px + rot_wc[2, 1] * py + rot_wc[2, 2] * pz
+                if zc < near or zc > far:
+                    continue
+                xc = rot_wc[0, 0] * px + rot_wc[0, 1] * py + rot_wc[0, 2] * pz
+                if abs(xc) > zc * tan_h:
+                    continue
+                yc = rot_wc[1, 0] * px + rot_wc[1, 1] * py + rot_wc[1, 2] * pz
+                if abs(yc) > zc * tan_v:
+                    continue
+                if not occlusion or _clear(occ, c0, c1, c2, i, j, k):
+                    out[a, b, c] = 1
+    return out
