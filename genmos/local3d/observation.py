@@ -18,6 +18,7 @@ import numpy as np
 from genmos.geometry import Box3D
 from genmos.local3d import morton
 from genmos.local3d.camera import VisibleVolume
+from genmos.local3d.octree import unique_sorted
 from genmos.local3d.octree_belief import OctreeBelief
 
 
@@ -56,7 +57,7 @@ def labelled_codes(volume: VisibleVolume, detection: Detection) -> np.ndarray:
     if detection.box is None:
         return volume.codes
     coords = volume.grid.box_voxels(detection.box.min, detection.box.max, volume.level)
-    return np.sort(morton.encode_xyz(coords))
+    return unique_sorted(morton.encode_xyz(coords))
 
 
 def update_beliefs(
@@ -78,11 +79,12 @@ def update_beliefs(
             continue
         per_target[det.object_id].append(codes)
     for oid, belief in beliefs.items():
-        labelled = np.unique(np.concatenate(per_target[oid])) if per_target[oid] else np.zeros(0, np.int64)
+        labelled = unique_sorted(np.concatenate(per_target[oid])) if per_target[oid] else volume.codes[:0]
         report.labelled[oid] = int(labelled.size)
-        codes = np.union1d(volume.codes, labelled)
+        codes = unique_sorted(np.concatenate([volume.codes, labelled])) if labelled.size else volume.codes
         if codes.size == 0:
             continue
-        factors = np.where(np.isin(codes, labelled, assume_unique=True), model.alpha, model.beta)
+        factors = np.full(codes.size, model.beta)
+        factors[np.searchsorted(codes, labelled)] = model.alpha
         belief.update_codes(volume.level, codes, factors)
     return report
