@@ -91,7 +91,8 @@ class OctreeBelief:
     def set_values(self, level: int, coords: np.ndarray, values: np.ndarray | float) -> None:
         """Insert nodes with initial values Val_1 (each spread evenly over its ground cells).
 
-        A value of 0 excludes the node from the search space.
+        A value of 0 excludes the node from the search space. Raises ValueError (and changes
+        nothing) if the values would leave no voxel with a non-zero value.
         """
         values = np.broadcast_to(np.asarray(values, dtype=np.float64), (len(_as_coords(coords)),))
         if not np.all(np.isfinite(values) & (values >= 0)):
@@ -99,8 +100,16 @@ class OctreeBelief:
         codes = self.tree.node_codes(level, _as_coords(coords))
         with np.errstate(divide="ignore"):
             logd = np.log(values) - level * np.log(8.0) - self._log_scale
+        # Only zeros can empty the belief; keep the old leaves then, so a refused call is a no-op.
+        backup = self.tree.copy() if np.any(values == 0) else None
         self.tree.assign_log(level, codes, logd)
         self.tree.prune()
+        if backup is not None and not np.isfinite(self.tree.logd).any():
+            self.tree = backup
+            raise ValueError(
+                "set_values would give every voxel the value 0 (the belief would have no mass); "
+                "keep at least one node of the search region > 0"
+            )
         self._recentre()
 
     def update(self, level: int, coords: np.ndarray, factors: np.ndarray | float) -> None:
