@@ -1,0 +1,289 @@
+"""LocalSearchAgent: 3D multi-object search in one local region, behind the SearchAgent facade.
+
+It owns the pieces and their order, nothing else: the occupancy octree (from point clouds), one
+:class:`~genmos.local3d.octree_belief.OctreeBelief` per target (from its prior), the view graph
+and its views (resampled when the belief mass they cover drops), and a planner. The loop is::
+
+    action = agent.plan()              # MoveAction(viewpoint) or FindAction
+    ...the robot executes it...
+    agent.update(Observation(camera_pose, detections, action_id=action.action_id))
+
+After a FindAction, every unfound target detected in the following observation is declared
+found at its detection's centre. Time is accounted as the paper does: planning and belief-update
+wall time plus the robot time reported in ``Observation.elapsed_s``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from genmos.agent import BeliefSummary, FindAction, FoundObject, MoveAction, Observation
+from genmos.geometry import Pose
+from genmos.local3d.config import LocalSearchConfig, TargetSpec
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.mos import Find, Tables
+from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.octree_belief import OctreeBelief
+from genmos.local3d.planners import PlanningContext, make_planner
+from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.local3d.view_graph import ViewGraph, sample_view_graph
+from genmos.local3d.views import DIRECTIONS_PER_NODE, ViewSet, build_views, planning_level
+
+GROUNDTRUTH_MASS = 0.99
+
+
+def grid_for(config: LocalSearchConfig, point_cloud: np.ndarray | None, camera_pose: Pose | None) -> VoxelGrid:
+    """Place the octree: ``origin`` if given, else centred (x, y) on the region box, the cloud,
+    or the camera, with its bottom at the region's floor (or the cloud's lowest point, or 0)."""
+    extent = config.octree_size * config.resolution
+    if config.origin is not None:
+        return VoxelGrid(config.origin, config.resolution, config.octree_size)
+    if config.region_box is not None:
+        lo, hi = np.asarray(config.region_box[0], float), np.asarray(config.region_box[1], float)
+        center, floor = (lo + hi) / 2, lo[2]
+    elif point_cloud is not None and len(point_cloud):
+        lo, hi = point_cloud.min(axis=0), point_cloud.max(axis=0)
+        center, floor = (lo + hi) / 2, lo[2]
+    elif camera_pose is not None:
+        center, floor = camera_pose.position, 0.0
+    else:
+        center, floor = np.zeros(3), 0.0
+    return VoxelGrid((center[0] - extent / 2, center[1] - extent / 2, floor), config.resolution, config.octree_size)
+
+
+def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy: OccupancyOctree,
+               plugins: Mapping | None = None) -> OctreeBelief:
+    """The initial belief of one target from its named prior."""
+    kind, params = target.prior, target.prior_params
+    if kind == "uniform":
+        return region_belief(mask)
+    if kind == "occupancy":
+        return region_belief(mask, [occupancy_prior(occupancy, params.get("level", 2), params.get("weight", 100.0))])
+    if kind == "groundtruth":
+        if "position" not in params:
+            raise ValueError(f"targets[{target.object_id}].prior_params.position: groundtruth prior needs the true position")
+        coords, inside = grid.to_voxel(np.asarray(params["position"], float)[None])
+        if not inside[0] or not mask[tuple(coords[0])]:
+            raise ValueError(f"targets[{target.object_id}].prior_params.position: {params['position']} is outside the search region")
+        belief = region_belief(mask)
+        others = float(mask.sum()) - 1.0
+        belief.set_values(0, coords, GROUNDTRUTH_MASS / (1 - GROUNDTRUTH_MASS) * max(others, 1.0))
+        return belief
+    if kind == "values":
+        values = np.asarray(params["values"], dtype=float)
+        return _belief_from_values(values, mask, target)
+    if plugins and kind in plugins:
+        from genmos.plugins.interfaces import PriorContext
+
+        ctx = PriorContext(target.object_id, grid, mask, occupancy, dict(params))
+        return _belief_from_values(np.asarray(plugins[kind].values(ctx), float), mask, target)
+    known = ["uniform", "occupancy", "groundtruth", "values", *sorted(plugins or {})]
+    raise ValueError(f"targets[{target.object_id}].prior: unknown prior {kind!r}; choose one of {known}")
+
+
+def _belief_from_values(values: np.ndarray, mask: np.ndarray, target: TargetSpec) -> OctreeBelief:
+    from genmos.local3d.octree import LinearOctree
+
+    if values.shape != mask.shape or not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise ValueError(f"targets[{target.object_id}].prior: values must be finite, >= 0, shaped {mask.shape}")
+    density = np.where(mask, values, 0.0)
+    if not density.any():
+        raise ValueError(f"targets[{target.object_id}].prior: gives no mass to the search region")
+    with np.errstate(divide="ignore"):
+        return OctreeBelief(mask.shape[0], tree=LinearOctree.from_dense(np.log(density)))
+
+
+class LocalSearchAgent:
+    """3D multi-object search agent (see the module docstring for the loop).
+
+    Args:
+        config: the search configuration (targets, octree, camera, planner...).
+        point_cloud: (N, 3) world points of the region (obstacles); more can come later.
+        camera_pose: the camera's pose now (world, optical frame).
+        beliefs: optional initial beliefs by target id (e.g. from a 2D belief), replacing priors.
+        prior_plugins: prior objects by name (from installed plugins) for targets that name them.
+    """
+
+    def __init__(self, config: LocalSearchConfig, point_cloud: np.ndarray | None = None,
+                 camera_pose: Pose | None = None, *, beliefs: Mapping[str, OctreeBelief] | None = None,
+                 prior_plugins: Mapping | None = None):
+        if not config.targets:
+            raise ValueError("targets: a search needs at least one target")
+        ids = [t.object_id for t in config.targets]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"targets: ids must be unique, got {ids}")
+        self.config = config
+        self.camera = config.camera
+        self.camera_pose = camera_pose or Pose([0.0, 0.0, 1.0])
+        points = None if point_cloud is None else np.asarray(point_cloud, dtype=float)
+        self.grid = grid_for(config, points, camera_pose)
+        self.occupancy = OccupancyOctree(self.grid)
+        if points is not None:
+            self.occupancy.add_points(points)
+        self.region = region_mask(self.grid, config.region_box, self.occupancy, config.occupancy_fill_height)
+        if not self.region.any():
+            raise ValueError("region_box: the search region does not overlap the octree")
+        self.targets = list(config.targets)
+        self.octree_beliefs: dict[str, OctreeBelief] = {}
+        for t in self.targets:
+            if beliefs is not None and t.object_id in beliefs:
+                self.octree_beliefs[t.object_id] = beliefs[t.object_id]
+            else:
+                self.octree_beliefs[t.object_id] = make_prior(t, self.region, self.grid, self.occupancy, prior_plugins)
+        self.rng = np.random.default_rng(config.seed)
+        self.planner = make_planner(config.planner)
+        self.level = planning_level(self.grid)
+        self._found: dict[str, FoundObject] = {}
+        self._detected: dict[str, Detection] = {}
+        self._pending: MoveAction | FindAction | None = None
+        self._graph: ViewGraph | None = None
+        self._views: ViewSet | None = None
+        self._tables: Tables | None = None
+        self._views_version = -1
+        self._step = 0
+        self.planning_s = 0.0
+        self.update_s = 0.0
+        self.robot_s = 0.0
+        self.path_length = 0.0
+        self.last_stats: dict = {}
+        self.history: list[tuple[str, Pose]] = []
+
+    # ----------------------------------------------------------------------------- facade
+    @property
+    def done(self) -> bool:
+        return len(self._found) == len(self.targets)
+
+    @property
+    def elapsed_s(self) -> float:
+        """Total search time so far: planning + belief updates + robot time."""
+        return self.planning_s + self.update_s + self.robot_s
+
+    def found(self) -> dict[str, FoundObject]:
+        return dict(self._found)
+
+    def beliefs(self) -> dict[str, BeliefSummary]:
+        """Belief peak of every target."""
+        out = {}
+        for oid, belief in self.octree_beliefs.items():
+            coords, p = belief.mode(0)
+            pos = tuple(float(v) for v in self.grid.center(coords[None], 0)[0])
+            out[oid] = BeliefSummary(oid, pos, p, oid in self._found)
+        return out
+
+    def object_belief(self, object_id: str, level: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        if object_id not in self.octree_beliefs:
+            raise KeyError(f"object_id {object_id!r} is not a target; targets are {list(self.octree_beliefs)}")
+        dense = self.octree_beliefs[object_id].dense(level)
+        coords = np.argwhere(dense > 0)
+        return self.grid.center(coords, level), dense[tuple(coords.T)]
+
+    def view_graph_positions(self) -> np.ndarray:
+        return np.zeros((0, 3)) if self._graph is None else self._graph.positions.copy()
+
+    def view_graph_edges(self) -> list[tuple[int, int]]:
+        return [] if self._graph is None else self._graph.edges
+
+    def plan(self) -> MoveAction | FindAction:
+        """Plan the next action (raises RuntimeError while the last one is unreported)."""
+        if self._pending is not None:
+            raise RuntimeError(f"action {self._pending.action_id!r} has not been reported finished; "
+                               "call update() with its observation first")
+        if self.done:
+            raise RuntimeError("all targets are found: nothing to plan")
+        t0 = time.perf_counter()
+        ctx = self._context()
+        choice = self.planner.plan(ctx)
+        self.last_stats = dict(ctx.stats)
+        self._step += 1
+        if isinstance(choice, Find):
+            action: MoveAction | FindAction = FindAction(f"{self._step}-find")
+        else:
+            pose = self._views.poses[self._look_view(choice.node)]
+            action = MoveAction(f"{self._step}-move-{choice.node}", pose)
+        self._pending = action
+        self.planning_s += time.perf_counter() - t0
+        return action
+
+    def update(self, observation: Observation) -> UpdateReport:
+        """Fold in the robot's observation after the pending action (or an unsolicited frame)."""
+        if observation.action_id is not None and (
+            self._pending is None or observation.action_id != self._pending.action_id
+        ):
+            expected = None if self._pending is None else self._pending.action_id
+            raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
+        t0 = time.perf_counter()
+        if observation.point_cloud is not None:
+            self.occupancy.add_points(observation.point_cloud)
+        pose = observation.camera_pose
+        self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
+        self.camera_pose = pose
+        self.history.append((observation.action_id or "frame", pose))
+        unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
+        volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0)
+        report = update_beliefs(unfound, volume, observation.detections, self.config.detector)
+        ignored = {id(d) for d, _ in report.ignored}
+        self._detected = {d.object_id: d for d in observation.detections
+                          if d.object_id in unfound and id(d) not in ignored}
+        self.robot_s += max(float(observation.elapsed_s), 0.0)
+        self.update_s += time.perf_counter() - t0
+        if isinstance(self._pending, FindAction) and observation.action_finished:
+            for oid, det in self._detected.items():
+                position = det.box.center if det.box is not None else self.grid.center(
+                    self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
+                self._found[oid] = FoundObject(oid, tuple(float(v) for v in position), self.elapsed_s)
+        if observation.action_finished and observation.action_id is not None:
+            self._pending = None
+        return report
+
+    # ----------------------------------------------------------------------------- planning
+    def _context(self) -> PlanningContext:
+        beliefs = [self.octree_beliefs[t.object_id] for t in self.targets]
+        unfound = [b for t, b in zip(self.targets, beliefs) if t.object_id not in self._found]
+        stale = self._graph is None or self._views_version != self.occupancy.version
+        if not stale:
+            covered = self._views.visible[:-1].any(axis=0)
+            mass = sum(b.dense(self.level).ravel() for b in unfound)
+            stale = float(mass[covered].sum() / len(unfound)) < self.config.view_graph.resample_threshold
+        if stale:
+            self._graph = sample_view_graph(self.grid, self.occupancy, unfound, self.camera_pose.position,
+                                            self.config.view_graph, self.rng, region_mask=self.region)
+            self._build_views()
+        else:
+            self._refresh_current_view()
+        found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
+        detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
+        return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
+                               self._views.current, self.rng)
+
+    def _build_views(self) -> None:
+        self._views = build_views(self._graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level)
+        side = self.grid.side(self.level)
+        centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
+        self._tables = Tables(self._graph, self._views, self.config.motion, len(self.targets), centers)
+        self._views_version = self.occupancy.version
+
+    def _refresh_current_view(self) -> None:
+        """Recompute only the last view (the camera's actual pose) and its table rows."""
+        v, side = self._views.current, self.grid.side(self.level)
+        coords = self.camera.visible_volume(self.camera_pose, self.grid, self.occupancy.dense(self.level),
+                                            level=self.level).coords
+        row = np.zeros(side**3, dtype=bool)
+        row[(coords[:, 0] * side + coords[:, 1]) * side + coords[:, 2]] = True
+        self._views.visible[v] = row
+        self._views.poses[v] = self.camera_pose
+        self._views.directions[v] = self.camera_pose.rotation[:, 2]
+        self._views.node_of[v] = self._graph.nearest(self.camera_pose.position)
+        self._views.rows[v] = bytes(row.view(np.uint8))
+        self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
+
+    def _look_view(self, node: int) -> int:
+        """The view at ``node`` that sees the most belief mass of the unfound targets."""
+        d = DIRECTIONS_PER_NODE
+        mass = sum(self.octree_beliefs[t.object_id].dense(self.level).ravel() for t in self.targets
+                   if t.object_id not in self._found)
+        block = self._views.visible[node * d : (node + 1) * d]
+        return node * d + int(np.argmax(block @ mass))

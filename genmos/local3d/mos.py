@@ -1,0 +1,238 @@
+"""The 3D multi-object-search POMDP (3D-MOS) on pomdp-py, shaped for fast planning.
+
+- State: the robot's view (an index into a :class:`~genmos.local3d.views.ViewSet`), the set of
+  found targets (a bit mask) and each target's voxel (a flat index at the planning level).
+  Targets are static; the robot state is observable.
+- Actions: ``Move(j)`` to a neighbouring view-graph node, followed by the implicit Look that
+  faces the nearest unfound target of the state; ``Find``.
+- Observation: a bit mask of the targets detected from the new view; a target is detected when
+  its voxel is in the view's occlusion-aware visible volume (with an optional miss rate).
+- Reward: Find +1000 if it finds a new target (one in view), -1000 otherwise; Move costs
+  1 (the look) plus its travel and turn time in seconds.
+
+One :class:`MosModel` (a pomdp-py BlackboxModel) does transition, observation and reward in a
+single call, and :class:`MosPolicy` gives the actions and the paper's heuristic rollout: a
+uniform choice among the Moves that bring the camera closer to some unfound target, or Find
+when a target is in view. Per-simulation Python cost is what limits POUCT, so both work on
+precomputed tables (plain lists and bytes) rather than on geometry.
+"""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pomdp_py
+
+from genmos.local3d.config import MotionModel
+from genmos.local3d.view_graph import ViewGraph
+from genmos.local3d.views import ViewSet
+
+FIND_REWARD = 1000.0
+LOOK_COST = 1.0
+
+
+class Move(pomdp_py.Action):
+    """Move the camera to view-graph node ``node`` (then look at an unfound target)."""
+
+    def __init__(self, node: int):
+        self.node = node
+        self.name = f"move-{node}"
+        self._hash = hash(("move", node))
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return isinstance(other, Move) and other.node == self.node
+
+    def __repr__(self):
+        return f"Move({self.node})"
+
+
+class Find(pomdp_py.Action):
+    """Declare found every target in the current view."""
+
+    name = "find"
+
+    def __hash__(self):
+        return 7919
+
+    def __eq__(self, other):
+        return isinstance(other, Find)
+
+    def __repr__(self):
+        return "Find()"
+
+
+FIND = Find()
+
+
+class MosState(pomdp_py.State):
+    """(view, found bit mask, target voxels). Hashable, compared by value."""
+
+    __slots__ = ("view", "found", "targets")
+
+    def __init__(self, view: int, found: int, targets: tuple[int, ...]):
+        self.view, self.found, self.targets = view, found, targets
+
+    def __hash__(self):
+        return hash((self.view, self.found, self.targets))
+
+    def __eq__(self, other):
+        return (isinstance(other, MosState) and self.view == other.view and self.found == other.found
+                and self.targets == other.targets)
+
+    def __repr__(self):
+        return f"MosState(view={self.view}, found={self.found:b}, targets={self.targets})"
+
+
+class MosObservation(pomdp_py.Observation):
+    """Bit mask of the targets detected in one view."""
+
+    __slots__ = ("bits",)
+
+    def __init__(self, bits: int):
+        self.bits = bits
+
+    def __hash__(self):
+        return self.bits
+
+    def __eq__(self, other):
+        return isinstance(other, MosObservation) and other.bits == self.bits
+
+    def __repr__(self):
+        return f"MosObservation({self.bits:b})"
+
+
+_OBS = [MosObservation(b) for b in range(64)]
+
+
+def observation(bits: int) -> MosObservation:
+    return _OBS[bits] if bits < 64 else MosObservation(bits)
+
+
+def _view_cost(graph: ViewGraph, views: ViewSet, motion: MotionModel, rows) -> np.ndarray:
+    """Cost of going from views ``rows`` to every view: look + travel time + turn time."""
+    cos = np.clip(views.directions[rows] @ views.directions.T, -1.0, 1.0)
+    travel = graph.path_length[views.node_of[rows]][..., views.node_of] / motion.speed
+    return LOOK_COST + travel + np.arccos(cos) / motion.turn_speed
+
+
+class Tables:
+    """The precomputed look-up tables both models read (one per view graph)."""
+
+    def __init__(self, graph: ViewGraph, views: ViewSet, motion: MotionModel, n_targets: int,
+                 voxel_centers: np.ndarray):
+        self.n_targets = n_targets
+        self.all_found = (1 << n_targets) - 1
+        self.rows = views.rows
+        self.node_of = views.node_of.tolist()
+        self.best_view = [row.tolist() for row in views.best_view]
+        self.neighbors = graph.neighbors
+        self.moves = [Move(j) for j in range(len(graph))]
+        self.view_cost = _view_cost(graph, views, motion, slice(None)).tolist()
+        # Distance from every node to every planning voxel (for "closer to a target").
+        d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
+        self.node_dist = [row.tolist() for row in d]
+        self.actions = [tuple(self.moves[j] for j in graph.neighbors[i]) + (FIND,) for i in range(len(graph))]
+
+    def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
+        """Update what depends on view ``v`` (the current camera view) after it changed."""
+        self.rows[v] = views.rows[v]
+        self.node_of[v] = int(views.node_of[v])
+        self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
+
+    def detected(self, view: int, targets: tuple[int, ...]) -> int:
+        row = self.rows[view]
+        bits = 0
+        for k, t in enumerate(targets):
+            if row[t]:
+                bits |= 1 << k
+        return bits
+
+    def look_view(self, node: int, state: MosState) -> int:
+        """The view at ``node`` facing the nearest unfound target of ``state``."""
+        dist = self.node_dist[node]
+        best_t, best_d = -1, float("inf")
+        for k, t in enumerate(state.targets):
+            if not state.found >> k & 1 and dist[t] < best_d:
+                best_t, best_d = t, dist[t]
+        if best_t < 0:
+            return self.best_view[node][state.targets[0]]
+        return self.best_view[node][best_t]
+
+
+class MosModel(pomdp_py.BlackboxModel):
+    """Transition, observation and reward of 3D-MOS in one call: (s', o, r, steps) ~ G(s, a).
+
+    pomdp-py's POUCT unpacks a step count too; it is always 1 here (no options).
+    """
+
+    def __init__(self, tables: Tables, miss_rate: float = 0.0, rng: random.Random | None = None):
+        self.t = tables
+        self.miss_rate = miss_rate
+        self.rng = rng or random.Random(0)
+
+    def sample(self, state: MosState, action):
+        t = self.t
+        if state.found == t.all_found:
+            return state, _OBS[0], 0.0, 1
+        if isinstance(action, Find):
+            seen = t.detected(state.view, state.targets) & ~state.found
+            if seen:
+                return MosState(state.view, state.found | seen, state.targets), _OBS[0], FIND_REWARD, 1
+            return state, _OBS[0], -FIND_REWARD, 1
+        view = t.look_view(action.node, state)
+        bits = t.detected(view, state.targets)
+        if bits and self.miss_rate > 0:
+            for k in range(t.n_targets):
+                if bits >> k & 1 and self.rng.random() < self.miss_rate:
+                    bits &= ~(1 << k)
+        return MosState(view, state.found, state.targets), observation(bits), -t.view_cost[state.view][view], 1
+
+
+class MosPolicy(pomdp_py.RolloutPolicy):
+    """Actions available in a state, and the heuristic rollout of the paper."""
+
+    def __init__(self, tables: Tables, rng: random.Random | None = None):
+        self.t = tables
+        self.rng = rng or random.Random(0)
+
+    def get_all_actions(self, state=None, history=None):
+        return self.t.actions[self.t.node_of[state.view]]
+
+    def rollout(self, state: MosState, history=None):
+        t = self.t
+        unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
+        row = t.rows[state.view]
+        for tg in unfound:
+            if row[tg]:
+                return FIND
+        node = t.node_of[state.view]
+        here = t.node_dist[node]
+        closer = [t.moves[j] for j in t.neighbors[node]
+                  if any(t.node_dist[j][tg] < here[tg] for tg in unfound)]
+        if not closer:
+            closer = [t.moves[j] for j in t.neighbors[node]] or [FIND]
+        return closer[int(self.rng.random() * len(closer))]
+
+
+class JointBelief(pomdp_py.GenerativeDistribution):
+    """The agent's belief for POUCT: robot state known, targets drawn from their octree beliefs.
+
+    Samples are drawn in one batch per planning call (exact, independent) and handed out in turn.
+    """
+
+    def __init__(self, view: int, found: int, target_samples: np.ndarray):
+        self.view, self.found = view, found
+        self._targets = [tuple(row) for row in np.asarray(target_samples).tolist()]
+        self._i = 0
+
+    def random(self):
+        targets = self._targets[self._i % len(self._targets)]
+        self._i += 1
+        return MosState(self.view, self.found, targets)
+
+    def mpe(self):
+        return self.random()

@@ -1,0 +1,109 @@
+"""Planners for 3D local search: POUCT (pomdp-py) and the paper's Random and Greedy baselines.
+
+Each planner has one method, ``plan(context) -> Move | Find``, over a :class:`PlanningContext`
+(the current tables, beliefs and what the last real frame detected), so the agent can swap them
+by name. All randomness comes from the generators they are given.
+
+- POUCT with the heuristic rollout of :mod:`genmos.local3d.mos`.
+- Random: Find upon detection, else Move to a uniformly chosen view-graph node.
+- Greedy: Find upon detection, else Move to the node closest to the highest-belief location of
+  the unfound target whose belief peak is highest.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+import numpy as np
+import pomdp_py
+
+from genmos.local3d.config import PlannerConfig
+from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
+from genmos.local3d.octree_belief import OctreeBelief
+from genmos.local3d.view_graph import ViewGraph
+from genmos.local3d.views import ViewSet
+
+
+@dataclass
+class PlanningContext:
+    """What a planner sees: tables and graph, per-target beliefs, found mask, last detections."""
+
+    tables: Tables
+    graph: ViewGraph
+    views: ViewSet
+    beliefs: list[OctreeBelief]  # in target order
+    found: int  # bit mask over targets
+    detected: int  # bit mask of unfound targets detected in the last real frame
+    current_view: int
+    rng: np.random.Generator
+    stats: dict = field(default_factory=dict)
+
+
+class POUCTPlanner:
+    """POUCT from pomdp-py with the paper's heuristic rollout."""
+
+    def __init__(self, config: PlannerConfig, num_samples: int = 2048):
+        self.config = config
+        self.num_samples = num_samples
+
+    def plan(self, ctx: PlanningContext) -> Move | Find:
+        targets = np.stack([ctx.views.flat_index(b.sample(ctx.rng, self.num_samples)) for b in ctx.beliefs], axis=1)
+        seed = int(ctx.rng.integers(2**31))
+        py_rng = random.Random(seed)
+        policy = MosPolicy(ctx.tables, py_rng)
+        agent = pomdp_py.Agent(JointBelief(ctx.current_view, ctx.found, targets), policy,
+                               blackbox_model=MosModel(ctx.tables, rng=py_rng))
+        cfg = self.config
+        planner = pomdp_py.POUCT(
+            max_depth=cfg.max_depth, planning_time=cfg.planning_time, num_sims=cfg.num_sims,
+            discount_factor=cfg.discount, exploration_const=cfg.exploration_const,
+            rollout_policy=policy, show_progress=False,
+        )
+        random.seed(seed)  # pomdp-py draws its own choices from Python's global generator
+        action = planner.plan(agent)
+        ctx.stats["num_sims"] = planner.last_num_sims
+        ctx.stats["planning_time"] = planner.last_planning_time
+        return action
+
+
+class RandomPlanner:
+    """Find upon detection; otherwise Move to a uniformly chosen node."""
+
+    def __init__(self, config: PlannerConfig | None = None):
+        self.config = config
+
+    def plan(self, ctx: PlanningContext) -> Move | Find:
+        if ctx.detected:
+            return FIND
+        return ctx.tables.moves[int(ctx.rng.integers(len(ctx.graph)))]
+
+
+class GreedyPlanner:
+    """Find upon detection; otherwise Move to the node closest to the best belief peak."""
+
+    def __init__(self, config: PlannerConfig | None = None):
+        self.config = config
+
+    def plan(self, ctx: PlanningContext) -> Move | Find:
+        if ctx.detected:
+            return FIND
+        best, best_p = None, -1.0
+        for k, belief in enumerate(ctx.beliefs):
+            if not ctx.found >> k & 1:
+                coords, p = belief.mode(0)
+                if p > best_p:
+                    best, best_p = coords, p
+        peak = ctx.views.grid.center(best[None, :], 0)[0]
+        return ctx.tables.moves[ctx.graph.nearest(peak)]
+
+
+PLANNERS = {"pouct": POUCTPlanner, "random": RandomPlanner, "greedy": GreedyPlanner}
+
+
+def make_planner(config: PlannerConfig):
+    try:
+        cls = PLANNERS[config.kind]
+    except KeyError:
+        raise ValueError(f"planner.kind: unknown planner {config.kind!r}; choose one of {sorted(PLANNERS)}") from None
+    return cls(config)

@@ -1,0 +1,173 @@
+"""ViewGraph: the belief-dependent graph of camera positions the planner moves between.
+
+Paper section IV-C. Candidate positions are drawn in the free, reachable part of the region
+(camera height band, obstacles inflated); each is scored by the belief mass around it, read at a
+coarse octree level; the best K are kept greedily with a minimum separation (the robot's own
+position is always node 0), and edges join them into one connected graph of limited degree:
+a minimum spanning tree first (connectivity), then nearest neighbours up to the degree bound.
+
+The graph is resampled when the belief mass the nodes cover drops below a threshold; every
+resample draws fresh candidates from the agent's generator (the reference implementation drew
+the same candidates each time from a fixed seed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import binary_dilation
+from scipy.sparse.csgraph import minimum_spanning_tree, shortest_path
+
+from genmos.local3d.config import ViewGraphConfig
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.occupancy import OccupancyOctree
+
+
+@dataclass
+class ViewGraph:
+    """Node positions (K, 3) world, an adjacency list, edge lengths and all-pairs path lengths."""
+
+    positions: np.ndarray
+    neighbors: list[tuple[int, ...]]
+    path_length: np.ndarray  # (K, K) shortest path length along edges (m)
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    @property
+    def edges(self) -> list[tuple[int, int]]:
+        return sorted({(min(i, j), max(i, j)) for i, ns in enumerate(self.neighbors) for j in ns})
+
+    def nearest(self, position: np.ndarray) -> int:
+        return int(np.argmin(np.linalg.norm(self.positions - np.asarray(position), axis=1)))
+
+    def is_connected(self) -> bool:
+        return bool(np.all(np.isfinite(self.path_length)))
+
+
+def free_space(grid: VoxelGrid, occupancy: OccupancyOctree, inflation: float) -> np.ndarray:
+    """Ground voxels [x, y, z] that are not within ``inflation`` metres of an obstacle."""
+    occ = occupancy.dense(0)
+    r = int(np.ceil(inflation / grid.resolution))
+    if r > 0 and occ.any():
+        ball = np.linalg.norm(np.mgrid[-r : r + 1, -r : r + 1, -r : r + 1], axis=0) <= r + 1e-9
+        occ = binary_dilation(occ, structure=ball)
+    return ~occ
+
+
+def belief_mass_grid(beliefs, level: int) -> np.ndarray:
+    """Sum over targets of the probability of every node at ``level`` (an array [x, y, z])."""
+    total = None
+    for belief in beliefs:
+        dense = belief.dense(level)
+        total = dense if total is None else total + dense
+    return total
+
+
+def _mass_near(points: np.ndarray, centers: np.ndarray, mass: np.ndarray, radius: float) -> np.ndarray:
+    """For each point, the mass of coarse cells whose centre is within ``radius``."""
+    d2 = ((points[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
+    return (d2 <= radius * radius) @ mass
+
+
+def coverage(positions: np.ndarray, grid: VoxelGrid, mass: np.ndarray, level: int, radius: float) -> float:
+    """Belief mass (averaged over targets when ``mass`` sums them) within ``radius`` of any node."""
+    centers = grid.center(np.argwhere(np.ones(mass.shape, bool)), level)
+    d2 = ((centers[:, None, :] - positions[None, :, :]) ** 2).sum(axis=2)
+    covered = (d2 <= radius * radius).any(axis=1)
+    return float(mass.ravel()[covered].sum() / max(mass.sum(), 1e-300))
+
+
+def sample_view_graph(
+    grid: VoxelGrid,
+    occupancy: OccupancyOctree,
+    beliefs,
+    robot_position: np.ndarray,
+    config: ViewGraphConfig,
+    rng: np.random.Generator,
+    region_mask: np.ndarray | None = None,
+    reachable: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> ViewGraph:
+    """Sample a belief-dependent view graph (node 0 is the robot's position).
+
+    Args:
+        beliefs: the targets' OctreeBeliefs (their summed mass scores candidates).
+        region_mask: ground voxels of the search region; candidates must lie in its (x, y)
+            footprint. ``None``: the whole grid.
+        reachable: optional filter on world positions (N, 3) -> bool, e.g. a robot's floor map.
+    """
+    free = free_space(grid, occupancy, config.inflation)
+    if region_mask is not None:
+        footprint = region_mask.any(axis=2)
+        free &= footprint[:, :, None]
+    lo, hi = grid.lo.copy(), grid.hi.copy()
+    zlo, zhi = config.height_range
+    lo[2], hi[2] = max(lo[2], zlo), min(hi[2], zhi)
+    if hi[2] <= lo[2]:
+        raise ValueError(f"view_graph.height_range {config.height_range} is outside the octree's heights "
+                         f"[{grid.lo[2]:.2f}, {grid.hi[2]:.2f}] m")
+    cand = lo + rng.random((config.num_candidates, 3)) * (hi - lo)
+    idx, inside = grid.to_voxel(cand)
+    ok = inside.copy()
+    ok[inside] = free[tuple(idx[inside].T)]
+    if reachable is not None and ok.any():
+        ok[ok] = reachable(cand[ok])
+    cand = cand[ok]
+
+    level = min(config.score_level, grid.depth)
+    level = max(level, grid.depth - 4)  # keep the coarse grid at most 16^3 cells
+    mass = belief_mass_grid(beliefs, level).ravel()
+    centers = grid.center(np.argwhere(np.ones((grid.side(level),) * 3, bool)), level)
+    scores = _mass_near(cand, centers, mass, config.score_radius) if len(cand) else np.zeros(0)
+
+    chosen = [np.asarray(robot_position, dtype=float)]
+    order = np.argsort(-scores, kind="stable")
+    for i in order:
+        if len(chosen) >= config.num_nodes:
+            break
+        p = cand[i]
+        if min(np.linalg.norm(p - c) for c in chosen) >= config.min_separation:
+            chosen.append(p)
+    positions = np.array(chosen)
+    return connect(positions, config.degree, occupancy, free)
+
+
+def _segment_free(a: np.ndarray, b: np.ndarray, grid: VoxelGrid, free: np.ndarray) -> bool:
+    n = max(int(np.ceil(np.linalg.norm(b - a) / (grid.resolution / 2))), 2)
+    pts = a + np.linspace(0, 1, n)[:, None] * (b - a)
+    idx, inside = grid.to_voxel(pts)
+    return bool(np.all(free[tuple(idx[inside].T)]))
+
+
+def connect(positions: np.ndarray, degree: tuple[int, int], occupancy: OccupancyOctree | None = None,
+            free: np.ndarray | None = None) -> ViewGraph:
+    """Edges for the nodes: an MST (so the graph is connected) plus nearest neighbours.
+
+    Edges through obstacles cost double (the robot must go around), so the tree prefers free
+    ones. Nodes get nearest-neighbour edges until they have ``degree[0]`` edges, never adding
+    one to a node that already has ``degree[1]``.
+    """
+    k = len(positions)
+    dist = np.linalg.norm(positions[:, None, :] - positions[None, :, :], axis=2)
+    weight = dist.copy()
+    if occupancy is not None and free is not None:
+        for i in range(k):  # K <= ~20 nodes: K^2/2 segment checks, each vectorised
+            for j in range(i + 1, k):
+                if not _segment_free(positions[i], positions[j], occupancy.grid, free):
+                    weight[i, j] = weight[j, i] = 2 * dist[i, j]
+    adj = np.zeros((k, k), dtype=bool)
+    if k > 1:
+        mst = minimum_spanning_tree(np.where(weight > 0, weight, 1e-9)).toarray() > 0
+        adj |= mst | mst.T
+    lo_deg, hi_deg = degree
+    for i in range(k):
+        for j in np.argsort(weight[i]):
+            if adj[i].sum() >= lo_deg:
+                break
+            if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
+                adj[i, j] = adj[j, i] = True
+    neighbors = [tuple(int(j) for j in np.flatnonzero(adj[i])) for i in range(k)]
+    lengths = shortest_path(np.where(adj, weight, 0.0), directed=False) if k > 1 else np.zeros((1, 1))
+    return ViewGraph(positions, neighbors, lengths)

@@ -1,0 +1,103 @@
+"""ViewSet: the discrete views at the view graph's nodes and what each one sees.
+
+A Move to a node is followed by an implicit Look (paper IV-C). Orientations are discretised
+per node (8 headings x 4 tilts); for each view the occlusion-aware visible volume is computed
+once, at a coarse *planning level*, and kept as a byte row over the voxels of that level. The
+planner's observation model is then a table look-up: cheap enough for thousands of POUCT
+simulations per second, yet it respects occlusion (the reference's planning model ignored it).
+The table is rebuilt only when the graph is resampled or the map changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from genmos.geometry import Pose, yaw_pitch_pose
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.view_graph import ViewGraph
+
+YAWS = tuple(np.radians(np.arange(0, 360, 45)))
+PITCHES = tuple(np.radians([-30.0, 0.0, 30.0, 60.0]))  # positive looks down
+DIRECTIONS_PER_NODE = len(YAWS) * len(PITCHES)
+
+
+def view_direction(yaw: float, pitch: float) -> np.ndarray:
+    return np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)])
+
+
+def planning_level(grid: VoxelGrid, max_side: int = 32) -> int:
+    """The finest level whose grid has at most ``max_side`` cells a side."""
+    level = 0
+    while grid.side(level) > max_side:
+        level += 1
+    return level
+
+
+@dataclass
+class ViewSet:
+    """Views ``node * D + d`` for the graph's nodes, plus one last view: the current camera pose.
+
+    Attributes:
+        poses: camera pose of every view.
+        node_of: node index of every view (the current view belongs to the nearest node).
+        directions: unit view direction of every view (V, 3).
+        visible: bool (V, n_voxels) over the flat voxels of ``level``.
+        rows: the same as bytes, one per view (fast scalar look-ups in planning).
+        best_view: (K, n_voxels) index of the view at each node that best faces each voxel
+            (one that sees it if any does, the most aligned otherwise).
+    """
+
+    poses: list[Pose]
+    node_of: np.ndarray
+    directions: np.ndarray
+    visible: np.ndarray
+    rows: list[bytes]
+    best_view: np.ndarray
+    level: int
+    grid: VoxelGrid
+
+    @property
+    def current(self) -> int:
+        return len(self.poses) - 1
+
+    def flat_index(self, ground_coords: np.ndarray) -> np.ndarray:
+        """Flat planning-level voxel index of ground voxels (N, 3)."""
+        c = np.asarray(ground_coords, dtype=np.int64).reshape(-1, 3) >> self.level
+        s = self.grid.side(self.level)
+        return (c[:, 0] * s + c[:, 1]) * s + c[:, 2]
+
+
+def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
+                occupancy: OccupancyOctree, current_pose: Pose, level: int) -> ViewSet:
+    """Compute every view's visible volume at ``level`` (occlusion-aware)."""
+    side = grid.side(level)
+    occ = occupancy.dense(level)
+    poses, node_of, dirs = [], [], []
+    for n, p in enumerate(graph.positions):
+        for pitch in PITCHES:
+            for yaw in YAWS:
+                poses.append(yaw_pitch_pose(p, yaw, pitch))
+                node_of.append(n)
+                dirs.append(view_direction(yaw, pitch))
+    poses.append(current_pose)
+    node_of.append(graph.nearest(current_pose.position))
+    dirs.append(current_pose.rotation[:, 2])
+    visible = np.zeros((len(poses), side**3), dtype=bool)
+    for v, pose in enumerate(poses):  # one compiled visibility call per view (~1 ms at 32^3)
+        coords = camera.visible_volume(pose, grid, occ, level=level).coords
+        visible[v, (coords[:, 0] * side + coords[:, 1]) * side + coords[:, 2]] = True
+    centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
+    dirs = np.array(dirs)
+    d = DIRECTIONS_PER_NODE
+    best = np.zeros((len(graph), side**3), dtype=np.int32)
+    for n, p in enumerate(graph.positions):
+        u = centers - p
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
+        score = dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d]
+        best[n] = n * d + np.argmax(score, axis=0)
+    rows = [bytes(row) for row in visible.view(np.uint8)]
+    return ViewSet(poses, np.array(node_of), dirs, visible, rows, best, level, grid)
