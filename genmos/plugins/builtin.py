@@ -1,0 +1,191 @@
+"""The built-in priors (uniform, occupancy, groundtruth, from-file) as an ordinary plugin.
+
+Registered through the ``genmos`` entry-point group like any third-party plugin, so they can be
+listed, overridden by name only through a visible conflict, and looked up the same way.
+Each factory checks its params at construction (``genmos validate`` calls it) and computes the
+values only when :meth:`~genmos.plugins.interfaces.Prior.values` is called.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from genmos.plugins.hookspecs import hookimpl
+from genmos.plugins.interfaces import Prior, PriorContext
+
+
+def _check_keys(prior: str, params: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        allowed_txt = ", ".join(allowed) if allowed else "none"
+        raise ValueError(
+            f"prior {prior!r}: unknown param(s) {', '.join(unknown)}; allowed: {allowed_txt}"
+        )
+
+
+def _number(
+    prior: str, key: str, value: Any, *, low: float, low_ok: bool = False, high: float | None = None
+) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"prior {prior!r}: {key} must be a number, got {value!r}") from None
+    if (
+        not np.isfinite(x)
+        or x < low
+        or (x == low and not low_ok)
+        or (high is not None and x >= high)
+    ):
+        bound = f">= {low}" if low_ok else f"> {low}"
+        if high is not None:
+            bound += f" and < {high}"
+        raise ValueError(f"prior {prior!r}: {key} must be {bound}, got {value!r}")
+    return x
+
+
+class UniformPrior(Prior):
+    """Every in-region voxel equally likely."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        _check_keys("uniform", params or {}, ())
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        return np.ones(context.region_mask.shape, dtype=np.float64)
+
+
+class OccupancyPrior(Prior):
+    """The paper's occupancy prior: ground voxels inside an occupied node at ``level`` (default
+    2, i.e. 4x4x4 voxels) are worth ``weight`` (default 100) ordinary ones. Objects rest on or
+    near surfaces, so the voxels around the point cloud are the likely places."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        params = dict(params or {})
+        _check_keys("occupancy", params, ("level", "weight"))
+        level = params.get("level", 2)
+        if not isinstance(level, int) or isinstance(level, bool) or not 0 <= level <= 6:
+            raise ValueError(
+                f"prior 'occupancy': level must be an integer in [0, 6], got {level!r}"
+            )
+        self.level = level
+        self.weight = _number("occupancy", "weight", params.get("weight", 100.0), low=0.0)
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        out = np.ones(context.region_mask.shape, dtype=np.float64)
+        if context.occupancy is None:
+            return out  # no map: nothing to prefer
+        size = out.shape[0]
+        level = min(self.level, int(size).bit_length() - 1)
+        k = 1 << level
+        occ = np.asarray(context.occupancy.dense(level), dtype=bool)
+        fine = occ.repeat(k, 0).repeat(k, 1).repeat(k, 2)
+        out[fine] = self.weight
+        return out
+
+
+class GroundTruthPrior(Prior):
+    """Probability ``prob`` (default 0.99) on the voxel holding ``position`` (world, m), the rest
+    spread evenly over the region: the paper's upper-bound setting."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        params = dict(params or {})
+        _check_keys("groundtruth", params, ("position", "prob"))
+        if "position" not in params:
+            raise ValueError(
+                "prior 'groundtruth': needs params.position: [x, y, z] (world, metres)"
+            )
+        pos = np.asarray(params["position"], dtype=object).reshape(-1)
+        try:
+            pos = pos.astype(np.float64)
+        except (TypeError, ValueError):
+            pos = np.array([np.nan])
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+            raise ValueError(
+                f"prior 'groundtruth': position must be 3 numbers [x, y, z] in metres, got {params['position']!r}"
+            )
+        self.position = pos
+        self.prob = _number("groundtruth", "prob", params.get("prob", 0.99), low=0.0, high=1.0)
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        mask = np.asarray(context.region_mask, dtype=bool)
+        coords, inside = context.grid.to_voxel(self.position[None, :])
+        if not inside[0] or not mask[tuple(coords[0])]:
+            raise ValueError(
+                f"prior 'groundtruth' of {context.object_id!r}: position {self.position.tolist()} lies "
+                "outside the search region; fix the position or enlarge the area"
+            )
+        out = mask.astype(np.float64)
+        others = int(mask.sum()) - 1
+        # prob of the mass on the true voxel: v / (v + others) = prob.
+        out[tuple(coords[0])] = self.prob / (1.0 - self.prob) * max(others, 1)
+        return out
+
+
+class FilePrior(Prior):
+    """Values from a file: ``path`` to a ``.npy`` dense array shaped like the octree (indexed
+    [x, y, z]), or a ``.npz`` with ``points`` (N, 3, world m) and ``values`` (N,) summed per voxel;
+    voxels the file does not cover get ``default`` (default 1.0, so none is ruled out)."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        params = dict(params or {})
+        _check_keys("from-file", params, ("path", "default"))
+        if "path" not in params or not isinstance(params["path"], str | Path):
+            raise ValueError("prior 'from-file': needs params.path: a .npy or .npz file")
+        self.path = Path(params["path"])
+        if self.path.suffix.lower() not in (".npy", ".npz"):
+            raise ValueError(
+                f"prior 'from-file': path must end in .npy or .npz, got {str(self.path)!r}"
+            )
+        if not self.path.is_file():
+            raise ValueError(f"prior 'from-file': file {str(self.path)!r} does not exist")
+        self.default = _number(
+            "from-file", "default", params.get("default", 1.0), low=0.0, low_ok=True
+        )
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        shape = context.region_mask.shape
+        if self.path.suffix.lower() == ".npy":
+            arr = np.load(self.path, allow_pickle=False)
+            if arr.shape != shape:
+                raise ValueError(
+                    f"prior 'from-file' {str(self.path)!r}: array shape {arr.shape} does not match the "
+                    f"octree {shape}; save one value per ground voxel, or use a .npz of points and values"
+                )
+            out = np.asarray(arr, dtype=np.float64)
+        else:
+            with np.load(self.path, allow_pickle=False) as data:
+                if "points" not in data or "values" not in data:
+                    raise ValueError(
+                        f"prior 'from-file' {str(self.path)!r}: the .npz needs arrays 'points' and 'values'"
+                    )
+                points = np.asarray(data["points"], dtype=np.float64).reshape(-1, 3)
+                vals = np.asarray(data["values"], dtype=np.float64).reshape(-1)
+            if len(points) != len(vals):
+                raise ValueError(
+                    f"prior 'from-file' {str(self.path)!r}: {len(points)} points but {len(vals)} values"
+                )
+            coords, inside = context.grid.to_voxel(points)
+            out = np.zeros(shape, dtype=np.float64)
+            covered = np.zeros(shape, dtype=bool)
+            idx = tuple(coords[inside].T)
+            np.add.at(out, idx, vals[inside])
+            covered[idx] = True
+            out[~covered] = self.default
+        if not np.all(np.isfinite(out) & (out >= 0)):
+            raise ValueError(
+                f"prior 'from-file' {str(self.path)!r}: values must be finite and >= 0"
+            )
+        return out
+
+
+@hookimpl
+def genmos_priors():
+    return {
+        "uniform": UniformPrior,
+        "occupancy": OccupancyPrior,
+        "groundtruth": GroundTruthPrior,
+        "from-file": FilePrior,
+    }
