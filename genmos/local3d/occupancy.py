@@ -72,6 +72,8 @@ class OccupancyOctree:
             The number of ground voxels that became occupied. An empty cloud (or one with no
             finite point inside the grid) changes nothing and returns 0.
         """
+        if not (isinstance(min_points, int | np.integer) and min_points >= 1):
+            raise ValueError(f"min_points: expected an integer >= 1, got {min_points!r}")
         points = load_points(cloud)
         coords, inside = self.grid.to_voxel(points)
         coords = coords[inside]
@@ -134,6 +136,8 @@ class OccupancyOctree:
 
         ``z_min``/``z_max`` are world heights (m); voxels overlapping the band count.
         """
+        if not (np.isfinite(z_min) and np.isfinite(z_max) and z_min <= z_max):
+            raise ValueError(f"project_2d: expected finite z_min <= z_max (m), got {z_min}, {z_max}")
         vs = self.grid.voxel_size(level)
         k0 = int(np.clip(np.floor((z_min - self.grid.origin[2]) / vs), 0, self.grid.side(level)))
         k1 = int(np.clip(np.ceil((z_max - self.grid.origin[2]) / vs), 0, self.grid.side(level)))

@@ -1,0 +1,173 @@
+"""Region prior (Algorithm 1, exact): full coverage of irregular regions, occupancy prior, fill."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.prior import PriorValues, occupancy_prior, region_belief, region_mask
+
+
+def assert_exact_region(mask: np.ndarray, leaf_invariants) -> None:
+    belief = region_belief(mask)
+    leaf_invariants(belief.tree)
+    dense = belief.dense(0)
+    assert np.all(dense[mask] > 0), "an in-region voxel has probability 0"
+    assert np.all(dense[~mask] == 0), "an outside voxel has non-zero probability"
+    np.testing.assert_allclose(dense[mask], 1.0 / mask.sum(), rtol=1e-12)
+    # and the sampler agrees: every sample is in the region
+    samples = belief.sample(np.random.default_rng(0), 4000)
+    assert mask[tuple(samples.T)].all()
+
+
+def _sphere(m: int, r: float) -> np.ndarray:
+    c = np.indices((m, m, m)) + 0.5 - m / 2
+    return (c**2).sum(0) <= r * r
+
+
+IRREGULAR = {
+    "single voxel": lambda m: np.pad(
+        np.ones((1, 1, 1), bool), ((5, m - 6), (2, m - 3), (m - 1, 0))
+    ),
+    "sphere": lambda m: _sphere(m, m / 2.7),
+    "hollow shell": lambda m: _sphere(m, m / 2.2) & ~_sphere(m, m / 3.0),
+    "L shape": lambda m: np.add.outer(np.arange(m) < 3, np.arange(m) < 5)[:, :, None].repeat(m, 2),
+    "checkerboard": lambda m: (np.indices((m, m, m)).sum(0) % 2) == 0,
+    "random sparse": lambda m: np.random.default_rng(3).random((m, m, m)) < 0.05,
+    "all but one": lambda m: (
+        ~np.pad(np.ones((1, 1, 1), bool), ((m - 1, 0), (m - 1, 0), (m - 1, 0)))
+    ),
+}
+
+
+@pytest.mark.parametrize("m", [8, 16])
+@pytest.mark.parametrize("name", list(IRREGULAR))
+def test_hand_made_irregular_regions_are_covered_exactly(leaf_invariants, name, m):
+    mask = IRREGULAR[name](m).astype(bool)
+    assert mask.shape == (m, m, m) and mask.any()
+    assert_exact_region(mask, leaf_invariants)
+
+
+box = st.tuples(*[st.integers(0, 15)] * 6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from([8, 16]),
+    st.lists(box, min_size=1, max_size=4),
+    st.lists(box, max_size=3),
+    st.lists(st.tuples(*[st.integers(0, 15)] * 3), max_size=20),
+)
+def test_generated_irregular_regions_are_covered_exactly(leaf_invariants, m, adds, cuts, dots):
+    mask = np.zeros((m, m, m), bool)
+    for boxes, value in ((adds, True), (cuts, False)):
+        for b in boxes:
+            lo = [min(b[i], b[i + 3]) % m for i in range(3)]
+            hi = [max(b[i], b[i + 3]) % m + 1 for i in range(3)]
+            mask[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = value
+    for d in dots:
+        mask[tuple(np.array(d) % m)] ^= True
+    if not mask.any():
+        with pytest.raises(ValueError, match="empty"):
+            region_belief(mask)
+        return
+    assert_exact_region(mask, leaf_invariants)
+
+
+def test_region_mask_from_box_uses_voxel_centres():
+    grid = VoxelGrid((-0.8, 0.0, 0.1), 0.1, 16)
+    lo, hi = (-0.5, 0.33, 0.2), (0.05, 1.0, 0.61)
+    mask = region_mask(grid, (lo, hi))
+    centres = grid.center(np.argwhere(np.ones((16,) * 3, bool)))
+    expected = np.all((centres >= lo) & (centres <= hi), axis=1).reshape(16, 16, 16)
+    assert np.array_equal(mask, expected)
+    assert mask.any() and not mask.all()
+    assert region_mask(grid).all()
+
+
+@pytest.mark.parametrize(
+    "bad", [((0, 0, 0), (0, 1, 1)), ((1, 1, 1), (0, 2, 2)), ((0, 0), (1, 1)), ((0, 0, 0), (1, 1))]
+)
+def test_bad_region_box_is_a_clear_error(bad):
+    grid = VoxelGrid((0, 0, 0), 0.1, 8)
+    with pytest.raises(ValueError, match="region box"):
+        region_mask(grid, bad)
+
+
+def test_empty_region_is_a_clear_error():
+    grid = VoxelGrid((0, 0, 0), 0.1, 8)
+    mask = region_mask(grid, ((5, 5, 5), (6, 6, 6)))  # entirely outside the grid
+    assert not mask.any()
+    with pytest.raises(ValueError, match="empty"):
+        region_belief(mask)
+
+
+# --------------------------------------------------------------------------- occupancy prior
+def _occupancy(m: int = 16) -> OccupancyOctree:
+    occ = OccupancyOctree(VoxelGrid((0, 0, 0), 0.1, m))
+    occ.add_voxels(np.array([[1, 1, 1], [9, 2, 14], [10, 3, 13], [15, 15, 15], [6, 12, 0]]))
+    return occ
+
+
+def test_occupancy_prior_is_exactly_100_per_voxel_for_occupied_level2_nodes(leaf_invariants):
+    occ = _occupancy()
+    mask = np.ones((16,) * 3, bool)
+    mask[:, :, 14:] = False  # the region excludes part of some occupied nodes
+    prior = occupancy_prior(occ)
+    assert prior.level == 2
+    np.testing.assert_array_equal(prior.values, 100 * 4**3)
+    belief = region_belief(mask, [prior])
+    leaf_invariants(belief.tree)
+    dense = belief.dense(0)
+    occupied_node = occ.dense(2).repeat(4, 0).repeat(4, 1).repeat(4, 2)
+    boosted, plain = mask & occupied_node, mask & ~occupied_node
+    assert boosted.any() and plain.any()
+    unit = dense[plain]
+    np.testing.assert_allclose(unit, unit[0], rtol=1e-12)
+    np.testing.assert_allclose(dense[boosted] / unit[0], 100.0, rtol=1e-12)
+    assert np.all(dense[~mask] == 0)
+    assert dense.sum() == pytest.approx(1.0)
+    # the whole-node value is PriorVal where the node is fully inside the region
+    full = np.array([0, 0, 0])  # node of voxel (1, 1, 1)
+    ratio = np.exp(belief.log_value(2, full) - belief.log_value(0, np.array([0, 0, 5])))[0]
+    assert ratio == pytest.approx(100 * 4**3, rel=1e-12)
+
+
+def test_prior_values_at_level_1_and_validation():
+    mask = np.ones((8,) * 3, bool)
+    prior = PriorValues(1, np.array([[0, 0, 0], [3, 3, 3]]), np.array([80.0, 8.0]))
+    belief = region_belief(mask, [prior])
+    np.testing.assert_allclose(np.exp(belief.log_value(1, prior.coords)), [80.0, 8.0])
+    np.testing.assert_allclose(
+        belief.prob(0, np.array([[0, 0, 0], [7, 7, 7], [4, 0, 0]])),
+        np.array([10.0, 1.0, 1.0]) / (512 - 8 + 80),
+    )
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        region_belief(mask, [PriorValues(1, np.array([[0, 0, 0]]), np.array([-1.0]))])
+    with pytest.raises(ValueError, match="out of range"):
+        region_belief(mask, [PriorValues(1, np.array([[0, 4, 0]]), np.array([1.0]))])
+
+
+# --------------------------------------------------------------------------- fill below obstacles
+def test_fill_below_obstacles_includes_the_space_under_a_table_top():
+    grid = VoxelGrid((0, 0, 0), 0.1, 16)
+    occ = OccupancyOctree(grid)
+    # a table top 0.1 m thick at z in [0.7, 0.8), spanning x in [0.4, 1.0), y in [0.4, 0.8)
+    top = np.argwhere(np.ones((6, 4, 1), bool)) + [4, 4, 7]
+    occ.add_voxels(top)
+    region_box = ((0.0, 0.0, 0.85), (1.6, 1.6, 1.6))  # only the space above the table
+    plain = region_mask(grid, region_box)
+    filled = region_mask(grid, region_box, occupancy=occ, fill_below_obstacles=True)
+    under = np.zeros_like(plain)
+    under[4:10, 4:8, 0:8] = True  # the top and everything below it, down to the floor
+    assert not (plain & under).any()
+    assert np.array_equal(filled, plain | under)
+    belief = region_belief(filled)
+    assert np.all(belief.dense(0)[under] > 0)
+    assert np.all(belief.dense(0)[~filled] == 0)
+    with pytest.raises(ValueError, match="occupancy"):
+        region_mask(grid, region_box, fill_below_obstacles=True)
