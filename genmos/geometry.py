@@ -83,7 +83,7 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> Pose:
         raise ValueError("look_at: eye and target coincide")
     forward /= norm
     up = _vec3(up, "up")
-    right = np.cross(forward, -up)  # optical +x is right when +y is down
+    right = np.cross(forward, up)  # optical +x is right of forward, +y = forward x right is down
     if np.linalg.norm(right) < 1e-9:  # looking straight up or down: any right will do
         right = np.cross(forward, np.array([0.0, 1.0, 0.0]))
         if np.linalg.norm(right) < 1e-9:
