@@ -1,0 +1,8 @@
+"""The GenMOS gRPC server: any robot, in any language, drives a search through ``genmos.v1``.
+
+- :mod:`genmos.server.service`: the RPC handlers and :class:`GenMOSServer` (health, reflection).
+- :mod:`genmos.server.sessions`: per-robot sessions, locks and ListenServer subscriptions.
+- :mod:`genmos.server.agents`: config bytes -> agent builders (``genmos``, ``echo``).
+- :mod:`genmos.server.echo`: a computation-free agent for protocol tests and benchmarks.
+- :mod:`genmos.server.cli`: ``genmos serve``; :mod:`genmos.server.bench`: per-call overhead.
+"""

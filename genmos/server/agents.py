@@ -1,0 +1,146 @@
+"""How the server turns CreateAgent / CreatePlanner config bytes into a search agent.
+
+An :class:`AgentBuilder` parses the YAML config eagerly (so a malformed config fails at
+CreateAgent with a message naming the field) and builds the agent once UpdateSearchRegion brings
+the map. Builders are chosen by name when the server starts (``genmos serve --agent NAME``),
+never from a string inside a client's config.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+import yaml
+
+from genmos.agent import SearchAgent
+from genmos.geometry import Box3D, Pose
+from genmos.local3d.config import PlannerConfig
+
+MAX_CONFIG_BYTES = 1 << 20
+PLANNER_KINDS = ("pouct", "random", "greedy")
+
+
+class AgentBuilder(Protocol):
+    """Parses configs and builds agents for one kind of search."""
+
+    def parse(self, config: dict[str, Any]) -> Any:
+        """Validate a config mapping; raise ValueError naming the bad field."""
+
+    def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
+        """The parsed config with its planner replaced."""
+
+    def build(
+        self,
+        parsed: Any,
+        point_cloud: np.ndarray | None,
+        camera_pose: Pose,
+        region_box: Box3D | None,
+    ) -> SearchAgent:
+        """Build the agent from the first UpdateSearchRegion."""
+
+
+def load_yaml_mapping(data: bytes, field: str = "config") -> dict[str, Any]:
+    """Config bytes -> mapping (``yaml.safe_load`` only); ValueError with the reason otherwise."""
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ValueError(f"{field}: {len(data)} bytes, more than the {MAX_CONFIG_BYTES} allowed")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{field}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    try:
+        value = yaml.safe_load(text) if text.strip() else {}
+    except yaml.YAMLError as exc:
+        where = getattr(exc, "problem_mark", None)
+        at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
+        raise ValueError(f"{field}: invalid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(value, dict):
+        raise ValueError(
+            f"{field}: expected a YAML mapping (key: value lines), got {type(value).__name__}"
+        )
+    return value
+
+
+def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
+    """A planner mapping (optionally under a ``planner:`` key) -> PlannerConfig, checked."""
+    if set(d) == {"planner"} and isinstance(d["planner"], dict):
+        d = d["planner"]
+    known = {f.name: f for f in dataclasses.fields(PlannerConfig)}
+    unknown = sorted(set(d) - set(known))
+    if unknown:
+        raise ValueError(f"planner: unknown keys {unknown} (known: {sorted(known)})")
+    values: dict[str, Any] = {}
+    for key, value in d.items():
+        if key == "kind":
+            if value not in PLANNER_KINDS:
+                raise ValueError(
+                    f"planner.kind: expected one of {list(PLANNER_KINDS)}, got {value!r}"
+                )
+        elif key in ("num_sims", "max_depth"):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"planner.{key}: expected an integer >= 1, got {value!r}")
+        else:
+            if (
+                not isinstance(value, int | float)
+                or isinstance(value, bool)
+                or not np.isfinite(value)
+            ):
+                raise ValueError(f"planner.{key}: expected a number, got {value!r}")
+            if key == "discount" and not 0 < value <= 1:
+                raise ValueError(f"planner.discount: expected a number in (0, 1], got {value}")
+            value = float(value)
+        values[key] = value
+    return PlannerConfig(**values)
+
+
+class EchoBuilder:
+    """Builds :class:`genmos.server.echo.EchoAgent` (protocol tests, overhead benchmarks)."""
+
+    def parse(self, config: dict[str, Any]) -> Any:
+        from genmos.server.echo import EchoConfig
+
+        return EchoConfig.from_dict(config)
+
+    def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
+        return dataclasses.replace(parsed, planner=planner)
+
+    def build(self, parsed, point_cloud, camera_pose, region_box) -> SearchAgent:
+        from genmos.server.echo import EchoAgent
+
+        if region_box is not None:
+            parsed = dataclasses.replace(
+                parsed, region=(tuple(region_box.min), tuple(region_box.max))
+            )
+        return EchoAgent(parsed, point_cloud, camera_pose)
+
+
+class GenmosBuilder:
+    """The real agents: the mission file's agent section -> LocalSearchAgent."""
+
+    def parse(self, config: dict[str, Any]) -> Any:
+        try:
+            from genmos.mission.build import agent_config_from_dict
+        except ModuleNotFoundError as exc:
+            raise ValueError(
+                f"config: this server cannot parse agent configs ({exc.name} is not available); "
+                "start it with `genmos serve --agent echo` for protocol tests"
+            ) from None
+        return agent_config_from_dict(config)
+
+    def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
+        return dataclasses.replace(parsed, planner=planner)
+
+    def build(self, parsed, point_cloud, camera_pose, region_box) -> SearchAgent:
+        from genmos.local3d.agent import LocalSearchAgent
+
+        if region_box is not None:
+            lo, hi = region_box.min, region_box.max
+            parsed = dataclasses.replace(
+                parsed, region_box=(tuple(map(float, lo)), tuple(map(float, hi)))
+            )
+        return LocalSearchAgent(parsed, point_cloud, camera_pose)
+
+
+BUILDERS: dict[str, Callable[[], AgentBuilder]] = {"genmos": GenmosBuilder, "echo": EchoBuilder}

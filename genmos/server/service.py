@@ -1,0 +1,510 @@
+"""The GenMOS gRPC service (``genmos.v1.GenMOS``) and the server that hosts it.
+
+:class:`GenMOSService` implements every RPC on top of the :class:`genmos.agent.SearchAgent`
+facade; :class:`GenMOSServer` binds it (127.0.0.1 by default) with gRPC health checking, server
+reflection and bounded message sizes.
+
+Error model: a handler never raises. Bad input (malformed config, NaN points, an unknown
+robot_id, a mismatched action id, ...) and failures inside an agent come back as an OK RPC with
+``status = FAILED`` and a message naming the field and the fix; the robot's session stays as it
+was, and other robots are untouched. Only the transport rejects a message above the size bound
+(RESOURCE_EXHAUSTED) before any handler runs.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from concurrent import futures
+from typing import Any
+
+import grpc
+import numpy as np
+from grpc_health.v1 import health, health_pb2, health_pb2_grpc
+from grpc_reflection.v1alpha import reflection
+
+from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
+from genmos.proto import convert
+from genmos.proto import genmos_pb2 as pb
+from genmos.proto import genmos_pb2_grpc as pb_grpc
+from genmos.proto.convert import WireError
+from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
+from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
+
+log = logging.getLogger("genmos.server")
+
+SERVICE_NAME = pb.DESCRIPTOR.services_by_name["GenMOS"].full_name
+DEFAULT_MAX_MESSAGE_BYTES = 64 << 20
+
+
+def _rpc(reply_cls):
+    """Turn every exception of a unary handler into a FAILED reply with a message."""
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(self: GenMOSService, request, context):
+            with self._track():
+                try:
+                    reply = fn(self, request, context)
+                    if reply.status == pb.STATUS_UNSPECIFIED:
+                        reply.status = pb.SUCCESSFUL
+                except (SessionError, WireError) as exc:
+                    reply = reply_cls(status=pb.FAILED, message=str(exc))
+                except Exception as exc:  # an agent's error must not take the server down
+                    if not isinstance(exc, ValueError | KeyError | RuntimeError | TypeError):
+                        log.exception("%s failed for robot %r", fn.__name__, request.robot_id)
+                    text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+                    reply = reply_cls(
+                        status=pb.FAILED, message=f"{fn.__name__}: {type(exc).__name__}: {text}"
+                    )
+                reply.robot_id = request.robot_id
+                return reply
+
+        return wrapper
+
+    return deco
+
+
+def _action_kind(action) -> str:
+    return {MoveAction: "move", FindAction: "find", RegionRequest: "region"}.get(
+        type(action), "action"
+    )
+
+
+class GenMOSService(pb_grpc.GenMOSServicer):
+    """The RPC handlers. Thread-safe: per-robot locks, a short registry lock."""
+
+    def __init__(
+        self,
+        builder: AgentBuilder,
+        registry: SessionRegistry | None = None,
+        *,
+        lock_timeout_s: float = 60.0,
+        listen_wake_s: float = 5.0,
+        max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+    ):
+        self.builder = builder
+        self.registry = registry or SessionRegistry()
+        self.lock_timeout_s = lock_timeout_s
+        self.listen_wake_s = listen_wake_s  # safety net only: close() wakes a stream at once
+        self.max_message_bytes = max_message_bytes
+        self.stopping = threading.Event()
+        self._count_lock = threading.Lock()
+        self.in_flight = 0  # handlers running now (unary and streams)
+        self.streams = 0  # ListenServer streams open now
+
+    def _track(self):
+        service = self
+
+        class _Tracker:
+            def __enter__(self):
+                with service._count_lock:
+                    service.in_flight += 1
+
+            def __exit__(self, *exc):
+                with service._count_lock:
+                    service.in_flight -= 1
+
+        return _Tracker()
+
+    # -- creation --------------------------------------------------------------------------
+    @_rpc(pb.CreateAgentReply)
+    def CreateAgent(self, request, context):
+        self.registry.check_robot_id(request.robot_id)
+        parsed = self._parse(lambda: self.builder.parse(load_yaml_mapping(request.config)))
+        self.registry.create(request.robot_id, parsed)
+        return pb.CreateAgentReply(
+            message="config accepted: the agent is built on the first UpdateSearchRegion (send the point cloud)"
+        )
+
+    @_rpc(pb.GetAgentCreationStatusReply)
+    def GetAgentCreationStatus(self, request, context):
+        session = self.registry.get(request.robot_id)
+        status = {"pending": pb.PENDING, "ready": pb.SUCCESSFUL, "failed": pb.FAILED}[session.state]
+        return pb.GetAgentCreationStatusReply(status=status, message=session.message)
+
+    @_rpc(pb.UpdateSearchRegionReply)
+    def UpdateSearchRegion(self, request, context):
+        session = self.registry.get(request.robot_id)
+        pose = convert.required_pose(request)
+        points = convert.points_from_bytes(request.point_cloud.xyz, "point_cloud.xyz")
+        region = (
+            convert.box3d_from_pb(request.region_box, "region_box")
+            if request.HasField("region_box")
+            else None
+        )
+        n = 0 if points is None else len(points)
+        with session.locked(self.lock_timeout_s):
+            if session.agent is None:
+                if request.action_id:
+                    raise WireError(
+                        "action_id: must be empty on the call that builds the agent (nothing was planned yet)"
+                    )
+                try:
+                    agent = self.builder.build(session.parsed, points, pose, region)
+                except Exception as exc:
+                    session.state = "failed"
+                    session.message = f"building the agent failed: {type(exc).__name__}: {exc}"
+                    raise SessionError(
+                        f"{session.message} (fix it and send UpdateSearchRegion again)"
+                    ) from None
+                session.agent, session.state, session.pose = agent, "ready", pose
+                session.message = f"agent built from {n} points"
+                return pb.UpdateSearchRegionReply(message=session.message, num_points=n)
+            if region is not None:
+                raise WireError(
+                    "region_box: only allowed on the call that builds the agent; Reset to change the region"
+                )
+            action_id = self._check_action_id(session, request.action_id)
+            session.agent.update(
+                Observation(camera_pose=pose, point_cloud=points, action_id=action_id)
+            )
+            session.pose = pose
+            if action_id is not None:
+                session.pending = None
+            self._announce_found(session)
+            return pb.UpdateSearchRegionReply(
+                message=f"search region updated with {n} points", num_points=n
+            )
+
+    @_rpc(pb.CreatePlannerReply)
+    def CreatePlanner(self, request, context):
+        session = self.registry.get(request.robot_id)
+        planner = self._parse(lambda: planner_from_dict(load_yaml_mapping(request.config)))
+        with session.locked(self.lock_timeout_s):
+            if session.agent is None:
+                session.parsed = self.builder.with_planner(session.parsed, planner)
+                return pb.CreatePlannerReply(
+                    message=f"{planner.kind} planner set; the agent is built with it"
+                )
+            set_planner = getattr(session.agent, "set_planner", None)
+            if set_planner is None:
+                raise SessionError(
+                    "this agent cannot change its planner once built: send CreatePlanner before the first "
+                    "UpdateSearchRegion, or put the planner in the CreateAgent config"
+                )
+            set_planner(planner)
+            return pb.CreatePlannerReply(message=f"{planner.kind} planner created")
+
+    # -- the search loop -------------------------------------------------------------------
+    @_rpc(pb.PlanActionReply)
+    def PlanAction(self, request, context):
+        session = self.registry.get(request.robot_id)
+        with session.locked(self.lock_timeout_s):
+            agent = session.require_agent()
+            if session.pending is not None:
+                p = session.pending
+                raise SessionError(
+                    f"the last planned action {p.action_id!r} ({_action_kind(p)}) has not been reported finished: "
+                    f"send ProcessObservation with action_id={p.action_id!r} (action_finished unset or true) first"
+                )
+            t0 = time.perf_counter()
+            action = agent.plan()
+            dt = time.perf_counter() - t0
+            reply = pb.PlanActionReply(planning_time_s=dt)
+            convert.action_into_pb(action, reply)
+            session.pending = action
+            if isinstance(action, RegionRequest):
+                session.publish(
+                    ServerEvent(
+                        "region_request",
+                        "send a point cloud of this box with UpdateSearchRegion (same action_id)",
+                        action.action_id,
+                        action.box,
+                    )
+                )
+            reply.message = f"{_action_kind(action)} planned in {dt:.3f} s"
+            return reply
+
+    @_rpc(pb.ProcessObservationReply)
+    def ProcessObservation(self, request, context):
+        session = self.registry.get(request.robot_id)
+        pose = convert.required_pose(request)
+        detections = [convert.detection_from_pb(d, i) for i, d in enumerate(request.detections)]
+        points = convert.points_from_bytes(request.point_cloud.xyz, "point_cloud.xyz")
+        if not (np.isfinite(request.elapsed_s) and request.elapsed_s >= 0):
+            raise WireError(f"elapsed_s: expected seconds >= 0, got {request.elapsed_s}")
+        finished = request.action_finished if request.HasField("action_finished") else True
+        with session.locked(self.lock_timeout_s):
+            agent = session.require_agent()
+            action_id = self._check_action_id(session, request.action_id)
+            observation = Observation(
+                camera_pose=pose,
+                detections=detections,
+                point_cloud=points,
+                action_id=action_id,
+                action_finished=finished,
+                elapsed_s=request.elapsed_s,
+            )
+            report = agent.update(observation)
+            session.pose = pose
+            if action_id is not None and finished:
+                session.pending = None
+            found = self._announce_found(session)
+            reply = pb.ProcessObservationReply(visible=int(report.visible), done=bool(agent.done))
+            for oid, count in report.labelled.items():
+                reply.labelled[oid] = int(count)
+            for det, reason in report.ignored:
+                reply.ignored.add(object_id=det.object_id, reason=reason)
+            reply.found.extend(convert.found_to_pb(f) for f in found.values())
+            reply.message = (
+                f"belief updated ({len(detections)} detections, {report.visible} voxels in view)"
+            )
+            return reply
+
+    # -- read-only views -------------------------------------------------------------------
+    @_rpc(pb.GetObjectBeliefsReply)
+    def GetObjectBeliefs(self, request, context):
+        session = self.registry.get(request.robot_id)
+        with session.locked(self.lock_timeout_s):
+            agent = session.require_agent()
+            summaries = agent.beliefs()
+            ids = list(request.object_ids) or list(summaries)
+            unknown = [oid for oid in ids if oid not in summaries]
+            if unknown:
+                raise WireError(
+                    f"object_ids: {unknown} are not targets of this search (targets: {sorted(summaries)})"
+                )
+            reply = pb.GetObjectBeliefsReply()
+            size = 0
+            for oid in ids:
+                s = summaries[oid]
+                b = reply.beliefs.add(
+                    object_id=oid,
+                    level=request.level,
+                    voxel_size=self._voxel_size(session, request.level),
+                    peak_position=convert.vec3_to_pb(s.peak_position),
+                    peak_prob=float(s.peak_prob),
+                    found=bool(s.found),
+                )
+                if request.summary_only:
+                    continue
+                centres, probs = agent.object_belief(oid, int(request.level))
+                keep = np.asarray(probs) > 0
+                size += int(keep.sum()) * 20
+                if size > self.max_message_bytes - (1 << 16):
+                    raise WireError(
+                        f"level: the beliefs at level {request.level} exceed the {self.max_message_bytes} byte "
+                        "message bound: ask a coarser level or fewer object_ids"
+                    )
+                b.centers = np.ascontiguousarray(
+                    np.asarray(centres)[keep], dtype=convert.POINT_DTYPE
+                ).tobytes()
+                b.probs = np.ascontiguousarray(
+                    np.asarray(probs)[keep], dtype=convert.PROB_DTYPE
+                ).tobytes()
+            reply.message = f"{len(ids)} beliefs at level {request.level}"
+            return reply
+
+    @_rpc(pb.GetRobotBeliefReply)
+    def GetRobotBelief(self, request, context):
+        session = self.registry.get(request.robot_id)
+        with session.locked(self.lock_timeout_s):
+            agent = session.require_agent()
+            reply = pb.GetRobotBeliefReply(done=bool(agent.done))
+            if session.pose is not None:
+                reply.camera_pose.CopyFrom(convert.pose_to_pb(session.pose))
+            reply.found.extend(convert.found_to_pb(f) for f in agent.found().values())
+            if session.pending is not None:
+                reply.pending_action_id = session.pending.action_id
+            return reply
+
+    @_rpc(pb.ResetReply)
+    def Reset(self, request, context):
+        self.registry.remove(request.robot_id, timeout=self.lock_timeout_s)
+        return pb.ResetReply(
+            message=f"robot_id {request.robot_id!r} reset: its agent and streams are gone"
+        )
+
+    # -- the server-to-client stream -------------------------------------------------------
+    def ListenServer(self, request, context):
+        robot_id = request.robot_id
+        try:
+            session = self.registry.get(robot_id)
+            sub = self.registry.subscribe(session)
+        except SessionError as exc:
+            yield pb.ServerMessage(robot_id=robot_id, seq=1, status=pb.FAILED, message=str(exc))
+            return
+        with self._track():
+            with self._count_lock:
+                self.streams += 1
+            try:
+                # Wakes this handler as soon as the client cancels or disconnects: no polling.
+                context.add_callback(sub.close)
+                seq = 1
+                yield pb.ServerMessage(
+                    robot_id=robot_id, seq=seq, status=pb.SUCCESSFUL, message="listening"
+                )
+                while context.is_active() and not self.stopping.is_set():
+                    event = sub.get(self.listen_wake_s)
+                    if event is None:
+                        if sub.closed:
+                            break
+                        continue
+                    seq += 1
+                    yield self._event_message(robot_id, seq, event)
+                    if event.kind == "reset":
+                        break
+            finally:
+                self.registry.unsubscribe(session, sub)
+                with self._count_lock:
+                    self.streams -= 1
+
+    # -- helpers ---------------------------------------------------------------------------
+    @staticmethod
+    def _parse(fn) -> Any:
+        try:
+            return fn()
+        except (
+            ValueError,
+            TypeError,
+            KeyError,
+        ) as exc:  # pydantic's ValidationError is a ValueError
+            raise WireError(str(exc)) from None
+
+    @staticmethod
+    def _check_action_id(session: Session, action_id: str) -> str | None:
+        if not action_id:
+            return None
+        pending = session.pending
+        if pending is None:
+            raise WireError(
+                f"action_id {action_id!r} does not match: no planned action is pending (call PlanAction)"
+            )
+        if action_id != pending.action_id:
+            raise WireError(
+                f"action_id {action_id!r} does not match the last planned action {pending.action_id!r} "
+                f"({_action_kind(pending)})"
+            )
+        return action_id
+
+    @staticmethod
+    def _announce_found(session: Session) -> dict:
+        found = session.agent.found()
+        for oid, f in found.items():
+            if oid not in session.announced:
+                session.announced.add(oid)
+                session.publish(ServerEvent("found", f"{oid} found", payload=f))
+        return found
+
+    @staticmethod
+    def _voxel_size(session: Session, level: int) -> float:
+        for owner in (session.agent, getattr(session.agent, "config", None), session.parsed):
+            res = getattr(owner, "resolution", None)
+            if isinstance(res, int | float) and res > 0:
+                return float(res) * 2 ** min(int(level), 60)
+        return 0.0
+
+    @staticmethod
+    def _event_message(robot_id: str, seq: int, event: ServerEvent) -> pb.ServerMessage:
+        msg = pb.ServerMessage(
+            robot_id=robot_id, seq=seq, status=pb.SUCCESSFUL, message=event.message
+        )
+        msg.action_id = event.action_id
+        if event.kind == "region_request":
+            msg.region_request.box.CopyFrom(convert.box3d_to_pb(event.payload))
+        elif event.kind == "found":
+            msg.found.CopyFrom(convert.found_to_pb(event.payload))
+        elif event.kind == "reset":
+            msg.reset = True
+        return msg
+
+
+class GenMOSServer:
+    """A running GenMOS gRPC server. ``with GenMOSServer(port=0) as s: ... s.port``."""
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 50051,
+        *,
+        agent: str | AgentBuilder = "genmos",
+        max_workers: int = 32,
+        max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+        max_listeners: int | None = None,
+        max_sessions: int = 256,
+        lock_timeout_s: float = 60.0,
+    ):
+        if isinstance(agent, str):
+            if agent not in BUILDERS:
+                raise ValueError(f"agent: expected one of {sorted(BUILDERS)}, got {agent!r}")
+            agent = BUILDERS[agent]()
+        if max_workers < 4:
+            raise ValueError(f"max_workers: expected >= 4, got {max_workers}")
+        # Each open ListenServer stream holds a worker thread (sync gRPC): keep half the pool free.
+        max_listeners = max_workers // 2 if max_listeners is None else max_listeners
+        if not 0 <= max_listeners <= max_workers - 2:
+            raise ValueError(
+                f"max_listeners: expected 0..{max_workers - 2} for {max_workers} workers"
+            )
+        self.host, self.port = host, port
+        self.registry = SessionRegistry(max_sessions=max_sessions, max_listeners=max_listeners)
+        self.service = GenMOSService(
+            agent, self.registry, lock_timeout_s=lock_timeout_s, max_message_bytes=max_message_bytes
+        )
+        self.max_workers = max_workers
+        self.max_message_bytes = max_message_bytes
+        self.health = health.HealthServicer()
+        self._server: grpc.Server | None = None
+
+    @property
+    def address(self) -> str:
+        return f"{self.host}:{self.port}"
+
+    def start(self) -> int:
+        """Bind and serve; returns the port (useful with ``port=0``)."""
+        options = [
+            ("grpc.max_receive_message_length", self.max_message_bytes),
+            ("grpc.max_send_message_length", self.max_message_bytes),
+            ("grpc.so_reuseport", 0),  # two servers on one port would split the robots between them
+        ]
+        server = grpc.server(
+            futures.ThreadPoolExecutor(
+                max_workers=self.max_workers, thread_name_prefix="genmos-rpc"
+            ),
+            options=options,
+            maximum_concurrent_rpcs=self.max_workers * 4,
+        )
+        pb_grpc.add_GenMOSServicer_to_server(self.service, server)
+        health_pb2_grpc.add_HealthServicer_to_server(self.health, server)
+        reflection.enable_server_reflection(
+            (SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), server
+        )
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        try:
+            port = server.add_insecure_port(f"{host}:{self.port}")
+        except RuntimeError as exc:
+            raise RuntimeError(f"cannot listen on {self.host}:{self.port}: {exc}") from None
+        if port == 0:
+            raise RuntimeError(
+                f"cannot listen on {self.host}:{self.port} (in use, or not an address of this machine)"
+            )
+        self.port = port
+        server.start()
+        self.health.set("", health_pb2.HealthCheckResponse.SERVING)
+        self.health.set(SERVICE_NAME, health_pb2.HealthCheckResponse.SERVING)
+        self._server = server
+        log.info("genmos server listening on %s", self.address)
+        return port
+
+    def stop(self, grace: float | None = 2.0) -> None:
+        """Stop accepting calls, end every stream, and wait up to ``grace`` s for handlers."""
+        if self._server is None:
+            return
+        self.health.enter_graceful_shutdown()
+        self.service.stopping.set()
+        self.registry.close_all()
+        self._server.stop(grace).wait()
+        self._server = None
+
+    def wait_for_termination(self, timeout: float | None = None) -> bool:
+        return self._server.wait_for_termination(timeout) if self._server else True
+
+    def __enter__(self) -> GenMOSServer:
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
