@@ -1,0 +1,151 @@
+"""The parameters of the simulated robot and detector, as a mission file writes them.
+
+``robot: {plugin: sim, params: {...}}`` is checked by :class:`SimRobotParams`,
+``detector: {plugin: sim, params: {...}}`` by :class:`SimDetectorParams`. Unknown keys, wrong
+types and out-of-range values raise ``ValueError`` naming the key (``params.fov: ...``).
+Every default is documented in docs/simulation.md.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from genmos.sim.scenarios import SCENARIOS
+
+
+class _Params(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class MappingParams(_Params):
+    """The depth sensor that builds point clouds (Spot's body cameras plus the raised arm)."""
+
+    fov: float = Field(60.0, gt=0, lt=180, description="vertical field of view (deg)")
+    width: int = Field(160, ge=8, le=1024)
+    height: int = Field(120, ge=8, le=1024)
+    near: float = Field(0.1, gt=0)
+    far: float = Field(4.0, gt=0, description="range of the mapping depth (m)")
+    yaws: int = Field(8, ge=1, le=64, description="headings per look-around")
+    heights: list[float] = Field(default_factory=lambda: [0.5, 1.1], min_length=1)
+    pitches_deg: list[float] = Field(default_factory=lambda: [-10.0, 20.0, 50.0], min_length=1)
+    voxel: float = Field(0.02, ge=0, description="downsampling voxel (m); 0 keeps every point")
+    include_floor: bool = Field(False, description="keep floor points (default: ground removed)")
+    spacing: float = Field(
+        1.25, gt=0.1, description="standpoint spacing of the whole-area map tour (m)"
+    )
+    tour_yaws: int = Field(6, ge=1, le=64, description="headings per standpoint of the map tour")
+    tour_heights: list[float] = Field(default_factory=lambda: [1.1], min_length=1)
+    tour_pitches_deg: list[float] = Field(default_factory=lambda: [15.0, 45.0], min_length=1)
+    time_s: float = Field(0.0, ge=0, description="simulated seconds one region look-around costs")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.near >= self.far:
+            raise ValueError(f"near ({self.near}) must be < far ({self.far})")
+        return self
+
+
+class SimRobotParams(_Params):
+    """The simulated Spot-like robot and the world it lives in."""
+
+    world: str = Field("lobby", description="scenario: lobby, tables or kitchen")
+    target_placement: int | Literal["random"] = Field(
+        0, description="placement index, or random (uses seed)"
+    )
+    seed: int = 0
+    targets: list[str] | None = Field(
+        None, description="targets to put in the world (default: all)"
+    )
+    distractors: int | None = Field(
+        None, ge=0, le=100, description="random_urdfs objects (default: the scenario's)"
+    )
+    width: int = Field(320, ge=16, le=2048)
+    height: int = Field(240, ge=16, le=2048)
+    fov: float = Field(
+        53.0, gt=0, lt=180, description="vertical field of view (deg); aspect = width/height"
+    )
+    near: float = Field(0.2, gt=0, description="nearest depth return (m)")
+    far: float = Field(1.5, gt=0, description="farthest depth return (m): the camera model's range")
+    render_far: float = Field(10.0, gt=0, description="how far the RGB image shows (m)")
+    linear_speed: float = Field(1.0, gt=0, description="base speed (m/s)")
+    angular_speed: float = Field(0.87, gt=0, description="camera turn speed (rad/s)")
+    min_height: float = Field(0.3, ge=0, description="lowest camera height (m)")
+    max_height: float = Field(1.2, gt=0, description="highest camera height (m)")
+    base_radius: float = Field(0.25, ge=0, description="the base's footprint radius (m)")
+    base_height: float = Field(0.7, gt=0, description="the base passes under things above this (m)")
+    arm_reach: float = Field(0.8, ge=0, description="horizontal camera distance from the base (m)")
+    camera_radius: float = Field(
+        0.05, ge=0, description="clearance the camera keeps from obstacles (m)"
+    )
+    capture_time_s: float = Field(0.0, ge=0, description="simulated seconds per camera frame")
+    nav_resolution: float = Field(0.05, gt=0, le=0.5, description="floor grid cell (m)")
+    start: list[float] | None = Field(
+        None, min_length=5, max_length=5, description="[x, y, camera height, yaw deg, pitch deg]"
+    )
+    mapping: MappingParams = Field(default_factory=MappingParams)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.world not in SCENARIOS:
+            raise ValueError(
+                f"world: unknown scenario {self.world!r}; choose one of {sorted(SCENARIOS)}"
+            )
+        if self.near >= self.far:
+            raise ValueError(f"near ({self.near}) must be < far ({self.far})")
+        if self.far > self.render_far:
+            raise ValueError(f"render_far ({self.render_far}) must be >= far ({self.far})")
+        if self.min_height >= self.max_height:
+            raise ValueError(
+                f"min_height ({self.min_height}) must be < max_height ({self.max_height})"
+            )
+        return self
+
+
+class SimDetectorParams(_Params):
+    """The simulated detector (segmentation + depth -> detections)."""
+
+    objects: list[str] | None = Field(
+        None, description="labels to report (default: every target in view)"
+    )
+    miss_rate: float = Field(0.0, ge=0, le=1, description="chance a detectable target is missed")
+    false_positive_rate: float = Field(
+        0.0, ge=0, le=1, description="chance per frame of one false detection"
+    )
+    min_pixels: int = Field(30, ge=1, description="visible pixels a target needs to be detected")
+    max_range: float | None = Field(
+        None, gt=0, description="farthest detection (m; default: the depth range)"
+    )
+    label_only: bool = Field(False, description="report labels without 3D boxes")
+    box_pad: float = Field(0.02, ge=0, description="padding added to every box (m)")
+    outlier_mads: float = Field(
+        4.0, gt=0, description="depth outliers: beyond this many MADs of the median"
+    )
+    outlier_min: float = Field(
+        0.08, ge=0, description="...but never closer than this to the median (m)"
+    )
+    seed: int = 0
+
+
+P = TypeVar("P", bound=_Params)
+
+
+def parse(model: type[P], params: Any, what: str) -> P:
+    """Validate ``params`` (a mapping, None or already a ``model``) or raise a ValueError that
+    names every bad key as ``params.<key>``."""
+    if isinstance(params, model):
+        return params
+    if params is None:
+        params = {}
+    if not isinstance(params, dict):
+        raise ValueError(f"{what}: params must be a mapping, got {type(params).__name__}")
+    try:
+        return model.model_validate(params)
+    except ValidationError as exc:
+        lines = []
+        for err in exc.errors():
+            loc = ".".join(str(p) for p in err["loc"])
+            msg = err["msg"].removeprefix("Value error, ")
+            lines.append(f"params.{loc}: {msg}" if loc else f"params: {msg}")
+        raise ValueError(f"{what}: invalid params\n  " + "\n  ".join(lines)) from None
