@@ -1,0 +1,215 @@
+"""Many robots at once: 8 x 50 steps with no error and no cross-talk, per-robot locks, and no
+thread or stream left behind (or spinning) once clients go away."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from genmos.agent import MoveAction, Observation, RegionRequest
+from genmos.client import GenMOSClient
+from genmos.geometry import Box3D, Pose
+from genmos.local3d.observation import Detection
+from genmos.server.echo import EchoAgent, EchoConfig
+from genmos.server.service import GenMOSServer
+
+ROBOTS, STEPS = 8, 50
+CLOUD = np.random.default_rng(1).random((50, 3)) * 4
+
+
+def robot_config(i: int) -> dict:
+    return {"targets": [f"t{i}a", f"t{i}b"], "seed": 100 + i, "region_every": 7}
+
+
+def drive(step_fn, i: int, steps: int) -> list:
+    """The same scripted robot for the in-process agent and the remote one: returns the trace.
+
+    ``step_fn("plan", None)`` -> action; ``step_fn("update", obs)`` -> labelled counts;
+    ``step_fn("region", obs)`` answers a RegionRequest (UpdateSearchRegion) -> None.
+    """
+    trace = []
+    pose = Pose([0.2 * i, 0.1, 1.0])
+    for k in range(steps):
+        action = step_fn("plan", None)
+        viewpoint = action.viewpoint.as_list() if isinstance(action, MoveAction) else None
+        trace.append((type(action).__name__, action.action_id, viewpoint))
+        if isinstance(action, RegionRequest):
+            step_fn("region", Observation(pose, point_cloud=CLOUD[:5], action_id=action.action_id))
+            continue
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        dets = []
+        if k % 5 == 4:  # see one of this robot's targets now and then, somewhere robot-specific
+            centre = [0.5 + 0.3 * i, 1.0 + 0.1 * (k % 2), 0.5]
+            dets = [Detection(f"t{i}{'ab'[k % 2]}", Box3D(centre, [0.1, 0.1, 0.1]))]
+        obs = Observation(pose, dets, action_id=action.action_id, elapsed_s=0.5)
+        trace.append(sorted(step_fn("update", obs).items()))
+    return trace
+
+
+def in_process_trace(i: int, steps: int) -> list:
+    agent = EchoAgent(EchoConfig.from_dict(robot_config(i)), CLOUD, Pose([0, 0, 0]))
+
+    def step(kind, obs):
+        if kind == "plan":
+            return agent.plan()
+        report = agent.update(obs)  # the server feeds a region answer to update() the same way
+        return report.labelled
+
+    return drive(step, i, steps) + [sorted(agent.found())]
+
+
+@pytest.fixture(scope="module")
+def server():
+    with GenMOSServer(port=0, agent="echo", max_workers=24) as s:
+        yield s
+
+
+def test_eight_robots_fifty_steps_no_cross_talk(server):
+    traces: dict[int, list] = {}
+    errors: list[BaseException] = []
+    events: dict[int, list] = {i: [] for i in range(ROBOTS)}
+    start = threading.Barrier(ROBOTS)
+
+    def robot(i: int):
+        rid = f"robot-{i}"
+        try:
+            with GenMOSClient(server.address, timeout_s=30) as c:
+                c.create_agent(rid, robot_config(i))
+                stream = c.listen(rid)
+                reader = threading.Thread(target=lambda: events[i].extend(stream), daemon=True)
+                reader.start()
+                c.update_search_region(rid, CLOUD, Pose([0, 0, 0]))
+                start.wait(timeout=10)
+
+                def step(kind, obs):
+                    if kind == "plan":
+                        return c.plan_action(rid).action
+                    if kind == "region":
+                        return c.update_search_region(
+                            rid, obs.point_cloud, obs.camera_pose, action_id=obs.action_id
+                        )
+                    return c.process_observation(rid, obs).report.labelled
+
+                trace = drive(step, i, STEPS)
+                beliefs = c.object_beliefs(rid, level=1)
+                assert set(beliefs) == set(robot_config(i)["targets"])
+                traces[i] = trace + [sorted(c.robot_belief(rid).found)]
+                c.reset(rid)
+                reader.join(5)
+        except BaseException as exc:  # reported below with the robot's number
+            errors.append(exc)
+
+    threads = [threading.Thread(target=robot, args=(i,)) for i in range(ROBOTS)]
+    t0 = time.monotonic()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert not errors, errors
+    assert time.monotonic() - t0 < 60
+    for i in range(ROBOTS):
+        assert traces[i] == in_process_trace(i, STEPS), (
+            f"robot {i} diverged from its in-process twin"
+        )
+        assert traces[i][-1], f"robot {i} found nothing"
+        kinds = [e.kind for e in events[i]]
+        assert kinds[0] == "listening" and kinds[-1] == "reset"
+        assert all(e.robot_id == f"robot-{i}" for e in events[i])
+        found_ids = {e.found.object_id for e in events[i] if e.kind == "found"}
+        assert found_ids == set(traces[i][-1]) and all(f.startswith(f"t{i}") for f in found_ids)
+        n_region = sum(
+            1 for row in traces[i] if isinstance(row, tuple) and row[0] == "RegionRequest"
+        )
+        assert sum(1 for e in events[i] if e.kind == "region_request") == n_region > 0
+    assert server.registry.robot_ids() == []
+
+
+def test_a_slow_robot_does_not_block_another(server):
+    with GenMOSClient(server.address) as c:
+        c.create_agent("slow", {"targets": ["x"], "plan_delay_s": 1.0})
+        c.create_agent("fast", {"targets": ["y"]})
+        c.update_search_region("slow", None, Pose([0, 0, 0]))
+        c.update_search_region("fast", None, Pose([0, 0, 0]))
+        slow = threading.Thread(target=c.plan_action, args=("slow",))
+        slow.start()
+        time.sleep(0.1)
+        t0 = time.monotonic()
+        for _ in range(5):
+            a = c.plan_action("fast").action
+            c.process_observation("fast", Observation(Pose([0, 0, 0]), action_id=a.action_id))
+        assert time.monotonic() - t0 < 0.6, "robot 'fast' waited for robot 'slow'"
+        assert slow.is_alive()
+        slow.join(5)
+        c.reset("slow")
+        c.reset("fast")
+
+
+def _wait(pred, timeout=5.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return pred()
+
+
+def test_no_thread_or_stream_left_behind(server):
+    def cycle(k: int):
+        clients = [GenMOSClient(server.address) for _ in range(6)]
+        readers = []
+        for j, c in enumerate(clients):
+            rid = f"leak-{k}-{j}"
+            c.create_agent(rid, {"targets": ["cup"]})
+            c.update_search_region(rid, None, Pose([0, 0, 0]))
+            it = iter(c.listen(rid))
+            assert next(it).kind == "listening"
+            readers.append(it)
+            a = c.plan_action(rid).action
+            if j % 2:  # half of them vanish mid-action, with a stream open
+                continue
+            c.process_observation(rid, Observation(Pose([0, 0, 0]), action_id=a.action_id))
+        assert server.service.streams == 6
+        for c in clients:  # go away without cancelling or resetting anything
+            c.close()
+        # The disconnect callback ends a stream at once; the 5 s wake-up is only a safety net.
+        assert _wait(
+            lambda: server.service.streams == 0 and server.service.in_flight == 0, timeout=2.0
+        ), f"streams={server.service.streams} in_flight={server.service.in_flight}"
+        assert server.registry.listeners == 0
+        for j in range(6):
+            with GenMOSClient(server.address) as c:
+                c.reset(f"leak-{k}-{j}")
+
+    cycle(0)  # warm up the server's worker pool
+    assert _wait(lambda: threading.active_count() > 0)
+    baseline = threading.active_count()
+    for k in range(1, 4):
+        cycle(k)
+    assert _wait(lambda: threading.active_count() <= baseline), (
+        f"{threading.active_count()} threads now, {baseline} after the warm-up: "
+        + ", ".join(sorted(t.name for t in threading.enumerate()))
+    )
+
+
+def test_idle_streams_do_not_spin(server):
+    with GenMOSClient(server.address) as c:
+        for j in range(4):
+            c.create_agent(f"idle-{j}", {"targets": ["cup"]})
+        streams = [c.listen(f"idle-{j}") for j in range(4)]
+        its = [iter(s) for s in streams]
+        for it in its:
+            assert next(it).kind == "listening"
+        cpu0, t0 = time.process_time(), time.monotonic()
+        time.sleep(1.0)
+        cpu = time.process_time() - cpu0
+        wall = time.monotonic() - t0
+        for s in streams:
+            s.cancel()
+        for j in range(4):
+            c.reset(f"idle-{j}")
+    # Four streams blocked for a second: a spinning loop would burn about a core (~1 s CPU).
+    assert cpu < 0.25 * wall, f"{cpu:.3f} s CPU in {wall:.2f} s with 4 idle streams"
