@@ -4,8 +4,11 @@ Owns the conversions between genmos' optical camera frame (+z forward, +x right,
 pybullet's OpenGL matrices, the OpenGL non-linear depth buffer to metres, the intrinsics K of a
 rendered image, and the vectorised back-projection of a depth image to world points.
 
-Pixel convention (OpenCV): pixel (u, v) is column u, row v counted from the top-left, and its
-centre sits at integer coordinates, so for a symmetric frustum ``cx = (W - 1) / 2``.
+Pixel convention (OpenCV): pixel (u, v) is column u, row v counted from the top-left. pybullet's
+TinyRenderer samples each pixel at its corner, not its centre, and flips the rows, so the
+principal point of its images is ``cx = W / 2``, ``cy = H / 2 - 1`` (measured: with these, a
+box's back-projected cloud lies on the box to 1e-7 m; with the textbook ``(W - 1) / 2`` it is
+off by up to 5 mm at 1.5 m).
 """
 
 from __future__ import annotations
@@ -40,10 +43,10 @@ def projection_matrix(fov_deg: float, aspect: float, near: float, far: float) ->
 
 
 def intrinsics(width: int, height: int, fov_deg: float) -> np.ndarray:
-    """K (3x3) of a ``width`` x ``height`` image rendered with vertical ``fov_deg`` and
-    aspect width/height (square pixels)."""
+    """K (3x3) of a TinyRenderer image ``width`` x ``height`` rendered with vertical ``fov_deg``
+    and aspect width/height (square pixels; principal point as in the module docstring)."""
     fy = height / (2 * np.tan(np.radians(fov_deg) / 2))
-    return np.array([[fy, 0.0, (width - 1) / 2], [0.0, fy, (height - 1) / 2], [0.0, 0.0, 1.0]])
+    return np.array([[fy, 0.0, width / 2], [0.0, fy, height / 2 - 1], [0.0, 0.0, 1.0]])
 
 
 def linearize_depth(buffer: np.ndarray, near: float, far: float) -> np.ndarray:
