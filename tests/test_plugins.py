@@ -258,11 +258,9 @@ def test_occupancy_prior_raises_whole_level2_nodes():
 def test_groundtruth_prior_puts_prob_on_the_true_voxel():
     mask = np.zeros((8, 8, 8), dtype=bool)
     mask[:, :, :4] = True
-    values = builtin.GroundTruthPrior({"position": [0.35, 0.15, 0.25], "prob": 0.9}).values(
-        context(mask=mask)
-    )
+    values = builtin.GroundTruthPrior({"position": [0.35, 0.15, 0.25]}).values(context(mask=mask))
     probs = np.where(mask, values, 0) / np.where(mask, values, 0).sum()
-    assert probs[3, 1, 2] == pytest.approx(0.9)
+    assert probs[3, 1, 2] == pytest.approx(0.99)
     assert np.unravel_index(np.argmax(probs), probs.shape) == (3, 1, 2)
     with pytest.raises(ValueError, match="outside the search region"):
         builtin.GroundTruthPrior({"position": [0.35, 0.15, 0.65]}).values(context(mask=mask))
@@ -270,8 +268,8 @@ def test_groundtruth_prior_puts_prob_on_the_true_voxel():
         builtin.GroundTruthPrior({})
     with pytest.raises(ValueError, match="position must be 3 numbers"):
         builtin.GroundTruthPrior({"position": [1, "a", 2]})
-    with pytest.raises(ValueError, match="prob must be > 0.0 and < 1.0"):
-        builtin.GroundTruthPrior({"position": [0, 0, 0], "prob": 1.0})
+    with pytest.raises(ValueError, match="unknown param"):
+        builtin.GroundTruthPrior({"position": [0, 0, 0], "prob": 0.5})
 
 
 def test_file_prior_npy_and_npz(tmp_path):

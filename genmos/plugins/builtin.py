@@ -86,13 +86,16 @@ class OccupancyPrior(Prior):
         return out
 
 
+GROUNDTRUTH_MASS = 0.99  # as the reference harness and genmos.local3d.agent
+
+
 class GroundTruthPrior(Prior):
-    """Probability ``prob`` (default 0.99) on the voxel holding ``position`` (world, m), the rest
-    spread evenly over the region: the paper's upper-bound setting."""
+    """Probability 0.99 on the voxel holding ``position`` (world, m), the rest spread evenly
+    over the region: the paper's upper-bound setting."""
 
     def __init__(self, params: Mapping[str, Any] | None = None):
         params = dict(params or {})
-        _check_keys("groundtruth", params, ("position", "prob"))
+        _check_keys("groundtruth", params, ("position",))
         if "position" not in params:
             raise ValueError(
                 "prior 'groundtruth': needs params.position: [x, y, z] (world, metres)"
@@ -107,7 +110,6 @@ class GroundTruthPrior(Prior):
                 f"prior 'groundtruth': position must be 3 numbers [x, y, z] in metres, got {params['position']!r}"
             )
         self.position = pos
-        self.prob = _number("groundtruth", "prob", params.get("prob", 0.99), low=0.0, high=1.0)
 
     def values(self, context: PriorContext) -> np.ndarray:
         mask = np.asarray(context.region_mask, dtype=bool)
@@ -119,8 +121,8 @@ class GroundTruthPrior(Prior):
             )
         out = mask.astype(np.float64)
         others = int(mask.sum()) - 1
-        # prob of the mass on the true voxel: v / (v + others) = prob.
-        out[tuple(coords[0])] = self.prob / (1.0 - self.prob) * max(others, 1)
+        # the true voxel's share of the mass: v / (v + others) = GROUNDTRUTH_MASS.
+        out[tuple(coords[0])] = GROUNDTRUTH_MASS / (1.0 - GROUNDTRUTH_MASS) * max(others, 1)
         return out
 
 

@@ -1,0 +1,7 @@
+"""Missions: a YAML file naming a robot, a detector and targets, run as a py_trees behaviour tree.
+
+- :mod:`genmos.mission.schema`: the file format and its error messages.
+- :mod:`genmos.mission.build`: mission -> LocalSearchConfig, plugins, priors, agent.
+- :mod:`genmos.mission.behaviours`: the behaviours and the tree.
+- :mod:`genmos.mission.runner`: ticking the tree to the end; :mod:`genmos.mission.report`: the report.
+"""

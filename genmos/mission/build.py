@@ -1,0 +1,309 @@
+"""From a validated mission to the objects that run it: agent configs, plugins, priors, agents.
+
+- :func:`agent_config_from_dict` / :func:`local_config`: the ``search`` / ``targets`` / ``area``
+  sections as a :class:`~genmos.local3d.config.LocalSearchConfig` (also used by the gRPC server
+  on ``CreateAgent`` config bytes).
+- :func:`check_plugins`: every plugin name and params of a mission, checked against the installed
+  plugins (factories construct light, so this connects to nothing).
+- :func:`make_agent`: the local, hierarchical or remote agent for a mission.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from genmos.geometry import Pose
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import (
+    LocalSearchConfig,
+    MotionModel,
+    PlannerConfig,
+    TargetSpec,
+    ViewGraphConfig,
+)
+from genmos.local3d.observation import DetectorModel
+from genmos.mission.schema import AgentSpec, Mission, MissionError, Planner, ViewGraph, parse
+from genmos.plugins.interfaces import Prior, PriorContext
+from genmos.plugins.manager import PluginError, PluginRegistry
+
+# Priors the local agent computes itself (genmos.local3d.agent.make_prior); the others are
+# handed to it as plugin objects.
+NATIVE_PRIORS = ("uniform", "occupancy", "groundtruth", "values")
+
+
+def agent_spec_from_dict(d: Mapping[str, Any]) -> AgentSpec:
+    """Validate an agent config (targets, search, area, seed) or a whole mission dict."""
+    model = Mission if isinstance(d, Mapping) and ("robot" in d or "detector" in d) else AgentSpec
+    return parse(dict(d) if isinstance(d, Mapping) else d, model)
+
+
+def agent_config_from_dict(
+    d: Mapping[str, Any],
+    *,
+    camera: FrustumCamera | None = None,
+    point_cloud: np.ndarray | None = None,
+    seed: int | None = None,
+) -> LocalSearchConfig:
+    """The :class:`LocalSearchConfig` described by ``d`` (raises :class:`MissionError`).
+
+    ``d`` holds ``targets`` and optionally ``search``, ``area``, ``seed`` (as in a mission file,
+    which is accepted whole too). ``camera`` is used when ``search.camera`` is absent (e.g. the
+    robot's camera model); ``point_cloud`` gives the area when ``area.bounds`` is absent.
+    """
+    return local_config(agent_spec_from_dict(d), camera=camera, point_cloud=point_cloud, seed=seed)
+
+
+def agent_config_from_yaml(text: str | bytes, **kwargs) -> LocalSearchConfig:
+    """:func:`agent_config_from_dict` on YAML text (e.g. gRPC ``CreateAgent`` config bytes)."""
+    from genmos.mission.schema import read_yaml
+
+    data, _ = read_yaml(text.decode("utf-8") if isinstance(text, bytes) else text, "config")
+    if not isinstance(data, Mapping):
+        raise MissionError(["config: expected a mapping with targets: and search:"])
+    return agent_config_from_dict(data, **kwargs)
+
+
+def frustum(spec: AgentSpec, default: FrustumCamera | None = None) -> FrustumCamera:
+    c = spec.search.camera
+    if c is None:
+        return default or FrustumCamera()
+    return FrustumCamera(fov=c.fov_deg, aspect=c.aspect, near=c.near, far=c.far)
+
+
+def region_box(spec: AgentSpec, point_cloud: np.ndarray | None = None):
+    """The area as ((min xyz), (max xyz)): its bounds, or the point cloud's bounding box."""
+    if spec.area.bounds is not None:
+        return (tuple(spec.area.bounds.min), tuple(spec.area.bounds.max))
+    if point_cloud is not None and len(point_cloud):
+        pts = np.asarray(point_cloud, dtype=float)
+        return (tuple(map(float, pts.min(axis=0))), tuple(map(float, pts.max(axis=0))))
+    return None
+
+
+def view_graph_config(v: ViewGraph) -> ViewGraphConfig:
+    return ViewGraphConfig(
+        num_nodes=v.num_nodes,
+        num_candidates=v.num_candidates,
+        degree=tuple(v.degree),
+        min_separation=v.min_separation,
+        resample_threshold=v.resample_threshold,
+        height_range=tuple(v.height_range),
+        inflation=v.inflation,
+        score_level=v.score_level,
+        score_radius=v.score_radius,
+    )
+
+
+def planner_config(p: Planner) -> PlannerConfig:
+    return PlannerConfig(
+        kind=p.kind,
+        num_sims=p.num_sims,
+        max_depth=p.max_depth,
+        exploration_const=p.exploration_const,
+        discount=p.discount,
+        planning_time=p.planning_time,
+    )
+
+
+def target_specs(spec: AgentSpec) -> tuple[TargetSpec, ...]:
+    return tuple(
+        TargetSpec(
+            object_id=t.id,
+            size=tuple(t.size),
+            prior=t.prior.name,
+            prior_params=dict(t.prior.params),
+        )
+        for t in spec.targets
+    )
+
+
+def local_config(
+    spec: AgentSpec,
+    *,
+    camera: FrustumCamera | None = None,
+    point_cloud: np.ndarray | None = None,
+    seed: int | None = None,
+) -> LocalSearchConfig:
+    """The validated agent sections as a LocalSearchConfig (in hierarchical mode: the config
+    of one local region, with the hierarchical octree size and resolution)."""
+    s = spec.search
+    if s.mode == "hierarchical":
+        size, res, origin = s.hierarchical.local_octree_size, s.hierarchical.local_resolution, None
+    else:
+        size, res, origin = s.octree_size, s.resolution, s.origin
+    return LocalSearchConfig(
+        targets=target_specs(spec),
+        octree_size=size,
+        resolution=res,
+        region_box=region_box(spec, point_cloud),
+        origin=None if origin is None else tuple(origin),
+        occupancy_fill_height=s.occupancy_fill_height,
+        camera=frustum(spec, camera),
+        detector=DetectorModel(alpha=s.detector_model.alpha, beta=s.detector_model.beta),
+        view_graph=view_graph_config(s.view_graph),
+        planner=planner_config(s.planner),
+        motion=MotionModel(speed=s.motion.speed, turn_speed=math.radians(s.motion.turn_speed)),
+        find_angle_deg=s.find_angle_deg,
+        seed=spec.seed if seed is None else int(seed),
+    )
+
+
+def agent_yaml(spec: AgentSpec, camera: FrustumCamera | None = None) -> str:
+    """The agent sections as YAML (what a remote genmos server's CreateAgent is sent)."""
+    data = spec.model_dump(mode="json", include=set(AgentSpec.model_fields), exclude_unset=True)
+    if data["search"]["camera"] is None and camera is not None:
+        data["search"]["camera"] = {
+            "fov_deg": camera.fov,
+            "aspect": camera.aspect,
+            "near": camera.near,
+            "far": camera.far,
+        }
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+# --- paths, plugins, priors ----------------------------------------------------------------------
+
+
+def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
+    """Make the mission's file paths (point cloud, from-file priors) absolute from ``base_dir``
+    (the mission file's folder), so the mission runs from any working directory."""
+    base = Path(base_dir)
+
+    def absolute(p: str) -> str:
+        return str(p) if Path(p).is_absolute() else str((base / p).resolve())
+
+    area = mission.area
+    if area.point_cloud not in ("robot", "none"):
+        area = area.model_copy(update={"point_cloud": absolute(area.point_cloud)})
+    targets = []
+    for t in mission.targets:
+        if t.prior.name == "from-file" and isinstance(t.prior.params.get("path"), str):
+            params = {**t.prior.params, "path": absolute(t.prior.params["path"])}
+            t = t.model_copy(update={"prior": t.prior.model_copy(update={"params": params})})
+        targets.append(t)
+    return mission.model_copy(update={"area": area, "targets": targets})
+
+
+def check_plugins(mission: Mission, registry: PluginRegistry) -> list[str]:
+    """Problems with the mission's plugin names and params (empty: all fine)."""
+    problems = []
+    for path, kind, section in (
+        ("robot", "robot", mission.robot),
+        ("detector", "detector", mission.detector),
+    ):
+        problems += _try_create(registry, kind, section.plugin, section.params, path)
+    for i, t in enumerate(mission.targets):
+        if t.prior.name == "values":
+            problems.append(
+                f"targets[{i}].prior.name: 'values' takes an array and cannot come from a mission file; "
+                "use from-file with a .npy or .npz"
+            )
+            continue
+        problems += _try_create(
+            registry, "prior", t.prior.name, t.prior.params, f"targets[{i}].prior"
+        )
+    return problems
+
+
+def _try_create(
+    registry: PluginRegistry, kind: str, name: str, params: dict, path: str
+) -> list[str]:
+    try:
+        registry.get(kind, name)
+    except PluginError as exc:
+        return [f"{path}.{'name' if kind == 'prior' else 'plugin'}: {exc}"]
+    try:
+        registry.create(kind, name, params)
+    except PluginError as exc:
+        return [f"{path}: {exc}"]
+    except Exception as exc:  # a factory's own validation (ValueError, TypeError, KeyError...)
+        return [f"{path}.params: {exc}"]
+    return []
+
+
+class PerTargetPrior(Prior):
+    """One prior name used by several targets with different params: dispatch by target id
+    (the local agent keeps one prior object per name)."""
+
+    def __init__(self, by_target: Mapping[str, Prior]):
+        self.by_target = dict(by_target)
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        return self.by_target[context.object_id].values(context)
+
+
+def prior_plugins(spec: AgentSpec, registry: PluginRegistry) -> dict[str, Prior]:
+    """Prior objects for the targets whose prior the agent does not compute itself."""
+    grouped: dict[str, dict[str, Prior]] = {}
+    for t in spec.targets:
+        if t.prior.name not in NATIVE_PRIORS:
+            grouped.setdefault(t.prior.name, {})[t.id] = registry.prior(
+                t.prior.name, t.prior.params
+            )
+    return {name: PerTargetPrior(by_target) for name, by_target in grouped.items()}
+
+
+# --- agents -------------------------------------------------------------------------------------
+
+
+def make_agent(
+    mission: Mission,
+    registry: PluginRegistry,
+    point_cloud: np.ndarray | None,
+    camera_pose: Pose,
+    camera: FrustumCamera | None = None,
+    seed: int | None = None,
+):
+    """The search agent of a mission: remote (``server:``), hierarchical or local."""
+    if mission.server is not None:
+        return _remote_agent(mission, point_cloud, camera_pose, camera)
+    config = local_config(mission, camera=camera, point_cloud=point_cloud, seed=seed)
+    priors = prior_plugins(mission, registry)
+    if mission.search.mode == "hierarchical":
+        return _hierarchical_agent(mission, config, point_cloud, camera_pose, priors)
+    from genmos.local3d.agent import LocalSearchAgent
+
+    return LocalSearchAgent(config, point_cloud, camera_pose, prior_plugins=priors)
+
+
+def _hierarchical_agent(
+    mission: Mission, local: LocalSearchConfig, point_cloud, camera_pose, priors
+):
+    try:
+        from genmos.global2d import hierarchy
+    except ModuleNotFoundError as exc:
+        raise MissionError(
+            [
+                f"search.mode: hierarchical search is not available in this build ({exc}); use mode: local"
+            ]
+        ) from None
+    h = mission.search.hierarchical
+    config = hierarchy.HierarchicalConfig(
+        local=local,
+        cell_size=h.cell_size,
+        planner=planner_config(h.planner),
+        view_graph=view_graph_config(h.view_graph),
+    )
+    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose)
+
+
+def _remote_agent(mission: Mission, point_cloud, camera_pose, camera):
+    """Remote mode seam: ``genmos.client.remote_agent(address, config_yaml, point_cloud,
+    camera_pose)`` returns a SearchAgent proxy running on a genmos server."""
+    try:
+        from genmos import client
+    except ModuleNotFoundError as exc:
+        raise MissionError(
+            [
+                f"server: remote mode needs the genmos client, which is not available ({exc}); remove server:"
+            ]
+        ) from None
+    return client.remote_agent(
+        mission.server, agent_yaml(mission, camera), point_cloud, camera_pose
+    )

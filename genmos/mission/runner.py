@@ -1,0 +1,217 @@
+"""Run a mission: build its plugins and behaviour tree, tick it to the end, always close the robot.
+
+:func:`run_mission` is what ``genmos run`` calls. It never raises for a robot, detector or agent
+failure, nor for Ctrl-C: the outcome is a :class:`MissionResult` with a status (``success``: all
+targets found, ``partial``: some found when the budget ran out, ``failed``: none found, or the
+mission could not go on) and a message; the caller writes the report from it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from genmos.agent import FoundObject
+from genmos.mission import behaviours
+from genmos.mission.behaviours import KEYS, RunStats, describe_exception
+from genmos.mission.build import make_agent
+from genmos.mission.schema import Mission
+from genmos.plugins.manager import PluginRegistry, default_registry
+
+_RUN_IDS = itertools.count()
+AgentFactory = Callable[
+    ..., Any
+]  # (mission, registry, point_cloud, camera_pose, camera, seed) -> SearchAgent
+
+
+@dataclass
+class MissionResult:
+    """The outcome of a run (what the report is written from)."""
+
+    mission: Mission
+    status: str  # "success" | "partial" | "failed"
+    message: str
+    stats: RunStats
+    found: dict[str, FoundObject] = field(default_factory=dict)
+    ground_truth: dict[str, np.ndarray] | None = None
+    agent: Any = None
+    interrupted: bool = False
+    wall_s: float = 0.0
+    tree: py_trees.behaviour.Behaviour | None = None
+
+
+class Progress:
+    """Receives a snapshot after every tick (see :func:`snapshot`); the default shows nothing."""
+
+    def start(self, mission: Mission, tree: py_trees.behaviour.Behaviour) -> None:
+        pass
+
+    def update(self, snap: dict[str, Any]) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
+
+
+def snapshot(
+    mission: Mission, stats: RunStats, tree: py_trees.trees.BehaviourTree, wall_s: float
+) -> dict[str, Any]:
+    tip = tree.tip()
+    return {
+        "step": stats.steps,
+        "max_steps": mission.budget.steps,
+        "used_s": stats.used_s,
+        "time_budget_s": mission.budget.time_s,
+        "wall_s": wall_s,
+        "found": sorted(stats.found_at),
+        "targets": [t.id for t in mission.targets],
+        "beliefs": dict(stats.beliefs),
+        "activity": "" if tip is None else f"{tip.name}: {tip.feedback_message}".rstrip(": "),
+        "failed_moves": stats.failed_moves,
+    }
+
+
+def run_mission(
+    mission: Mission,
+    *,
+    registry: PluginRegistry | None = None,
+    seed: int | None = None,
+    agent_factory: AgentFactory = make_agent,
+    progress: Progress | None = None,
+    poll_s: float = 0.05,
+) -> MissionResult:
+    """Run ``mission`` to the end (see the module docstring). ``seed`` overrides mission.seed."""
+    registry = registry or default_registry()
+    progress = progress or Progress()
+    stats = RunStats()
+    seed = mission.seed if seed is None else int(seed)
+    t_start = time.monotonic()
+    driver = detector = None
+    try:
+        driver = registry.robot_driver(mission.robot.plugin, mission.robot.params)
+        detector = registry.detector(mission.detector.plugin, mission.detector.params)
+    except Exception as exc:  # bad plugin name or params: nothing to run
+        if driver is not None:
+            _close(driver, [])
+        return MissionResult(
+            mission, "failed", f"could not create the plugins: {describe_exception(exc)}", stats
+        )
+
+    ns = f"/genmos/run{next(_RUN_IDS)}"
+    board = py_trees.blackboard.Client(name="mission runner", namespace=ns)
+    for key in KEYS:
+        board.register_key(key, py_trees.common.Access.WRITE)
+    wake = threading.Event()
+    values = {
+        "mission": mission, "registry": registry, "agent_factory": agent_factory, "seed": seed,
+        "driver": driver, "detector": detector, "agent": None, "wake": wake, "point_cloud": None,
+        "camera_pose": None, "camera": None, "action": None, "move_elapsed": 0.0, "frame": None,
+        "detections": [], "region": None, "stats": stats, "fatal": None,
+    }  # fmt: skip
+    for key, value in values.items():
+        board.set(key, value)
+
+    root = behaviours.build_tree(ns, mission.budget.move_retries)
+    tree = py_trees.trees.BehaviourTree(root)
+    interrupted, crash = False, None
+    notes: list[str] = []
+    ground_truth = None
+    try:
+        tree.setup(timeout=15.0)
+        progress.start(mission, root)
+        while True:
+            wake.clear()
+            tree.tick()
+            progress.update(snapshot(mission, stats, tree, time.monotonic() - t_start))
+            if root.status is not Status.RUNNING:
+                break
+            if _worker_running(root):
+                wake.wait(poll_s)
+    except KeyboardInterrupt:
+        interrupted = True
+    except Exception as exc:  # a bug or a plugin raising in the tree's thread: fail cleanly
+        crash = f"unexpected error: {describe_exception(exc)}"
+    finally:
+        try:
+            root.stop(Status.INVALID)  # preempt whatever runs (terminate() hooks)
+        except Exception as exc:
+            notes.append(f"stopping the tree: {describe_exception(exc)}")
+        ground_truth = _ground_truth(driver, notes)
+        _close(driver, notes)
+        try:
+            tree.shutdown()
+        except Exception as exc:
+            notes.append(f"tree shutdown: {describe_exception(exc)}")
+        progress.stop()
+
+    agent = board.get("agent")
+    fatal = board.get("fatal")
+    found = _found(agent, notes)
+    for oid in found:
+        stats.found_at.setdefault(oid, stats.used_s)
+    n_found, n_all = len(found), len(mission.targets)
+    if interrupted:
+        status, message = "failed", f"interrupted (Ctrl-C) with {n_found} of {n_all} targets found"
+    elif crash or fatal:
+        status, message = "failed", f"{crash or fatal} ({n_found} of {n_all} targets found)"
+    elif stats.finish_reason == "all targets found" or (n_all and n_found == n_all):
+        status, message = "success", f"all {n_all} targets found"
+    elif stats.finish_reason:
+        status = "partial" if n_found else "failed"
+        message = f"{stats.finish_reason} with {n_found} of {n_all} targets found"
+    else:
+        status, message = "failed", f"the mission tree ended with {root.status.value} and no reason"
+    if notes:
+        message += "; " + "; ".join(notes)
+    for key in KEYS:  # release the driver, agent... from the global blackboard
+        board.unset(key)
+    return MissionResult(
+        mission, status, message, stats, found, ground_truth, agent, interrupted,
+        time.monotonic() - t_start, root,
+    )  # fmt: skip
+
+
+def _worker_running(root: py_trees.behaviour.Behaviour) -> bool:
+    """Whether a running behaviour waits for a worker (else tick again at once)."""
+    for node in root.iterate():
+        worker = getattr(node, "worker", None)
+        if node.status is Status.RUNNING and worker is not None and not worker.done:
+            return True
+    return False
+
+
+def _ground_truth(driver, notes: list[str]) -> dict[str, np.ndarray] | None:
+    """``driver.ground_truth()`` if the driver knows where the targets are (simulators)."""
+    fn = getattr(driver, "ground_truth", None)
+    if not callable(fn):
+        return None
+    try:
+        return {str(k): np.asarray(v, dtype=float).reshape(3) for k, v in dict(fn()).items()}
+    except Exception as exc:
+        notes.append(f"driver ground_truth() failed: {describe_exception(exc)}")
+        return None
+
+
+def _close(driver, notes: list[str]) -> None:
+    try:
+        driver.close()
+    except Exception as exc:
+        notes.append(f"driver close() failed: {describe_exception(exc)}")
+
+
+def _found(agent, notes: list[str]) -> dict[str, FoundObject]:
+    if agent is None:
+        return {}
+    try:
+        return dict(agent.found())
+    except Exception as exc:
+        notes.append(f"agent found() failed: {describe_exception(exc)}")
+        return {}

@@ -1,0 +1,553 @@
+"""The mission file schema (pydantic v2) and its error messages.
+
+A mission file is YAML; :func:`load_mission` reads and validates it and raises
+:class:`MissionError` listing every problem as ``path: what is wrong; the fix``, with the line
+number where the file has one, e.g. ``mission.yaml:14: targets[1].size: expected 3 positive
+numbers in metres, got [0.1, 0]``. Unknown keys are rejected (with a "did you mean").
+
+Units: metres, seconds, degrees (and m/s, deg/s). Every key is documented in docs/missions.md;
+the ``description`` of each field below is the one-line version.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from genmos.local3d.config import MotionModel, PlannerConfig, ViewGraphConfig
+from genmos.local3d.observation import DetectorModel
+
+
+class MissionError(ValueError):
+    """A mission (file or dict) that does not validate; ``errors`` holds one line per problem."""
+
+    def __init__(self, errors: list[str], source: str | None = None):
+        self.errors = list(errors)
+        self.source = source
+        head = f"{source}: " if source else ""
+        super().__init__(head + f"{len(errors)} error(s) in the mission:\n  " + "\n  ".join(errors))
+
+
+# --- value types with the messages users see ---------------------------------------------------
+
+
+def _numbers(value: Any, n: int) -> list[float] | None:
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != n:
+        return None
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            return None
+        out.append(float(v))
+    return out
+
+
+def _vec3(value: Any) -> tuple[float, float, float]:
+    nums = _numbers(value, 3)
+    if nums is None:
+        raise ValueError(f"expected 3 numbers [x, y, z] in metres, got {value!r}")
+    return tuple(nums)
+
+
+def _size3(value: Any) -> tuple[float, float, float]:
+    nums = _numbers(value, 3)
+    if nums is None or min(nums) <= 0:
+        raise ValueError(f"expected 3 positive numbers in metres, got {value!r}")
+    return tuple(nums)
+
+
+def _range2(value: Any) -> tuple[float, float]:
+    nums = _numbers(value, 2)
+    if nums is None or nums[0] > nums[1]:
+        raise ValueError(f"expected [low, high] with low <= high, got {value!r}")
+    return tuple(nums)
+
+
+def _int_range2(value: Any) -> tuple[int, int]:
+    nums = _numbers(value, 2)
+    if nums is None or any(x != int(x) or x < 1 for x in nums) or nums[0] > nums[1]:
+        raise ValueError(f"expected [min, max] whole numbers >= 1 with min <= max, got {value!r}")
+    return int(nums[0]), int(nums[1])
+
+
+Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_vec3)]
+Size3 = Annotated[tuple[float, float, float], BeforeValidator(_size3)]
+Range2 = Annotated[tuple[float, float], BeforeValidator(_range2)]
+IntRange2 = Annotated[tuple[int, int], BeforeValidator(_int_range2)]
+_NAME = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"
+_VG, _PL, _MM, _DM = ViewGraphConfig(), PlannerConfig(), MotionModel(), DetectorModel()
+
+
+class FieldProblem(ValueError):
+    """A model-level check that blames one key below the model (``subpath``), for exact paths."""
+
+    def __init__(self, subpath: tuple, message: str):
+        self.subpath = tuple(subpath)
+        super().__init__(message)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+# --- sections ----------------------------------------------------------------------------------
+
+
+class Bounds(_Section):
+    min: Vec3 = Field(description="lowest corner [x, y, z] of the search area (m, world frame)")
+    max: Vec3 = Field(description="highest corner [x, y, z] of the search area (m, world frame)")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if any(hi <= lo for lo, hi in zip(self.min, self.max)):
+            raise FieldProblem(
+                ("max",),
+                f"must be greater than min {list(self.min)} on every axis (x, y, z), got {list(self.max)}",
+            )
+        return self
+
+
+class Area(_Section):
+    bounds: Bounds | None = Field(
+        None, description="the search area box; default: the bounding box of the point cloud"
+    )
+    point_cloud: str = Field(
+        "robot",
+        description="where the map comes from: 'robot' (the driver's point_cloud()), 'none', "
+        "or a .npy/.pcd/.ply file (relative to the mission file)",
+    )
+
+    @model_validator(mode="after")
+    def _has_extent(self):
+        if self.bounds is None and self.point_cloud == "none":
+            raise FieldProblem(
+                ("bounds",), "required when point_cloud is 'none' (the area comes from one of them)"
+            )
+        return self
+
+
+class Plugin(_Section):
+    plugin: str = Field(
+        pattern=_NAME, description="name of an installed plugin (see 'genmos plugins')"
+    )
+    params: dict[str, Any] = Field(
+        default_factory=dict, description="passed to the plugin's factory as is"
+    )
+
+
+class Robot(Plugin):
+    call_timeout_s: float = Field(
+        120.0,
+        gt=0,
+        description="a driver call (connect, point_cloud, capture) that takes longer fails the mission (s)",
+    )
+
+
+def _prior(value: Any) -> Any:
+    return {"name": value} if isinstance(value, str) else value
+
+
+class PriorSpec(_Section):
+    name: str = Field(
+        "uniform",
+        pattern=_NAME,
+        description="uniform | occupancy | groundtruth | from-file | a plugin's",
+    )
+    params: dict[str, Any] = Field(default_factory=dict, description="the prior's parameters")
+
+
+class Target(_Section):
+    id: str = Field(
+        pattern=_NAME, description="the target's id, which is the detector's label for it"
+    )
+    size: Size3 = Field((0.1, 0.1, 0.1), description="[x, y, z] size of the object (m)")
+    prior: Annotated[PriorSpec, BeforeValidator(_prior)] = Field(
+        default_factory=PriorSpec, description="a prior name, or {name: ..., params: {...}}"
+    )
+
+
+class Camera(_Section):
+    fov_deg: float = Field(60.0, gt=0, lt=180, description="vertical field of view (deg)")
+    aspect: float = Field(1.0, gt=0, description="image width / height")
+    near: float = Field(0.2, ge=0, description="nearest depth seen (m)")
+    far: float = Field(2.0, gt=0, description="farthest depth seen (m)")
+
+    @model_validator(mode="after")
+    def _depths(self):
+        if self.near >= self.far:
+            raise FieldProblem(("near",), f"must be less than far ({self.far} m), got {self.near}")
+        return self
+
+
+class DetectorQuality(_Section):
+    alpha: float = Field(
+        _DM.alpha, gt=0, description="belief factor for voxels labelled the object"
+    )
+    beta: float = Field(_DM.beta, gt=0, description="belief factor for voxels seen free")
+
+
+class ViewGraph(_Section):
+    num_nodes: int = Field(_VG.num_nodes, ge=2, description="view positions in the graph")
+    num_candidates: int = Field(
+        _VG.num_candidates, ge=1, description="positions sampled to pick the nodes from"
+    )
+    degree: IntRange2 = Field(_VG.degree, description="[min, max] edges per node")
+    min_separation: float = Field(
+        _VG.min_separation, ge=0, description="minimum distance between nodes (m)"
+    )
+    resample_threshold: float = Field(
+        _VG.resample_threshold,
+        ge=0,
+        le=1,
+        description="resample when the nodes cover less belief than this",
+    )
+    height_range: Range2 = Field(_VG.height_range, description="[min, max] camera height (m)")
+    inflation: float = Field(
+        _VG.inflation, ge=0, description="obstacle inflation for collision checks (m)"
+    )
+    score_level: int = Field(
+        _VG.score_level, ge=0, description="octree level used to score positions"
+    )
+    score_radius: float = Field(
+        _VG.score_radius, gt=0, description="radius around a position that scores it (m)"
+    )
+
+
+class Planner(_Section):
+    kind: Literal["pouct", "random", "greedy"] = Field(
+        _PL.kind, description="pouct | random | greedy"
+    )
+    num_sims: int = Field(_PL.num_sims, ge=1, description="POUCT simulations per step")
+    max_depth: int = Field(_PL.max_depth, ge=1, description="POUCT search depth")
+    exploration_const: float = Field(_PL.exploration_const, ge=0, description="POUCT UCB constant")
+    discount: float = Field(_PL.discount, gt=0, le=1, description="reward discount factor")
+    planning_time: float = Field(
+        _PL.planning_time, description="seconds per step; -1 plans by num_sims instead"
+    )
+
+    @model_validator(mode="after")
+    def _time(self):
+        if self.planning_time != -1 and self.planning_time <= 0:
+            raise FieldProblem(
+                ("planning_time",),
+                f"expected -1 (use num_sims) or > 0 seconds, got {self.planning_time}",
+            )
+        return self
+
+
+class Motion(_Section):
+    speed: float = Field(_MM.speed, gt=0, description="translation speed (m/s)")
+    turn_speed: float = Field(
+        math.degrees(_MM.turn_speed), gt=0, description="rotation speed (deg/s)"
+    )
+
+
+class Hierarchical(_Section):
+    cell_size: float = Field(0.3, gt=0, description="side of a 2D belief cell (m)")
+    local_octree_size: int = Field(
+        32, description="voxels a side of each local 3D octree (a power of 2)"
+    )
+    local_resolution: float = Field(0.1, gt=0, description="side of a local 3D voxel (m)")
+    planner: Planner = Field(default_factory=Planner, description="the global 2D planner")
+    view_graph: ViewGraph = Field(default_factory=ViewGraph, description="the global 2D view graph")
+
+    _pow2 = field_validator("local_octree_size")(lambda n: _check_pow2(n))
+
+
+def _check_pow2(n: int) -> int:
+    if n < 2 or n & (n - 1):
+        raise ValueError(f"expected a power of 2 (8, 16, 32, 64, ...), got {n}")
+    return n
+
+
+class Search(_Section):
+    mode: Literal["local", "hierarchical"] = Field(
+        "local", description="local (3D only) | hierarchical (2D + 3D)"
+    )
+    octree_size: int = Field(
+        32, description="voxels a side of the 3D octree (a power of 2); local mode"
+    )
+    resolution: float = Field(0.1, gt=0, description="side of a ground voxel (m); local mode")
+    origin: Vec3 | None = Field(
+        None, description="minimum corner of the octree (m); default: centred on the area"
+    )
+    occupancy_fill_height: bool = Field(
+        False, description="also search below obstacles (under tables...)"
+    )
+    camera: Camera | None = Field(
+        None, description="camera frustum; default: the robot driver's camera_model()"
+    )
+    detector_model: DetectorQuality = Field(
+        default_factory=DetectorQuality, description="detector quality"
+    )
+    view_graph: ViewGraph = Field(
+        default_factory=ViewGraph, description="the 3D view-position graph"
+    )
+    planner: Planner = Field(default_factory=Planner, description="the 3D planner")
+    motion: Motion = Field(default_factory=Motion, description="robot speeds")
+    find_angle_deg: float = Field(
+        30.0, gt=0, le=180, description="Find counts targets within this angle of view"
+    )
+    hierarchical: Hierarchical | None = Field(
+        None, description="2D + 3D parameters; only with mode: hierarchical"
+    )
+
+    _pow2 = field_validator("octree_size")(lambda n: _check_pow2(n))
+
+    @model_validator(mode="after")
+    def _mode(self):
+        if self.mode == "hierarchical":
+            local_only = sorted({"octree_size", "resolution", "origin"} & self.model_fields_set)
+            if local_only:
+                raise FieldProblem(
+                    (local_only[0],),
+                    "applies to mode: local only; for a hierarchical search set "
+                    "search.hierarchical.local_octree_size / local_resolution",
+                )
+            if self.hierarchical is None:
+                object.__setattr__(self, "hierarchical", Hierarchical())
+        elif self.hierarchical is not None:
+            raise FieldProblem(
+                ("hierarchical",), "only used with mode: hierarchical; remove it or set the mode"
+            )
+        return self
+
+
+class Budget(_Section):
+    time_s: float = Field(
+        180.0,
+        gt=0,
+        description="search time: planning + belief updates + observing + robot moves (s)",
+    )
+    steps: int = Field(100, ge=1, description="plan-act-observe steps")
+    move_retries: int = Field(2, ge=0, description="retries of a failed or timed-out move")
+    move_timeout_s: float = Field(60.0, gt=0, description="time allowed for one move (s)")
+
+
+def _address(value: Any) -> Any:
+    if value is None:
+        return None
+    m = re.fullmatch(r"(\[[0-9a-fA-F:]+\]|[A-Za-z0-9.\-]+):(\d{1,5})", str(value))
+    if not m or not 0 < int(m.group(2)) < 65536:
+        raise ValueError(f"expected host:port, e.g. 127.0.0.1:50051, got {value!r}")
+    return str(value)
+
+
+class AgentSpec(_Section):
+    """What a search agent needs: targets, search parameters, area, seed (CreateAgent config)."""
+
+    targets: list[Target] = Field(min_length=1, description="the objects to find")
+    search: Search = Field(default_factory=Search, description="search parameters")
+    area: Area = Field(default_factory=Area, description="where to search")
+    seed: int = Field(0, ge=0, description="seed of every random choice")
+
+    @model_validator(mode="after")
+    def _unique_ids(self):
+        seen: dict[str, int] = {}
+        for i, t in enumerate(self.targets):
+            if t.id in seen:
+                raise FieldProblem(
+                    ("targets", i, "id"),
+                    f"duplicate id {t.id!r} (also targets[{seen[t.id]}]); ids must be unique",
+                )
+            seen[t.id] = i
+        return self
+
+
+class Mission(AgentSpec):
+    """A whole mission file."""
+
+    name: str = Field("mission", description="a name for the mission (reports, logs)")
+    robot: Robot = Field(description="the robot driver plugin and its params")
+    detector: Plugin = Field(description="the detector plugin and its params")
+    budget: Budget = Field(default_factory=Budget, description="when to stop")
+    output: str | None = Field(
+        None, description="report folder; default: reports/<name> (overridden by --report)"
+    )
+    server: Annotated[str | None, BeforeValidator(_address)] = Field(
+        None, description="host:port of a genmos server to run the agent on (remote mode)"
+    )
+
+
+# --- reading and error formatting ---------------------------------------------------------------
+
+
+def format_loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model class reached by following ``loc`` (for listing allowed keys)."""
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        model = _unwrap_model(field.annotation)
+        if model is None:
+            return None
+    return model
+
+
+def _unwrap_model(annotation) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _unwrap_model(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _field_at(model: type[BaseModel], loc: tuple):
+    parent = _model_at(model, loc[:-1])
+    if parent is None or not loc or isinstance(loc[-1], int):
+        return None
+    return parent.model_fields.get(loc[-1])
+
+
+def _describe(err: dict, root: type[BaseModel]) -> tuple[tuple, str]:
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+    kind, msg, ctx, value = err["type"], err["msg"], err.get("ctx") or {}, err.get("input")
+    if kind == "extra_forbidden":
+        parent = _model_at(root, loc[:-1])
+        allowed = sorted(parent.model_fields) if parent else []
+        guess = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        hint = f"did you mean {guess[0]!r}? " if guess else ""
+        return loc, f"unknown key; {hint}allowed keys here: {', '.join(allowed)}"
+    field = _field_at(root, loc)
+    what = f" ({field.description})" if field is not None and field.description else ""
+    if kind == "missing":
+        return loc, f"required key is missing; add it{what}"
+    if kind == "value_error":
+        error = ctx.get("error", msg)
+        if isinstance(error, FieldProblem):
+            loc = loc + error.subpath
+        return loc, str(error).removeprefix("Value error, ")
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        ops = {
+            "greater_than": ("gt", ">"),
+            "greater_than_equal": ("ge", ">="),
+            "less_than": ("lt", "<"),
+            "less_than_equal": ("le", "<="),
+        }
+        key, op = ops[kind]
+        return loc, f"expected a number {op} {ctx[key]}{what}, got {value!r}"
+    if kind == "literal_error":
+        return loc, f"expected one of {ctx.get('expected')}, got {value!r}"
+    if kind == "string_pattern_mismatch":
+        return loc, f"expected a name of letters, digits, '_', '-', '.'{what}, got {value!r}"
+    if kind == "too_short":
+        return loc, f"expected at least {ctx.get('min_length', 1)} item(s){what}"
+    if kind in ("model_type", "dict_type"):
+        return loc, f"expected a mapping of keys{what}, got {type(value).__name__} {value!r}"
+    if kind == "list_type":
+        return loc, f"expected a list{what}, got {type(value).__name__} {value!r}"
+    return loc, f"{msg[0].lower() + msg[1:]}{what}, got {value!r}"
+
+
+def _line_of(node: yaml.Node | None, loc: tuple) -> int | None:
+    """1-based line of the YAML node at ``loc`` (or of its deepest existing ancestor)."""
+    line = None
+    for part in loc:
+        if node is None:
+            break
+        line = node.start_mark.line + 1
+        nxt = None
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                if k.value == part:
+                    nxt = k if part == loc[-1] else v
+                    break
+        elif (
+            isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value)
+        ):
+            nxt = node.value[part]
+        node = nxt
+    if node is not None:
+        line = node.start_mark.line + 1
+    return line
+
+
+def validation_messages(
+    exc: ValidationError,
+    root: type[BaseModel],
+    node: yaml.Node | None = None,
+    filename: str | None = None,
+) -> list[str]:
+    out = []
+    for err in exc.errors(include_url=False):
+        loc, msg = _describe(err, root)
+        path = format_loc(loc) or "(top level)"
+        line = _line_of(node, loc) if node is not None else None
+        prefix = f"{filename}:{line}: " if filename and line else ""
+        out.append((line or 0, f"{prefix}{path}: {msg}"))
+    return [m for _, m in sorted(out, key=lambda lm: lm[0])]  # in file order
+
+
+def parse(
+    data: Any,
+    model: type[BaseModel] = Mission,
+    *,
+    node: yaml.Node | None = None,
+    filename: str | None = None,
+) -> BaseModel:
+    """Validate a dict as ``model``; raises :class:`MissionError` with every problem."""
+    if not isinstance(data, dict):
+        what = "empty" if data is None else f"a {type(data).__name__}"
+        raise MissionError(
+            [f"the mission must be a mapping of keys (targets:, robot:, ...), got {what}"], filename
+        )
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise MissionError(validation_messages(exc, model, node, filename), filename) from None
+
+
+def read_yaml(text: str, filename: str | None = None) -> tuple[Any, yaml.Node | None]:
+    """Parse YAML safely; returns the data and the node tree (for line numbers)."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise MissionError(
+            [f"{filename or '<text>'}{where}: YAML syntax error: {problem}"], filename
+        ) from None
+    return data, node
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate a mission file; raises :class:`MissionError`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError(
+            [f"cannot read the mission file: {exc.strerror or exc}"], str(path)
+        ) from None
+    data, node = read_yaml(text, path.name)
+    return parse(data, Mission, node=node, filename=path.name)
