@@ -150,6 +150,8 @@ def test_prior_values_at_level_1_and_validation():
         region_belief(mask, [PriorValues(1, np.array([[0, 0, 0]]), np.array([-1.0]))])
     with pytest.raises(ValueError, match="out of range"):
         region_belief(mask, [PriorValues(1, np.array([[0, 4, 0]]), np.array([1.0]))])
+    with pytest.raises(ValueError, match="prior level"):
+        region_belief(mask, [PriorValues(4, np.zeros((1, 3), int), np.array([1.0]))])
 
 
 # --------------------------------------------------------------------------- fill below obstacles

@@ -338,3 +338,13 @@ def test_camera_parameters_are_validated():
     ):
         with pytest.raises(ValueError):
             FrustumCamera(**kwargs)
+
+
+def test_bad_level_or_mismatched_occupancy_is_a_clear_error():
+    pose = POSES[0]
+    with pytest.raises(ValueError, match="level"):
+        WIDE.visible_volume(pose, GRID, level=5)
+    with pytest.raises(ValueError, match="occupancy"):
+        WIDE.visible_volume(pose, GRID, np.zeros((8, 8, 8), bool))  # a level-1 map at level 0
+    with pytest.raises(ValueError, match="occupancy"):
+        WIDE.visible_volume(pose, GRID, OccupancyOctree(VoxelGrid((0, 0, 0), 0.1, 32)))

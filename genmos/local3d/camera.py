@@ -76,6 +76,8 @@ class FrustumCamera:
             level: resolution level of the returned voxels (0 = ground).
             occlusion: set False to ignore occupancy (the reference's planning model did).
         """
+        if not 0 <= level <= grid.depth:
+            raise ValueError(f"level: expected 0..{grid.depth} for a grid of {grid.size}, got {level}")
         side = grid.side(level)
         vs = grid.voxel_size(level)
         if occupancy is None:
@@ -85,6 +87,12 @@ class FrustumCamera:
             occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
         else:
             occ = occupancy.dense(level)
+        if occupancy is not None and occ.shape != (side,) * 3:
+            # a map of another grid would be indexed out of place and silently ignored
+            raise ValueError(
+                f"occupancy: expected a {side}^3 grid at level {level} (the grid's size "
+                f"{grid.size} >> level), got shape {occ.shape}"
+            )
         corners = self.corners(pose)
         blo = np.clip(np.floor((corners.min(axis=0) - grid.lo) / vs).astype(np.int64), 0, side)
         bhi = np.clip(np.ceil((corners.max(axis=0) - grid.lo) / vs).astype(np.int64) + 1, 0, side)

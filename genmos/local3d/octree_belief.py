@@ -105,7 +105,7 @@ class OctreeBelief:
         self.tree.assign_log(level, codes, logd)
         self.tree.prune()
         if backup is not None and not np.isfinite(self.tree.logd).any():
-            self.tree = backup
+            self.tree.starts, self.tree.levels, self.tree.logd = backup.starts, backup.levels, backup.logd
             raise ValueError(
                 "set_values would give every voxel the value 0 (the belief would have no mass); "
                 "keep at least one node of the search region > 0"

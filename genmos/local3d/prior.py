@@ -85,7 +85,10 @@ def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> Octre
     if not mask.any():
         raise ValueError("the search region is empty: no voxel of the octree lies inside it")
     density = mask.astype(np.float64)
+    depth = m.bit_length() - 1
     for prior in priors:
+        if not 0 <= prior.level <= depth:
+            raise ValueError(f"prior level: expected 0..{depth} for an octree of {m}, got {prior.level}")
         side, k = m >> prior.level, 1 << prior.level
         coords = np.asarray(prior.coords, dtype=np.int64).reshape(-1, 3)
         values = np.broadcast_to(np.asarray(prior.values, dtype=np.float64), (len(coords),))
