@@ -14,6 +14,10 @@ driver loop) uses a remote agent exactly like an in-process one::
 
 from __future__ import annotations
 
+import itertools
+import os
+import re
+import socket
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -411,3 +415,32 @@ class RemoteSearchAgent:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+_remote_count = itertools.count(1)
+
+
+def default_robot_id() -> str:
+    """A session name unique to this process: ``<host>-<pid>-<n>`` (no randomness involved)."""
+    host = re.sub(r"[^A-Za-z0-9_.-]", "-", socket.gethostname())[:64] or "robot"
+    return f"{host}-{os.getpid()}-{next(_remote_count)}"
+
+
+def remote_agent(
+    address: str,
+    config: Mapping[str, Any] | str | bytes,
+    point_cloud: np.ndarray | None,
+    camera_pose: Pose,
+    *,
+    robot_id: str | None = None,
+    **kwargs: Any,
+) -> RemoteSearchAgent:
+    """The mission runner's remote mode (``server: host:port``): a SearchAgent on that server.
+
+    ``config`` is the mission's agent sections (``genmos.mission.build.agent_yaml``); other
+    keyword arguments go to :class:`RemoteSearchAgent`. Call ``close()`` when done with it to
+    free the server-side session.
+    """
+    return RemoteSearchAgent(
+        address, robot_id or default_robot_id(), config, point_cloud, camera_pose, **kwargs
+    )

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -116,31 +117,73 @@ class EchoBuilder:
         return EchoAgent(parsed, point_cloud, camera_pose)
 
 
-class GenmosBuilder:
-    """The real agents: the mission file's agent section -> LocalSearchAgent."""
+@dataclass(frozen=True)
+class GenmosConfig:
+    """A validated agent config (``genmos.mission.schema.AgentSpec``) and a CreatePlanner override."""
 
-    def parse(self, config: dict[str, Any]) -> Any:
+    spec: Any
+    planner: PlannerConfig | None = None
+
+
+class GenmosBuilder:
+    """The real agents: a mission file's agent sections (targets, search, area, seed) ->
+    LocalSearchAgent (``search.mode: local``) or HierarchicalSearch (``hierarchical``)."""
+
+    def parse(self, config: dict[str, Any]) -> GenmosConfig:
         try:
-            from genmos.mission.build import agent_config_from_dict
+            from genmos.mission.build import agent_spec_from_dict
         except ModuleNotFoundError as exc:
             raise ValueError(
                 f"config: this server cannot parse agent configs ({exc.name} is not available); "
                 "start it with `genmos serve --agent echo` for protocol tests"
             ) from None
-        return agent_config_from_dict(config)
+        return GenmosConfig(agent_spec_from_dict(config))
 
-    def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
+    def with_planner(self, parsed: GenmosConfig, planner: PlannerConfig) -> GenmosConfig:
         return dataclasses.replace(parsed, planner=planner)
 
-    def build(self, parsed, point_cloud, camera_pose, region_box) -> SearchAgent:
-        from genmos.local3d.agent import LocalSearchAgent
+    def build(self, parsed: GenmosConfig, point_cloud, camera_pose, region_box) -> SearchAgent:
+        from genmos.mission.build import (
+            NATIVE_PRIORS,
+            local_config,
+            planner_config,
+            prior_plugins,
+            view_graph_config,
+        )
 
+        spec = parsed.spec
+        config = local_config(spec, point_cloud=point_cloud)
         if region_box is not None:
             lo, hi = region_box.min, region_box.max
-            parsed = dataclasses.replace(
-                parsed, region_box=(tuple(map(float, lo)), tuple(map(float, hi)))
+            config = dataclasses.replace(
+                config, region_box=(tuple(map(float, lo)), tuple(map(float, hi)))
             )
-        return LocalSearchAgent(parsed, point_cloud, camera_pose)
+        if parsed.planner is not None:  # CreatePlanner sets the (local) 3D planner
+            config = dataclasses.replace(config, planner=parsed.planner)
+        if spec.search.mode == "hierarchical":
+            try:
+                from genmos.global2d import hierarchy
+            except ModuleNotFoundError as exc:
+                raise ValueError(
+                    f"search.mode: hierarchical search is not available in this build ({exc})"
+                ) from None
+            h = spec.search.hierarchical
+            hconfig = hierarchy.HierarchicalConfig(
+                local=config,
+                cell_size=h.cell_size,
+                planner=planner_config(h.planner),
+                view_graph=view_graph_config(h.view_graph),
+            )
+            return hierarchy.HierarchicalSearch(hconfig, point_cloud, camera_pose)
+        priors: dict[str, Any] = {}
+        if any(t.prior.name not in NATIVE_PRIORS for t in spec.targets):
+            # Only installed plugins (entry points) are looked up, by their registered names.
+            from genmos.plugins.manager import default_registry
+
+            priors = prior_plugins(spec, default_registry())
+        from genmos.local3d.agent import LocalSearchAgent
+
+        return LocalSearchAgent(config, point_cloud, camera_pose, prior_plugins=priors)
 
 
 BUILDERS: dict[str, Callable[[], AgentBuilder]] = {"genmos": GenmosBuilder, "echo": EchoBuilder}
