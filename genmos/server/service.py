@@ -158,9 +158,12 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                     "region_box: only allowed on the call that builds the agent; Reset to change the region"
                 )
             action_id = self._check_action_id(session, request.action_id)
-            session.agent.update(
-                Observation(camera_pose=pose, point_cloud=points, action_id=action_id)
-            )
+            add_region = getattr(session.agent, "update_search_region", None)
+            if action_id is None and callable(add_region):
+                add_region(points, pose)  # a map piece only: no camera frame to fold in
+            else:  # the facade's way: a point cloud in an Observation (answers a RegionRequest)
+                obs = Observation(camera_pose=pose, point_cloud=points, action_id=action_id)
+                session.agent.update(obs)
             session.pose = pose
             if action_id is not None:
                 session.pending = None
