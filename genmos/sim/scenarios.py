@@ -263,7 +263,7 @@ def lobby() -> Scenario:
     """The 5 m x 5 m lobby of the paper's hierarchical demonstration (cat on a tall chair)."""
     shelf_tops = shelf_board_tops(1.4)
     furniture = (
-        Furniture("couch", couch_boxes(0.4, 3.75, 2.4, 4.6, back_side="+y"), COUCH),
+        Furniture("couch", couch_boxes(0.4, 3.6, 2.4, 4.4, back_side="+y"), COUCH),
         pybullet_table("table", 1.3, 1.4),
         pybullet_square_table("small table", 3.9, 0.9),
         Furniture("tall chair", tall_chair_boxes(3.9, 2.7), WOOD),
@@ -271,8 +271,8 @@ def lobby() -> Scenario:
     )
     spots = (
         Spot("on the tall chair", (3.87, 2.7, 0.75)),
-        Spot("under the couch", (1.6, 4.05, 0.0)),
-        Spot("behind the couch", (1.0, 4.8, 0.0)),
+        Spot("under the couch", (1.6, 3.9, 0.0)),
+        Spot("behind the couch", (1.0, 4.7, 0.0)),
         Spot("on the table", (1.0, 1.6, 0.625)),
         Spot("under the table", (1.6, 1.3, 0.0)),
         Spot("on the small table", (3.9, 0.9, 0.64)),
@@ -382,7 +382,7 @@ def kitchen() -> Scenario:
         placements=placements,
         surfaces=surfaces,
         robot_start=RobotStart(2.5, 1.6, height=0.9, yaw_deg=180.0, pitch_deg=25.0),
-        search_region=_box(0.25, 0.25, 0.0, 3.25, 2.75, 2.2),
+        search_region=_box(0.45, 0.25, 0.0, 3.45, 2.75, 2.2),
         distractors=4,
     )
 
