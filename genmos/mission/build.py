@@ -3,8 +3,8 @@
 - :func:`agent_config_from_dict` / :func:`local_config`: the ``search`` / ``targets`` / ``area``
   sections as a :class:`~genmos.local3d.config.LocalSearchConfig` (also used by the gRPC server
   on ``CreateAgent`` config bytes).
-- :func:`check_plugins`: every plugin name and params of a mission, checked against the installed
-  plugins (factories construct light, so this connects to nothing).
+- :func:`check_mission`: every plugin name and params of a mission, checked against the installed
+  plugins (factories construct light, so this connects to nothing), and the files it names.
 - :func:`make_agent`: the local, hierarchical or remote agent for a mission.
 """
 
@@ -157,8 +157,8 @@ def local_config(
 def agent_yaml(spec: AgentSpec, camera: FrustumCamera | None = None) -> str:
     """The agent sections as YAML (what a remote genmos server's CreateAgent is sent)."""
     data = spec.model_dump(mode="json", include=set(AgentSpec.model_fields), exclude_unset=True)
-    if data["search"]["camera"] is None and camera is not None:
-        data["search"]["camera"] = {
+    if spec.search.camera is None and camera is not None:
+        data.setdefault("search", {})["camera"] = {
             "fov_deg": camera.fov,
             "aspect": camera.aspect,
             "near": camera.near,
@@ -190,9 +190,16 @@ def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
     return mission.model_copy(update={"area": area, "targets": targets})
 
 
-def check_plugins(mission: Mission, registry: PluginRegistry) -> list[str]:
-    """Problems with the mission's plugin names and params (empty: all fine)."""
+def check_mission(mission: Mission, registry: PluginRegistry) -> list[str]:
+    """What a schema cannot see: plugin names and params, files (empty: all fine).
+
+    Call after :func:`resolve_paths`. Plugin factories are called (they construct light)."""
     problems = []
+    source = mission.area.point_cloud
+    if source not in ("robot", "none") and not Path(source).is_file():
+        problems.append(
+            f"area.point_cloud: file {source!r} does not exist; give a .npy/.pcd/.ply file, 'robot' or 'none'"
+        )
     for path, kind, section in (
         ("robot", "robot", mission.robot),
         ("detector", "detector", mission.detector),
@@ -219,11 +226,17 @@ def _try_create(
     except PluginError as exc:
         return [f"{path}.{'name' if kind == 'prior' else 'plugin'}: {exc}"]
     try:
-        registry.create(kind, name, params)
+        obj = registry.create(kind, name, params)
     except PluginError as exc:
         return [f"{path}: {exc}"]
     except Exception as exc:  # a factory's own validation (ValueError, TypeError, KeyError...)
         return [f"{path}.params: {exc}"]
+    close = getattr(obj, "close", None)
+    if callable(close):  # constructed only to check the params: release anything it holds
+        try:
+            close()
+        except Exception as exc:
+            return [f"{path}: close() of an unconnected {kind} failed: {exc}"]
     return []
 
 

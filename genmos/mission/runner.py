@@ -20,9 +20,8 @@ import py_trees
 from py_trees.common import Status
 
 from genmos.agent import FoundObject
-from genmos.mission import behaviours
+from genmos.mission import behaviours, build
 from genmos.mission.behaviours import KEYS, RunStats, describe_exception
-from genmos.mission.build import make_agent
 from genmos.mission.schema import Mission
 from genmos.plugins.manager import PluginRegistry, default_registry
 
@@ -84,12 +83,17 @@ def run_mission(
     *,
     registry: PluginRegistry | None = None,
     seed: int | None = None,
-    agent_factory: AgentFactory = make_agent,
+    agent_factory: AgentFactory | None = None,
     progress: Progress | None = None,
     poll_s: float = 0.05,
 ) -> MissionResult:
-    """Run ``mission`` to the end (see the module docstring). ``seed`` overrides mission.seed."""
+    """Run ``mission`` to the end (see the module docstring).
+
+    ``seed`` overrides mission.seed; ``agent_factory`` (default :func:`genmos.mission.build.make_agent`)
+    is called as ``factory(mission, registry, point_cloud, camera_pose, camera, seed)``.
+    """
     registry = registry or default_registry()
+    agent_factory = agent_factory or build.make_agent
     progress = progress or Progress()
     stats = RunStats()
     seed = mission.seed if seed is None else int(seed)
