@@ -213,3 +213,84 @@ def test_idle_streams_do_not_spin(server):
             c.reset(f"idle-{j}")
     # Four streams blocked for a second: a spinning loop would burn about a core (~1 s CPU).
     assert cpu < 0.25 * wall, f"{cpu:.3f} s CPU in {wall:.2f} s with 4 idle streams"
+
+
+def _small_mission(i: int) -> dict:
+    planner = (
+        {"kind": "greedy"} if i % 2 == 0 else {"kind": "pouct", "num_sims": 10, "max_depth": 3}
+    )
+    return {
+        "targets": [{"id": f"cup{i}", "size": [0.12, 0.12, 0.12]}],
+        "search": {
+            "octree_size": 16,
+            "resolution": 0.2,
+            "origin": [0.0, 0.0, 0.0],
+            "planner": planner,
+            "view_graph": {"num_candidates": 100, "height_range": [0.3, 1.2]},
+        },
+        "area": {"bounds": {"min": [0, 0, 0], "max": [3.2, 3.2, 1.6]}, "point_cloud": "none"},
+        "seed": 10 + i,
+    }
+
+
+def _local_drive(agent, i: int, steps: int) -> list:
+    from genmos.geometry import look_at
+
+    pose = look_at([0.2 + 0.1 * i, 0.2, 1.0], [1.6, 1.6, 0.5])
+    trace = []
+    for _ in range(steps):  # the target is never seen: every step is a full plan/update
+        action = agent.plan()
+        trace.append(action.action_id)
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        agent.update(Observation(pose, [], action_id=action.action_id, elapsed_s=0.5))
+    return trace
+
+
+# The real agent costs tens of ms a step on a loaded 2-core machine (the frustum kernel): the
+# 50-step run is the echo test above; this one shows 8 real agents side by side over gRPC.
+LOCAL_STEPS = 10
+
+
+def test_eight_real_local_agents_concurrently():
+    pytest.importorskip("genmos.mission.build")
+    from genmos.client import RemoteSearchAgent
+    from genmos.local3d.agent import LocalSearchAgent
+    from genmos.mission.build import agent_config_from_dict
+
+    start = Pose([0.2, 0.2, 1.0])
+    traces: dict[int, list] = {}
+    errors: list[BaseException] = []
+
+    def robot(address: str, i: int):
+        try:
+            with RemoteSearchAgent(address, f"local-{i}", _small_mission(i), None, start) as agent:
+                traces[i] = _local_drive(agent, i, LOCAL_STEPS)
+                assert set(agent.beliefs()) == {f"cup{i}"} and not agent.found()
+        except BaseException as exc:
+            errors.append(exc)
+
+    with GenMOSServer(port=0, agent="genmos", max_workers=16) as server:
+        threads = [threading.Thread(target=robot, args=(server.address, i)) for i in range(ROBOTS)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(120)
+        assert not errors, errors
+        assert server.registry.robot_ids() == []
+    twins: dict[int, list] = {}
+
+    def twin(i: int):
+        agent = LocalSearchAgent(agent_config_from_dict(_small_mission(i)), None, start)
+        twins[i] = _local_drive(agent, i, LOCAL_STEPS)
+
+    # Greedy robots are deterministic: compare them with in-process twins (run in threads too,
+    # as the server runs its agents).
+    threads = [threading.Thread(target=twin, args=(i,)) for i in range(0, ROBOTS, 2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    for i in range(0, ROBOTS, 2):
+        assert traces[i] == twins[i], f"robot {i} diverged from its in-process twin"
+    assert all(len(traces[i]) == LOCAL_STEPS for i in range(ROBOTS))
