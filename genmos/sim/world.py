@@ -145,9 +145,11 @@ class SimWorld:
     def _build(self, n_distractors: int) -> None:
         sc, c = self.scenario, self.client
         x0, y0, x1, y1 = sc.area
-        floor = pb.loadURDF("plane.urdf", [0, 0, 0], useFixedBase=True, physicsClientId=c)
-        self.labels[floor] = FLOOR
         t, h = sc.wall_thickness, sc.wall_height
+        # a box, not pybullet_data's plane.urdf: its big textured plane doubles the render time
+        self._box_body(
+            (x0 - t, y0 - t, -0.02), (x1 + t, y1 + t, 0.0), (0.72, 0.74, 0.78, 1.0), FLOOR
+        )
         grey = (0.82, 0.82, 0.78, 1.0)
         for lo, hi in (
             ((x0 - t, y0 - t, 0), (x1 + t, y0, h)),
