@@ -197,3 +197,6 @@ class FakeAgent:
     @property
     def done(self) -> bool:
         return len(self._found) == len(self.targets)
+
+    def close(self):  # as a remote agent frees its server session
+        self.closed = getattr(self, "closed", 0) + 1

@@ -30,10 +30,14 @@ def fakes(monkeypatch):
     ScriptedDriver.instances.clear()
     registry = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
     monkeypatch.setattr(manager, "default_registry", lambda: registry)
-    monkeypatch.setattr(
-        build, "make_agent", lambda m, r, pc, pose, cam, seed: FakeAgent([t.id for t in m.targets])
-    )
-    return registry
+    agents = []
+
+    def make_agent(m, r, pc, pose, cam, seed):
+        agents.append(FakeAgent([t.id for t in m.targets]))
+        return agents[-1]
+
+    monkeypatch.setattr(build, "make_agent", make_agent)
+    return agents
 
 
 def write(tmp_path, moves="[]") -> Path:
@@ -75,6 +79,7 @@ def test_run_writes_the_report_and_shows_the_tree(capsys, fakes, tmp_path):
     )
     checked, used = ScriptedDriver.instances  # one built by the params check, one that ran
     assert not checked.connected and used.connected and used.closed == 1
+    assert fakes[0].closed == 1  # the agent is released after the report is written
 
 
 def test_run_report_option_and_failure_exit_codes(capsys, fakes, tmp_path):

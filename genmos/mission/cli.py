@@ -82,7 +82,7 @@ def validate_command(args: argparse.Namespace) -> int:
 def run_command(args: argparse.Namespace) -> int:
     from genmos.mission.behaviours import build_tree
     from genmos.mission.report import write_report
-    from genmos.mission.runner import run_mission
+    from genmos.mission.runner import close_agent, run_mission
     from genmos.mission.schema import MissionError
 
     try:
@@ -101,7 +101,10 @@ def run_command(args: argparse.Namespace) -> int:
         progress = RichProgress()
     result = run_mission(mission, registry=registry, seed=args.seed, progress=progress)
     out_dir = Path(args.report or mission.output or Path("reports") / mission.name)
-    files = write_report(result, out_dir)
+    try:
+        files = write_report(result, out_dir)
+    finally:
+        close_agent(result)
     print(f"{result.status}: {result.message}")
     for oid, f in result.found.items():
         print(f"  found {oid} at [{', '.join(f'{v:.3f}' for v in f.position)}]")

@@ -66,3 +66,5 @@ class RichProgress(Progress):
                 self.live.update(render(self.snap, self.title))
             self.live.stop()
             self.live = None
+            if not self.console.is_terminal:
+                self.console.line()  # a pipe gets the last frame without its line end

@@ -171,7 +171,9 @@ def plot_belief_map(result: MissionResult, path: Path) -> bool:
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
-        ax.legend(loc="upper right", fontsize=7)
+        ax.legend(
+            loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, fontsize=7, frameon=False
+        )
     fig.suptitle(f"{result.mission.name}: {result.status}")
     fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -47,6 +47,16 @@ class MissionResult:
     tree: py_trees.behaviour.Behaviour | None = None
 
 
+def close_agent(result: MissionResult) -> None:
+    """Release the agent (a remote agent frees its server session); call after the report."""
+    close = getattr(result.agent, "close", None)
+    if callable(close):
+        try:
+            close()
+        except Exception as exc:  # the run is over: a failed release is only worth a note
+            result.message += f"; agent close() failed: {describe_exception(exc)}"
+
+
 class Progress:
     """Receives a snapshot after every tick (see :func:`snapshot`); the default shows nothing."""
 
