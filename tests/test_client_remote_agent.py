@@ -176,6 +176,8 @@ def test_seeded_local_search_through_grpc_finds_the_target(genmos_server, planne
         assert trace[-1][0] == FindAction.__name__
         centres, probs = remote.object_belief("cup", level=1)
         assert centres.shape == (len(probs), 3) and abs(probs.sum() - 1) < 1e-6
+        with pytest.raises(GenMOSError, match=r"level: expected 0\.\.4"):
+            remote.object_belief("cup", level=5)
         with pytest.raises(GenMOSError, match="nothing to plan"):
             remote.plan()
 

@@ -362,7 +362,7 @@ def test_belief_request_errors(client, robot):
     assert_failed(e, "object_ids", "sofa", "cup")
     with pytest.raises(GenMOSError) as e:
         client.object_beliefs(robot, level=9)  # grid 8 has levels 0..3
-    assert_failed(e, "level")
+    assert_failed(e, "level", "0..3")
     assert client.object_beliefs(robot, level=3)["cup"].centres.shape == (1, 3)
 
 

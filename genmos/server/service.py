@@ -265,6 +265,12 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             agent = session.require_agent()
             summaries = agent.beliefs()
             ids = list(request.object_ids) or list(summaries)
+            depth = self._octree_depth(session)
+            if depth is not None and request.level > depth:
+                raise WireError(
+                    f"level: expected 0..{depth} for an octree of {2**depth} (0 is the finest), "
+                    f"got {request.level}"
+                )
             unknown = [oid for oid in ids if oid not in summaries]
             if unknown:
                 raise WireError(
@@ -391,6 +397,15 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 session.announced.add(oid)
                 session.publish(ServerEvent("found", f"{oid} found", payload=f))
         return found
+
+    @staticmethod
+    def _octree_depth(session: Session) -> int | None:
+        config = getattr(session.agent, "config", None)
+        for name in ("octree_size", "grid"):
+            size = getattr(config, name, None)
+            if isinstance(size, int) and size > 0:
+                return int(size).bit_length() - 1
+        return None
 
     @staticmethod
     def _voxel_size(session: Session, level: int) -> float:
