@@ -33,6 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
     bench.add_argument("--seed", type=int, default=0, help="base seed (paper, hier)")
     bench.add_argument("--only", nargs="+", metavar="NAME", help="only these settings (paper)")
+    bench.add_argument("--placement", choices=["resting", "floating"], default="resting",
+                       help="paper: targets rest on surfaces (default) or float anywhere in free space")
     bench.set_defaults(func=_bench)
 
     for register in _extra_commands():

@@ -202,7 +202,8 @@ class LocalSearchAgent:
         if isinstance(choice, Find):
             action: MoveAction | FindAction = FindAction(f"{self._step}-find")
         else:
-            pose = self._views.poses[self._look_view(choice.node)]
+            view = ctx.stats.get("look_view", self._look_view(choice.node))
+            pose = self._views.poses[view]
             action = MoveAction(f"{self._step}-move-{choice.node}", pose)
         self._pending = action
         self.planning_s += time.perf_counter() - t0
@@ -235,6 +236,7 @@ class LocalSearchAgent:
                 position = det.box.center if det.box is not None else self.grid.center(
                     self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
                 self._found[oid] = FoundObject(oid, tuple(float(v) for v in position), self.elapsed_s)
+            self._detected.clear()  # what was just found is no longer a reason to Find
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         return report

@@ -18,7 +18,7 @@ import numpy as np
 from genmos.geometry import Pose
 from genmos.local3d import morton
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.visibility import frustum_mask
+from genmos.local3d.visibility import frustum_mask, lines_clear
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,18 @@ class FrustumCamera:
         return (z >= self.near) & (z <= self.far) & (np.abs(p[:, 0]) <= z * self.tan_h) & (
             np.abs(p[:, 1]) <= z * self.tan_v
         )
+
+    def sees(self, pose: Pose, grid: VoxelGrid, occupancy, points: np.ndarray, level: int = 0) -> np.ndarray:
+        """Whether each world point (N, 3) is seen: its voxel's centre in the frustum and in
+        line of sight (the same test as :meth:`visible_volume`, for a few points only)."""
+        coords, inside = grid.to_voxel(points, level)
+        centers = grid.center(coords, level)
+        ok = inside & self.in_frustum(pose, centers)
+        if ok.any() and occupancy is not None:
+            occ = occupancy if isinstance(occupancy, np.ndarray) else occupancy.dense(level)
+            ok[ok] = lines_clear(np.ascontiguousarray(occ, dtype=np.bool_), grid.lo, grid.voxel_size(level),
+                                 pose.position, np.ascontiguousarray(coords[ok]))
+        return ok
 
     def visible_volume(
         self, pose: Pose, grid: VoxelGrid, occupancy=None, level: int = 0, occlusion: bool = True

@@ -22,7 +22,7 @@ from genmos.local3d.config import PlannerConfig
 from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.view_graph import ViewGraph
-from genmos.local3d.views import ViewSet
+from genmos.local3d.views import DIRECTIONS_PER_NODE, ViewSet
 
 
 @dataclass
@@ -80,7 +80,12 @@ class RandomPlanner:
 
 
 class GreedyPlanner:
-    """Find upon detection; otherwise Move to the node closest to the best belief peak."""
+    """Find upon detection; otherwise Move to the node closest to the best belief peak.
+
+    The peak is taken among the locations some view of the graph can see, "closest" among the
+    nodes with a view that sees it (occlusion included), and the camera looks at the peak: a
+    peak no view can see would never drop, and the baseline would stay stuck on it.
+    """
 
     def __init__(self, config: PlannerConfig | None = None):
         self.config = config
@@ -88,14 +93,24 @@ class GreedyPlanner:
     def plan(self, ctx: PlanningContext) -> Move | Find:
         if ctx.detected:
             return FIND
+        level = ctx.views.level
+        seen_by_graph = ctx.views.visible[:-1].any(axis=0)
         best, best_p = None, -1.0
         for k, belief in enumerate(ctx.beliefs):
             if not ctx.found >> k & 1:
-                coords, p = belief.mode(0)
-                if p > best_p:
-                    best, best_p = coords, p
-        peak = ctx.views.grid.center(best[None, :], 0)[0]
-        return ctx.tables.moves[ctx.graph.nearest(peak)]
+                dense = belief.dense(level).ravel()
+                observable = np.where(seen_by_graph, dense, 0.0) if seen_by_graph.any() else dense
+                flat = int(np.argmax(observable))
+                if observable[flat] > best_p:
+                    best, best_p = flat, observable[flat]
+        side = ctx.views.grid.side(level)
+        peak = ctx.views.grid.center(np.array(np.unravel_index(best, (side,) * 3))[None], level)[0]
+        d = DIRECTIONS_PER_NODE
+        sees = ctx.views.visible[: len(ctx.graph) * d, best].reshape(len(ctx.graph), d).any(axis=1)
+        dist = np.linalg.norm(ctx.graph.positions - peak, axis=1)
+        node = int(np.argmin(np.where(sees, dist, np.inf))) if sees.any() else int(np.argmin(dist))
+        ctx.stats["look_view"] = int(ctx.views.best_view[node, best])
+        return ctx.tables.moves[node]
 
 
 PLANNERS = {"pouct": POUCTPlanner, "random": RandomPlanner, "greedy": GreedyPlanner}

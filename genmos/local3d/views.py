@@ -1,7 +1,7 @@
 """ViewSet: the discrete views at the view graph's nodes and what each one sees.
 
 A Move to a node is followed by an implicit Look (paper IV-C). Orientations are discretised
-per node (8 headings x 4 tilts); for each view the occlusion-aware visible volume is computed
+per node (8 headings x 5 tilts); for each view the occlusion-aware visible volume is computed
 once, at a coarse *planning level*, and kept as a byte row over the voxels of that level. The
 planner's observation model is then a table look-up: cheap enough for thousands of POUCT
 simulations per second, yet it respects occlusion (the reference's planning model ignored it).
@@ -19,9 +19,10 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
+from genmos.local3d.visibility import view_table
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
-PITCHES = tuple(np.radians([-30.0, 0.0, 30.0, 60.0]))  # positive looks down
+PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
 DIRECTIONS_PER_NODE = len(YAWS) * len(PITCHES)
 
 
@@ -86,10 +87,11 @@ def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
     poses.append(current_pose)
     node_of.append(graph.nearest(current_pose.position))
     dirs.append(current_pose.rotation[:, 2])
-    visible = np.zeros((len(poses), side**3), dtype=bool)
-    for v, pose in enumerate(poses):  # one compiled visibility call per view (~1 ms at 32^3)
-        coords = camera.visible_volume(pose, grid, occ, level=level).coords
-        visible[v, (coords[:, 0] * side + coords[:, 1]) * side + coords[:, 2]] = True
+    cams = np.array([p.position for p in poses])
+    rots = np.ascontiguousarray(np.array([p.rotation.T for p in poses]))
+    table = view_table(np.ascontiguousarray(occ), grid.lo, grid.voxel_size(level), cams, rots,
+                       camera.tan_h, camera.tan_v, camera.near, camera.far)
+    visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
     dirs = np.array(dirs)
     d = DIRECTIONS_PER_NODE
@@ -99,5 +101,5 @@ def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
         u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
         score = dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d]
         best[n] = n * d + np.argmax(score, axis=0)
-    rows = [bytes(row) for row in visible.view(np.uint8)]
+    rows = [bytes(row) for row in table]
     return ViewSet(poses, np.array(node_of), dirs, visible, rows, best, level, grid)

@@ -87,3 +87,45 @@ def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, oc
                 if not occlusion or _clear(occ, c0, c1, c2, i, j, k):
                     out[a, b, c] = 1
     return out
+
+
+@njit(cache=True)
+def lines_clear(occ, lo, vs, cam, voxels):
+    """For each target voxel (K, 3), whether the camera at ``cam`` has a clear line of sight."""
+    c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
+    out = np.zeros(voxels.shape[0], dtype=np.bool_)
+    for n in range(voxels.shape[0]):
+        out[n] = _clear(occ, c0, c1, c2, voxels[n, 0], voxels[n, 1], voxels[n, 2])
+    return out
+
+
+@njit(cache=True, parallel=True)
+def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far):
+    """uint8 (V, n) table: row v marks the voxels (flat C order over ``occ``) seen by view v.
+
+    The batched form of :func:`frustum_mask` for many camera poses (``cams`` (V, 3) positions,
+    ``rots`` (V, 3, 3) world-to-camera rotations), parallel over views.
+    """
+    n0, n1, n2 = occ.shape
+    out = np.zeros((cams.shape[0], n0 * n1 * n2), dtype=np.uint8)
+    for v in prange(cams.shape[0]):
+        r = rots[v]
+        c0, c1, c2 = (cams[v, 0] - lo[0]) / vs, (cams[v, 1] - lo[1]) / vs, (cams[v, 2] - lo[2]) / vs
+        for i in range(n0):
+            px = lo[0] + (i + 0.5) * vs - cams[v, 0]
+            for j in range(n1):
+                py = lo[1] + (j + 0.5) * vs - cams[v, 1]
+                for k in range(n2):
+                    pz = lo[2] + (k + 0.5) * vs - cams[v, 2]
+                    zc = r[2, 0] * px + r[2, 1] * py + r[2, 2] * pz
+                    if zc < near or zc > far:
+                        continue
+                    xc = r[0, 0] * px + r[0, 1] * py + r[0, 2] * pz
+                    if abs(xc) > zc * tan_h:
+                        continue
+                    yc = r[1, 0] * px + r[1, 1] * py + r[1, 2] * pz
+                    if abs(yc) > zc * tan_v:
+                        continue
+                    if _clear(occ, c0, c1, c2, i, j, k):
+                        out[v, (i * n1 + j) * n2 + k] = 1
+    return out

@@ -1,0 +1,168 @@
+"""``genmos bench paper``: the paper's Table I, reproduced in the simulated room.
+
+Every setting runs the same seeded trials (trial i uses world seed ``seed + i`` in every
+setting, so settings are compared on the same target placements and start poses). A trial ends
+when both targets are found, after 100 steps, or when its 180 s budget of total system time is
+spent: measured planning and belief-update wall time plus simulated robot motion time.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from statistics import mean, median
+
+import numpy as np
+
+from genmos.agent import MoveAction, Observation
+from genmos.bench.room import REGION, TARGET_SIDE, make_room, motion_time, start_pose
+from genmos.local3d.agent import LocalSearchAgent
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.observation import DetectorModel
+
+BUDGET_S = 180.0
+MAX_STEPS = 100
+CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
+
+
+@dataclass(frozen=True)
+class Setting:
+    name: str
+    prior: str
+    octree_size: int
+    planner: str
+    paper: tuple[float, float, float, float]  # length m, planning s, total s, success
+
+
+SETTINGS = [
+    Setting("uniform-16-pouct", "uniform", 16, "pouct", (22.13, 24.28, 166.18, 0.50)),
+    Setting("occupancy-16-pouct", "occupancy", 16, "pouct", (23.89, 22.66, 159.10, 0.60)),
+    Setting("uniform-32-pouct", "uniform", 32, "pouct", (6.42, 10.47, 99.66, 0.90)),
+    Setting("occupancy-32-pouct", "occupancy", 32, "pouct", (3.22, 7.42, 64.12, 1.00)),
+    Setting("groundtruth-32-pouct", "groundtruth", 32, "pouct", (0.44, 1.97, 17.82, 1.00)),
+    Setting("occupancy-32-random", "occupancy", 32, "random", (12.18, 0.19, 167.20, 0.55)),
+    Setting("occupancy-32-greedy", "occupancy", 32, "greedy", (3.48, 0.12, 81.80, 0.85)),
+]
+BY_NAME = {s.name: s for s in SETTINGS}
+
+
+def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) -> LocalSearchConfig:
+    specs = []
+    for oid, center in targets.items():
+        params = {"position": center.tolist()} if setting.prior == "groundtruth" else {}
+        specs.append(TargetSpec(oid, (TARGET_SIDE,) * 3, setting.prior, params))
+    return LocalSearchConfig(
+        targets=tuple(specs),
+        octree_size=setting.octree_size,
+        resolution=3.2 / setting.octree_size,
+        origin=(REGION[0][0], REGION[0][1], 0.0),
+        region_box=REGION,
+        camera=CAMERA,
+        detector=DetectorModel(alpha=1e8, beta=0.1),
+        view_graph=ViewGraphConfig(height_range=(0.3, 2.2), inflation=0.1),
+        planner=PlannerConfig(kind=setting.planner, num_sims=200, max_depth=8, exploration_const=1000.0),
+        seed=seed,
+    )
+
+
+def run_trial(setting: Setting, seed: int, placement: str = "resting") -> dict:
+    """One seeded search; returns its figures (success, length, planning, total, steps)."""
+    room = make_room(seed, CAMERA, placement=placement)
+    pose = start_pose(seed, room)
+    agent = LocalSearchAgent(agent_config(setting, room.targets, seed), room.points, pose)
+    agent.update(Observation(pose, room.detect(pose)))
+    steps, sims = 0, []
+    while steps < MAX_STEPS and not agent.done and agent.elapsed_s < BUDGET_S:
+        action = agent.plan()
+        elapsed = 0.0
+        if isinstance(action, MoveAction):
+            elapsed = motion_time(pose, action.viewpoint)
+            pose = action.viewpoint
+        agent.update(Observation(pose, room.detect(pose), action_id=action.action_id, elapsed_s=elapsed))
+        steps += 1
+        if "num_sims" in agent.last_stats and agent.last_stats.get("planning_time", 0) > 0:
+            sims.append(agent.last_stats["num_sims"] / agent.last_stats["planning_time"])
+    found_ok = all(
+        np.linalg.norm(np.asarray(f.position) - room.targets[oid]) <= 0.2 for oid, f in agent.found().items()
+    )
+    return {
+        "success": bool(agent.done and found_ok and agent.elapsed_s <= BUDGET_S),
+        "length_m": agent.path_length,
+        "planning_s": agent.planning_s,
+        "total_s": agent.elapsed_s,
+        "steps": steps,
+        "found": len(agent.found()),
+        "sims_per_s": sims,
+    }
+
+
+def run(trials: int = 20, seed: int = 0, only: list[str] | None = None, progress=None,
+        placement: str = "resting") -> dict:
+    names = only or [s.name for s in SETTINGS]
+    unknown = [n for n in names if n not in BY_NAME]
+    if unknown:
+        raise SystemExit(f"--only: unknown setting(s) {unknown}; choose from {list(BY_NAME)}")
+    rows, all_sims = [], []
+    for name in names:
+        setting = BY_NAME[name]
+        results = []
+        for i in range(trials):
+            results.append(run_trial(setting, seed + i, placement))
+            if progress:
+                progress(name, i + 1, trials)
+        if setting.planner == "pouct":
+            all_sims += [s for r in results for s in r["sims_per_s"]]
+        rows.append({
+            "setting": name,
+            "prior": setting.prior,
+            "octree_size": setting.octree_size,
+            "planner": setting.planner,
+            "trials": trials,
+            "success_rate": mean(r["success"] for r in results),
+            "length_m": mean(r["length_m"] for r in results),
+            "planning_s": mean(r["planning_s"] for r in results),
+            "total_s": mean(r["total_s"] for r in results),
+        })
+    return {"rows": rows, "pouct_sims_per_s": median(all_sims) if all_sims else None, "placement": placement}
+
+
+def print_table(result: dict, console) -> None:
+    from rich.table import Table
+
+    t = Table(title="genmos bench paper: Table I (ours | paper)")
+    for col in ("setting", "length m", "planning s", "total s", "success"):
+        t.add_column(col, justify="right" if col != "setting" else "left")
+    for row in result["rows"]:
+        p = BY_NAME[row["setting"]].paper
+        t.add_row(
+            row["setting"],
+            f"{row['length_m']:.2f} | {p[0]:.2f}",
+            f"{row['planning_s']:.2f} | {p[1]:.2f}",
+            f"{row['total_s']:.2f} | {p[2]:.2f}",
+            f"{row['success_rate']:.0%} | {p[3]:.0%}",
+        )
+    console.print(t)
+    if result["pouct_sims_per_s"]:
+        console.print(f"POUCT simulations per second (median over planning calls): {result['pouct_sims_per_s']:,.0f}")
+
+
+def main(args) -> int:
+    from rich.console import Console
+    from rich.progress import Progress
+
+    console = Console()
+    names = args.only or [s.name for s in SETTINGS]
+    with Progress(console=console) as bar:
+        task = bar.add_task("trials", total=len(names) * args.trials)
+
+        def progress(name, i, n):
+            bar.update(task, advance=1, description=f"{name} {i}/{n}")
+
+        result = run(args.trials, args.seed, args.only, progress, placement=args.placement)
+    print_table(result, console)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+        console.print(f"wrote {args.json}")
+    return 0
