@@ -234,3 +234,19 @@ def test_seed_override_reaches_the_agent(registry):
         agent_factory=lambda m, r, pc, pose, cam, seed: agents.append(seed) or FakeAgent(["cup"]),
     )  # fmt: skip
     assert agents == [11]
+
+
+def test_real_ctrl_c_while_the_robot_moves(registry):
+    """SIGINT arrives in the tree's thread while a move hangs in the worker: the driver is
+    closed (which releases the move) and the run ends as interrupted."""
+    import _thread
+    import threading
+
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        result, driver, _ = run(mission({"moves": ["hang"]}), registry)
+    finally:
+        timer.cancel()
+    assert result.interrupted and "interrupted (Ctrl-C)" in result.message
+    assert driver.closed == 1 and driver.released.is_set()

@@ -5,7 +5,8 @@
   on ``CreateAgent`` config bytes).
 - :func:`check_mission`: every plugin name and params of a mission, checked against the installed
   plugins (factories construct light, so this connects to nothing), and the files it names.
-- :func:`make_agent`: the local, hierarchical or remote agent for a mission.
+- :func:`make_agent`: the local, hierarchical or remote agent for a mission; :func:`agent_for`:
+  the in-process agent for agent sections (the gRPC server's CreateAgent).
 """
 
 from __future__ import annotations
@@ -277,16 +278,33 @@ def make_agent(
     if mission.server is not None:
         return _remote_agent(mission, point_cloud, camera_pose, camera)
     config = local_config(mission, camera=camera, point_cloud=point_cloud, seed=seed)
-    priors = prior_plugins(mission, registry)
-    if mission.search.mode == "hierarchical":
-        return _hierarchical_agent(mission, config, point_cloud, camera_pose, priors)
+    return agent_for(mission, config, point_cloud, camera_pose, registry)
+
+
+def agent_for(
+    spec: AgentSpec,
+    config: LocalSearchConfig,
+    point_cloud: np.ndarray | None,
+    camera_pose: Pose,
+    registry: PluginRegistry | None = None,
+):
+    """The in-process agent for validated agent sections and their :func:`local_config` (which
+    the caller may have adjusted): LocalSearchAgent or HierarchicalSearch. Plugin priors are
+    looked up in ``registry`` (default: the installed plugins) only when a target needs one."""
+    priors = {}
+    if any(t.prior.name not in NATIVE_PRIORS for t in spec.targets):
+        from genmos.plugins.manager import default_registry
+
+        priors = prior_plugins(spec, registry or default_registry())
+    if spec.search.mode == "hierarchical":
+        return _hierarchical_agent(spec, config, point_cloud, camera_pose, priors)
     from genmos.local3d.agent import LocalSearchAgent
 
     return LocalSearchAgent(config, point_cloud, camera_pose, prior_plugins=priors)
 
 
 def _hierarchical_agent(
-    mission: Mission, local: LocalSearchConfig, point_cloud, camera_pose, priors
+    spec: AgentSpec, local: LocalSearchConfig, point_cloud, camera_pose, priors
 ):
     try:
         from genmos.global2d import hierarchy
@@ -296,8 +314,8 @@ def _hierarchical_agent(
                 f"search.mode: hierarchical search is not available in this build ({exc}); use mode: local"
             ]
         ) from None
-    h = mission.search.hierarchical
-    config = hierarchy.HierarchicalConfig(
+    h = spec.search.hierarchical
+    config = hierarchy.HierarchicalConfig(  # provisional: to be checked when hierarchy lands
         local=local,
         cell_size=h.cell_size,
         planner=planner_config(h.planner),
