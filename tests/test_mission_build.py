@@ -226,3 +226,11 @@ def test_short_run_with_the_real_local_agent(registry, tmp_path):
     assert ScriptedDriver.instances[0].closed == 1
     names = {p.name for p in write_report(result, tmp_path / "r")}
     assert names == {"report.json", "belief_map.png", "belief_slices.png"}
+
+
+def test_hierarchical_mission_survives_a_dump_and_reload():
+    m = load_mission(FIXTURES / "valid_hierarchical.yaml")
+    again = parse(m.model_dump(), Mission)
+    assert again == m
+    c = agent_config_from_dict(m.model_dump())
+    assert (c.octree_size, c.resolution) == (16, 0.15)

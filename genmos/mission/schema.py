@@ -172,12 +172,22 @@ class PriorSpec(_Section):
 
 class Target(_Section):
     id: str = Field(
-        pattern=_NAME, description="the target's id, which is the detector's label for it"
+        description="the target's id, which is the detector's label for it (e.g. 'teddy bear')"
     )
     size: Size3 = Field((0.1, 0.1, 0.1), description="[x, y, z] size of the object (m)")
     prior: Annotated[PriorSpec, BeforeValidator(_prior)] = Field(
         default_factory=PriorSpec, description="a prior name, or {name: ..., params: {...}}"
     )
+
+    @field_validator("id")
+    @classmethod
+    def _label(cls, v: str) -> str:
+        # detector labels may hold spaces (COCO's "teddy bear"), not at the ends nor control chars
+        if not v or v != v.strip() or any(ord(c) < 32 for c in v):
+            raise ValueError(
+                f"expected a non-empty label without leading/trailing spaces, got {v!r}"
+            )
+        return v
 
 
 class Camera(_Section):
@@ -311,7 +321,12 @@ class Search(_Section):
     @model_validator(mode="after")
     def _mode(self):
         if self.mode == "hierarchical":
-            local_only = sorted({"octree_size", "resolution", "origin"} & self.model_fields_set)
+            # a key set to its default ignores nothing (e.g. a dumped and re-read mission)
+            local_only = sorted(
+                k
+                for k in {"octree_size", "resolution", "origin"} & self.model_fields_set
+                if getattr(self, k) != type(self).model_fields[k].default
+            )
             if local_only:
                 raise FieldProblem(
                     (local_only[0],),
