@@ -223,3 +223,95 @@ def test_mission_runner_remote_mode_builds_a_remote_agent(genmos_server):
         assert agent.done
     finally:
         agent.close()
+
+
+# -- the hierarchical search (2D + 3D), whose RegionRequests travel to the client -----------
+
+BIG_TARGET = np.array([5.2, 3.9, 0.3])
+BIG_FLOOR = (
+    np.stack(
+        np.meshgrid(np.arange(0, 8.01, 0.2), np.arange(0, 6.01, 0.2), [0.0], indexing="ij"), -1
+    )
+    .reshape(-1, 3)
+    .astype(np.float32)
+    .astype(np.float64)
+)
+
+
+def hierarchical_mission() -> dict:
+    return {
+        "targets": [{"id": "cat", "size": [0.2, 0.2, 0.2]}],
+        "search": {
+            "mode": "hierarchical",
+            "camera": {
+                "fov_deg": CAMERA.fov,
+                "aspect": CAMERA.aspect,
+                "near": CAMERA.near,
+                "far": CAMERA.far,
+            },
+            "planner": {"kind": "greedy"},
+            "view_graph": {"num_candidates": 200, "height_range": [0.3, 1.2]},
+            "hierarchical": {
+                "local_octree_size": 16,
+                "local_resolution": 0.2,
+                "planner": {"kind": "greedy"},
+            },
+        },
+        "area": {"bounds": {"min": [0, 0, 0], "max": [8, 6, 1.6]}, "point_cloud": "none"},
+        "seed": 4,
+    }
+
+
+def run_hierarchical(agent, pose: Pose, answer, max_steps: int = 120) -> list[tuple[str, str]]:
+    def seen(p: Pose) -> list[Detection]:
+        if CAMERA.in_frustum(p, BIG_TARGET[None])[0]:
+            return [Detection("cat", Box3D(BIG_TARGET, [0.2] * 3))]
+        return []
+
+    agent.update(Observation(pose, seen(pose)))
+    trace = []
+    while not agent.done and len(trace) < max_steps:
+        action = agent.plan()
+        trace.append((type(action).__name__, action.action_id))
+        if isinstance(action, RegionRequest):
+            inside = np.all((BIG_FLOOR >= action.box.min) & (BIG_FLOOR <= action.box.max), axis=1)
+            answer(action, BIG_FLOOR[inside], pose)
+            continue
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        agent.update(Observation(pose, seen(pose), action_id=action.action_id, elapsed_s=0.5))
+    return trace
+
+
+def test_hierarchical_search_through_grpc_finds_the_target(genmos_server):
+    pytest.importorskip("genmos.global2d.hierarchy")
+    from genmos.server.agents import GenmosBuilder
+
+    mission = hierarchical_mission()
+    start = look_at([0.5, 0.5, 1.0], [2.0, 2.0, 0.5])
+    builder = GenmosBuilder()
+    twin = builder.build(builder.parse(mission), BIG_FLOOR, start, None)  # what the server builds
+
+    def answer_in_process(action, points, pose):
+        twin.update(Observation(pose, point_cloud=points, action_id=action.action_id))
+
+    expected = run_hierarchical(twin, start, answer_in_process)
+    assert twin.done
+
+    with GenMOSClient(genmos_server.address) as c:
+        remote = RemoteSearchAgent(c, "hier", mission, BIG_FLOOR, start)
+        stream = c.listen("hier")
+        events = []
+        import threading
+
+        reader = threading.Thread(target=lambda: events.extend(stream), daemon=True)
+        reader.start()
+        trace = run_hierarchical(
+            remote, start, lambda a, pts, pose: remote.answer_region(a.action_id, pts, pose)
+        )
+        assert remote.done and trace == expected
+        assert np.linalg.norm(np.asarray(remote.found()["cat"].position) - BIG_TARGET) < 0.3
+        remote.close()
+        reader.join(5)
+    regions = [a for kind, a in trace if kind == "RegionRequest"]
+    assert [e.action_id for e in events if e.kind == "region_request"] == regions
