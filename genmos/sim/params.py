@@ -8,6 +8,7 @@ Every default is documented in docs/simulation.md.
 
 from __future__ import annotations
 
+import difflib
 from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -54,7 +55,7 @@ class SimRobotParams(_Params):
     target_placement: int | Literal["random"] = Field(
         0, description="placement index, or random (uses seed)"
     )
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="seed of every random choice")
     targets: list[str] | None = Field(
         None, description="targets to put in the world (default: all)"
     )
@@ -125,7 +126,7 @@ class SimDetectorParams(_Params):
     outlier_min: float = Field(
         0.08, ge=0, description="...but never closer than this to the median (m)"
     )
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="seed of every random choice")
 
 
 P = TypeVar("P", bound=_Params)
@@ -143,9 +144,54 @@ def parse(model: type[P], params: Any, what: str) -> P:
     try:
         return model.model_validate(params)
     except ValidationError as exc:
-        lines = []
+        problems = []
         for err in exc.errors():
-            loc = ".".join(str(p) for p in err["loc"])
+            path, field, rest = _field_path(model, err["loc"])
+            if err["type"] == "extra_forbidden":
+                path = (*path, rest)
+            loc = ".".join(str(p) for p in path)
             msg = err["msg"].removeprefix("Value error, ")
-            lines.append(f"params.{loc}: {msg}" if loc else f"params: {msg}")
-        raise ValueError(f"{what}: invalid params\n  " + "\n  ".join(lines)) from None
+            if rest is not None and err["type"] != "extra_forbidden" and field is not None:
+                # a union's branch failed (e.g. target_placement: int | 'random'): say it once
+                msg = f"expected {field.description or field.annotation}, got {err['input']!r}"
+                if any(line.startswith(f"params.{loc}:") for line in problems):
+                    continue
+            elif err["type"] == "extra_forbidden":
+                parent = _model_at(model, err["loc"][:-1])
+                allowed = sorted(parent.model_fields) if parent else []
+                guess = difflib.get_close_matches(str(err["loc"][-1]), allowed, n=1)
+                hint = f"did you mean {guess[0]!r}? " if guess else ""
+                msg = f"unknown key; {hint}allowed: {', '.join(allowed)}"
+            elif "input" in err and err["type"] != "missing" and path:
+                msg += f", got {err['input']!r}"
+            problems.append(f"params.{loc}: {msg}" if loc else f"params: {msg}")
+        raise ValueError(f"{what}: " + "; ".join(problems)) from None
+
+
+def _field_path(model: type[BaseModel], loc: tuple) -> tuple[tuple, Any, Any]:
+    """Split an error location into the leading field names (and list indices), the last field
+    reached, and the first part that is not a field (an unknown key or a union branch), if any."""
+    path: list = []
+    field = None
+    current: type[BaseModel] | None = model
+    for part in loc:
+        if isinstance(part, int):
+            path.append(part)
+        elif current is not None and part in current.model_fields:
+            field = current.model_fields[part]
+            path.append(part)
+            sub = field.annotation
+            current = sub if isinstance(sub, type) and issubclass(sub, BaseModel) else None
+        else:
+            return tuple(path), field, part
+    return tuple(path), field, None
+
+
+def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    for part in loc:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        sub = getattr(field, "annotation", None)
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return None
+        model = sub
+    return model
