@@ -92,6 +92,24 @@ def test_success_finds_the_cup_and_reports(registry, tmp_path):
     assert data["total_s"] == pytest.approx(stats.used_s, abs=1e-3) and data["total_s"] >= 6.0
 
 
+def test_runs_leave_nothing_on_the_global_blackboard(registry):
+    import py_trees
+
+    before = (
+        len(py_trees.blackboard.Blackboard.clients),
+        len(py_trees.blackboard.Blackboard.storage),
+    )
+    for _ in range(2):
+        ScriptedDriver.instances.clear()
+        result, _, _ = run(mission(), registry)
+        assert result.status == "success"
+    after = (
+        len(py_trees.blackboard.Blackboard.clients),
+        len(py_trees.blackboard.Blackboard.storage),
+    )
+    assert after == before
+
+
 def test_failed_move_is_retried_then_search_goes_on(registry):
     result, driver, agent = run(
         mission({"moves": ["fail", "ok", "timeout", "timeout", "timeout"]}), registry

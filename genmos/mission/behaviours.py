@@ -137,9 +137,10 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
 
     def setup(self, **kwargs) -> None:
         self.bb = self.attach_blackboard_client(name=self.name, namespace=self.namespace)
-        for key in set(self.reads) - set(self.writes):
+        writes = set(self.writes) | {"fatal"}
+        for key in set(self.reads) - writes:  # one access per key (write includes read)
             self.bb.register_key(key, Access.READ)
-        for key in set(self.writes) | {"fatal"}:
+        for key in writes:
             self.bb.register_key(key, Access.WRITE)
 
     def fail(self, message: str) -> Status:

@@ -185,8 +185,12 @@ def run_mission(
         status, message = "failed", f"the mission tree ended with {root.status.value} and no reason"
     if notes:
         message += "; " + "; ".join(notes)
-    for key in KEYS:  # release the driver, agent... from the global blackboard
-        board.unset(key)
+    # py_trees' blackboard is process-global: release this run's clients and values (driver,
+    # agent...) so that many runs in one process (benchmarks) do not pile up.
+    for node in root.iterate():
+        for client in node.blackboards:
+            client.unregister(clear=True)
+    board.unregister(clear=True)
     return MissionResult(
         mission, status, message, stats, found, ground_truth, agent, interrupted,
         time.monotonic() - t_start, root,
