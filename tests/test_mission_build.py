@@ -234,3 +234,27 @@ def test_hierarchical_mission_survives_a_dump_and_reload():
     assert again == m
     c = agent_config_from_dict(m.model_dump())
     assert (c.octree_size, c.resolution) == (16, 0.15)
+
+
+def test_hierarchical_section_maps_onto_hierarchical_config():
+    config_mod = pytest.importorskip(
+        "genmos.global2d.config", reason="the hierarchical search has not landed"
+    )
+    from genmos.mission.build import hierarchical_config, local_config
+    from genmos.mission.schema import Hierarchical
+
+    # the schema's defaults are the dataclass's
+    spec = agent_spec_from_dict({"targets": [{"id": "cat"}], "search": {"mode": "hierarchical"}})
+    mapped = hierarchical_config(spec, local_config(spec))
+    default = config_mod.HierarchicalConfig(targets=mapped.targets, local=mapped.local)
+    assert mapped == default
+    assert set(Hierarchical.model_fields) - {"local_octree_size", "local_resolution"} <= {
+        f.name for f in __import__("dataclasses").fields(config_mod.HierarchicalConfig)
+    }
+    # and every value set in a mission arrives
+    m = load_mission(FIXTURES / "valid_hierarchical.yaml")
+    h = hierarchical_config(m, local_config(m))
+    assert h.cell_size == 0.25 and h.area_box == ((-5.0, -5.0, 0.0), (5.0, 5.0, 2.0))
+    assert (h.local.octree_size, h.local.resolution) == (16, 0.15) and h.targets[
+        0
+    ].object_id == "cat"

@@ -168,6 +168,43 @@ def agent_yaml(spec: AgentSpec, camera: FrustumCamera | None = None) -> str:
     return yaml.safe_dump(data, sort_keys=False)
 
 
+def hierarchical_config(
+    spec: AgentSpec, local: LocalSearchConfig, point_cloud: np.ndarray | None = None
+):
+    """The ``search.hierarchical`` section as a genmos.global2d HierarchicalConfig; ``local``
+    (from :func:`local_config`) is the template of every local 3D search."""
+    from genmos.global2d.config import GraphConfig2D, HierarchicalConfig
+
+    h = spec.search.hierarchical
+    g = h.graph
+    return HierarchicalConfig(
+        targets=local.targets,
+        area_box=region_box(spec, point_cloud),
+        cell_size=h.cell_size,
+        floor_band=tuple(h.floor_band),
+        obstacle_band=tuple(h.obstacle_band),
+        occlusion_band=tuple(h.occlusion_band),
+        robot_radius=h.robot_radius,
+        camera_height=h.camera_height,
+        map_resolution=h.map_resolution,
+        graph=GraphConfig2D(
+            num_nodes=g.num_nodes,
+            num_candidates=g.num_candidates,
+            min_separation=g.min_separation,
+            degree=tuple(g.degree),
+            resample_threshold=g.resample_threshold,
+            score_radius=g.score_radius,
+        ),
+        planner=planner_config(h.planner),
+        local=local,
+        local_mass_threshold=h.local_mass_threshold,
+        local_max_steps=h.local_max_steps,
+        stay_cost=h.stay_cost,
+        local_success=h.local_success,
+        seed=local.seed,
+    )
+
+
 # --- paths, plugins, priors ----------------------------------------------------------------------
 
 
@@ -314,13 +351,7 @@ def _hierarchical_agent(
                 f"search.mode: hierarchical search is not available in this build ({exc}); use mode: local"
             ]
         ) from None
-    h = spec.search.hierarchical
-    config = hierarchy.HierarchicalConfig(  # provisional: to be checked when hierarchy lands
-        local=local,
-        cell_size=h.cell_size,
-        planner=planner_config(h.planner),
-        view_graph=view_graph_config(h.view_graph),
-    )
+    config = hierarchical_config(spec, local, point_cloud)
     return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose)
 
 

@@ -266,14 +266,70 @@ class Motion(_Section):
     )
 
 
+class Graph2D(_Section):
+    """The global graph of 2D view positions (genmos.global2d.config.GraphConfig2D)."""
+
+    num_nodes: int = Field(12, ge=2, description="view positions in the 2D graph")
+    num_candidates: int = Field(500, ge=1, description="positions sampled to pick the nodes from")
+    min_separation: float = Field(1.0, ge=0, description="minimum distance between nodes (m)")
+    degree: IntRange2 = Field((3, 5), description="[min, max] edges per node")
+    resample_threshold: float = Field(
+        0.4, ge=0, le=1, description="resample when the nodes cover less belief than this"
+    )
+    score_radius: float = Field(
+        1.5, gt=0, description="radius around a position that scores it (m)"
+    )
+
+
 class Hierarchical(_Section):
+    """2D global + 3D local search (genmos.global2d.config.HierarchicalConfig); the defaults
+    are that dataclass's (a test keeps them equal)."""
+
     cell_size: float = Field(0.3, gt=0, description="side of a 2D belief cell (m)")
     local_octree_size: int = Field(
         32, description="voxels a side of each local 3D octree (a power of 2)"
     )
     local_resolution: float = Field(0.1, gt=0, description="side of a local 3D voxel (m)")
-    planner: Planner = Field(default_factory=Planner, description="the global 2D planner")
-    view_graph: ViewGraph = Field(default_factory=ViewGraph, description="the global 2D view graph")
+    planner: Planner = Field(
+        default_factory=lambda: Planner(num_sims=300, max_depth=10),
+        description="the global 2D planner",
+    )
+    graph: Graph2D = Field(
+        default_factory=Graph2D, description="the global graph of 2D view positions"
+    )
+    floor_band: Range2 = Field(
+        (-0.1, 0.08), description="[low, high] heights of points that show floor (m)"
+    )
+    obstacle_band: Range2 = Field(
+        (0.1, 1.0), description="[low, high] heights of obstacles to the base (m)"
+    )
+    occlusion_band: Range2 = Field(
+        (0.8, 1.3),
+        description="[low, high] heights of obstacles that block the 2D field of view (m)",
+    )
+    robot_radius: float = Field(0.25, ge=0, description="obstacle inflation for reachability (m)")
+    camera_height: float = Field(
+        1.0, gt=0, description="camera height at global view positions (m)"
+    )
+    map_resolution: float = Field(
+        0.1, gt=0, description="voxel of the coarse 3D map of the whole area (m)"
+    )
+    local_mass_threshold: float = Field(
+        0.3,
+        gt=0,
+        le=1,
+        description="a local search ends when its region keeps less than this share of its mass",
+    )
+    local_max_steps: int = Field(12, ge=1, description="... or after this many local steps")
+    stay_cost: float = Field(
+        25.0, ge=0, description="the planner's estimate of a local search's cost (s)"
+    )
+    local_success: float = Field(
+        0.8,
+        gt=0,
+        le=1,
+        description="the planner's estimate of a local search finding a target in its region",
+    )
 
     _pow2 = field_validator("local_octree_size")(lambda n: _check_pow2(n))
 
