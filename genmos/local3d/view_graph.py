@@ -4,7 +4,8 @@ Paper section IV-C. Candidate positions are drawn in the free, reachable part of
 (camera height band, obstacles inflated); each is scored by the belief mass around it, read at a
 coarse octree level; the best K are kept greedily with a minimum separation (the robot's own
 position is always node 0), and edges join them into one connected graph of limited degree:
-a minimum spanning tree first (connectivity), then nearest neighbours up to the degree bound.
+a minimum spanning tree under the degree cap first (connectivity), then nearest neighbours up to
+the degree bound.
 
 The graph is resampled when the belief mass the nodes cover drops below a threshold; every
 resample draws fresh candidates from the agent's generator (the reference implementation drew
@@ -18,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import binary_dilation
-from scipy.sparse.csgraph import minimum_spanning_tree, shortest_path
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
 
 from genmos.local3d.config import ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
@@ -141,13 +143,50 @@ def _segment_free(a: np.ndarray, b: np.ndarray, grid: VoxelGrid, free: np.ndarra
     return bool(np.all(free[tuple(idx[inside].T)]))
 
 
+def _spanning_tree(weight: np.ndarray, max_degree: int, adj: np.ndarray) -> None:
+    """Add to ``adj`` a spanning tree of the complete graph ``weight`` with degrees <= ``max_degree``.
+
+    Kruskal's algorithm that skips edges at full nodes: it is the minimum spanning tree whenever
+    that tree respects the cap, and always spans when ``max_degree >= 2`` (every tree has an
+    unsaturated leaf, so two components can always be joined). With a cap below 2 the skipped
+    edges join what is left: connectivity comes first.
+    """
+    k = len(weight)
+    parent = list(range(k))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    iu, ju = np.triu_indices(k, 1)
+    skipped = []
+    for e in np.argsort(weight[iu, ju], kind="stable"):
+        i, j = int(iu[e]), int(ju[e])
+        ri, rj = root(i), root(j)
+        if ri == rj:
+            continue
+        if adj[i].sum() >= max_degree or adj[j].sum() >= max_degree:
+            skipped.append((i, j))
+            continue
+        parent[ri] = rj
+        adj[i, j] = adj[j, i] = True
+    for i, j in skipped:
+        ri, rj = root(i), root(j)
+        if ri != rj:
+            parent[ri] = rj
+            adj[i, j] = adj[j, i] = True
+
+
 def connect(positions: np.ndarray, degree: tuple[int, int], occupancy: OccupancyOctree | None = None,
             free: np.ndarray | None = None) -> ViewGraph:
-    """Edges for the nodes: an MST (so the graph is connected) plus nearest neighbours.
+    """Edges for the nodes: a spanning tree (so the graph is connected) plus nearest neighbours.
 
     Edges through obstacles cost double (the robot must go around), so the tree prefers free
-    ones. Nodes get nearest-neighbour edges until they have ``degree[0]`` edges, never adding
-    one to a node that already has ``degree[1]``.
+    ones. The tree is the minimum spanning tree under the degree cap ``degree[1]`` (see
+    :func:`_spanning_tree`); then nodes get nearest-neighbour edges until they have ``degree[0]``
+    edges, never adding one to a node that already has ``degree[1]``.
     """
     k = len(positions)
     dist = np.linalg.norm(positions[:, None, :] - positions[None, :, :], axis=2)
@@ -158,10 +197,8 @@ def connect(positions: np.ndarray, degree: tuple[int, int], occupancy: Occupancy
                 if not _segment_free(positions[i], positions[j], occupancy.grid, free):
                     weight[i, j] = weight[j, i] = 2 * dist[i, j]
     adj = np.zeros((k, k), dtype=bool)
-    if k > 1:
-        mst = minimum_spanning_tree(np.where(weight > 0, weight, 1e-9)).toarray() > 0
-        adj |= mst | mst.T
     lo_deg, hi_deg = degree
+    _spanning_tree(weight, hi_deg, adj)
     for i in range(k):
         for j in np.argsort(weight[i]):
             if adj[i].sum() >= lo_deg:
@@ -169,5 +206,8 @@ def connect(positions: np.ndarray, degree: tuple[int, int], occupancy: Occupancy
             if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
                 adj[i, j] = adj[j, i] = True
     neighbors = [tuple(int(j) for j in np.flatnonzero(adj[i])) for i in range(k)]
-    lengths = shortest_path(np.where(adj, weight, 0.0), directed=False) if k > 1 else np.zeros((1, 1))
+    # sparse, so that an edge of length 0 (coincident nodes) is still an edge: a dense matrix
+    # treats (near-)zero entries as missing edges
+    i, j = np.nonzero(adj)
+    lengths = shortest_path(csr_matrix((weight[i, j], (i, j)), shape=(k, k)), directed=False)
     return ViewGraph(positions, neighbors, lengths)
