@@ -1,0 +1,153 @@
+"""ViewSet: the discrete views at the view graph's nodes and the occlusion-aware table rows.
+
+Every row of the table must equal what :meth:`FrustumCamera.visible_volume` says the same pose
+sees at the planning level (occlusion included); the per-node best view must see a voxel when
+any view of the node does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from genmos.geometry import look_at
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.view_graph import connect, free_space
+from genmos.local3d.views import (
+    DIRECTIONS_PER_NODE,
+    PITCHES,
+    YAWS,
+    ViewSet,
+    build_views,
+    planning_level,
+    view_direction,
+)
+
+CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
+D = DIRECTIONS_PER_NODE
+
+
+def wall_scene(size: int, resolution: float) -> tuple[VoxelGrid, OccupancyOctree]:
+    """A 3.2 m cube with a wall across x = 1.6..1.8 m, for y in 0.8..2.4 m, up to 2.4 m."""
+    grid = VoxelGrid((0.0, 0.0, 0.0), resolution, size)
+    occ = OccupancyOctree(grid)
+    lo, hi = grid.to_voxel(np.array([[1.6, 0.8, 0.0], [1.79, 2.39, 2.39]]))[0]
+    box = np.stack(np.meshgrid(*[np.arange(a, b + 1) for a, b in zip(lo, hi)], indexing="ij"), -1)
+    occ.add_voxels(box.reshape(-1, 3))
+    return grid, occ
+
+
+WEST, EAST, SOUTH = [0.9, 1.7, 1.1], [2.9, 1.7, 1.1], [1.7, 0.3, 1.1]
+
+
+def views_for(grid: VoxelGrid, occ: OccupancyOctree, level: int) -> ViewSet:
+    positions = np.array([WEST, EAST, SOUTH])
+    graph = connect(positions, (1, 2), occ, free_space(grid, occ, 0.0))
+    current = look_at(WEST, [2.0, 1.7, 1.1])
+    return build_views(graph, CAMERA, grid, occ, current, level)
+
+
+@pytest.fixture(scope="module")
+def fine():
+    grid, occ = wall_scene(16, 0.2)
+    return grid, occ, views_for(grid, occ, planning_level(grid))
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    grid, occ = wall_scene(32, 0.1)
+    return grid, occ, views_for(grid, occ, 1)
+
+
+def visible_mask(grid, occ, pose, level) -> np.ndarray:
+    coords = CAMERA.visible_volume(pose, grid, occ, level=level).coords
+    side = grid.side(level)
+    mask = np.zeros((side,) * 3, dtype=bool)
+    mask[tuple(coords.T)] = True
+    return mask.ravel()
+
+
+def test_planning_level_is_the_finest_with_at_most_32_a_side():
+    assert [planning_level(VoxelGrid((0, 0, 0), 0.1, s)) for s in (16, 32, 64, 128)] == [0, 0, 1, 2]
+    assert planning_level(VoxelGrid((0, 0, 0), 0.1, 64), max_side=16) == 2
+
+
+@pytest.mark.parametrize("scene", ["fine", "coarse"])
+def test_rows_equal_the_visible_volume_at_the_planning_level(scene, request):
+    grid, occ, views = request.getfixturevalue(scene)
+    side = grid.side(views.level)
+    assert views.visible.shape == (3 * D + 1, side**3)
+    assert views.visible.any(axis=1).sum() > 3 * D // 2, "most views see something"
+    for v, pose in enumerate(views.poses):
+        truth = visible_mask(grid, occ, pose, views.level)
+        assert np.array_equal(views.visible[v], truth), f"view {v} differs from visible_volume"
+        assert views.rows[v] == truth.astype(np.uint8).tobytes()
+
+
+def test_views_are_every_heading_and_tilt_at_every_node_plus_the_camera(fine):
+    grid, occ, views = fine
+    assert len(views.poses) == 3 * D + 1 and views.current == 3 * D
+    assert D == len(YAWS) * len(PITCHES) == 40
+    expected = np.array([view_direction(y, p) for p in PITCHES for y in YAWS])
+    for n, position in enumerate([WEST, EAST, SOUTH]):
+        block = slice(n * D, (n + 1) * D)
+        assert np.all(views.node_of[block] == n)
+        assert np.allclose([p.position for p in views.poses[block]], position)
+        assert np.allclose(views.directions[block], expected, atol=1e-9)
+    for v, pose in enumerate(views.poses):
+        assert np.allclose(views.directions[v], pose.rotation[:, 2]), "direction = optical +z"
+    assert np.allclose(views.poses[-1].position, WEST) and views.node_of[-1] == 0
+
+
+def test_a_wall_hides_what_is_behind_it(fine):
+    grid, occ, views = fine
+    behind = np.array([[2.3, 1.7, 1.1]])  # east of the wall, 1.4 m from the west node
+    flat = int(views.flat_index(grid.to_voxel(behind)[0])[0])
+    east_facing = next(v for v in range(D) if np.allclose(views.directions[v], [1, 0, 0]))
+    assert CAMERA.in_frustum(views.poses[east_facing], grid.center(grid.to_voxel(behind)[0]))[0]
+    assert not views.visible[:D, flat].any(), "seen through the wall from the west node"
+    assert views.visible[D : 2 * D, flat].any(), "the east node must see it"
+    # the same voxel with no wall in the way: the west node sees it
+    open_views = build_views(
+        views_graph(views), CAMERA, grid, OccupancyOctree(grid), views.poses[-1], 0
+    )
+    assert open_views.visible[east_facing, flat]
+
+
+def views_graph(views: ViewSet):
+    positions = np.array([views.poses[n * D].position for n in range(len(views.best_view))])
+    return connect(positions, (1, 2))
+
+
+def test_flat_index_matches_the_planning_level_coordinates(coarse):
+    grid, occ, views = coarse
+    rng = np.random.default_rng(4)
+    ground = rng.integers(0, grid.size, (50, 3))
+    expected = np.ravel_multi_index(tuple((ground >> 1).T), (grid.side(1),) * 3)
+    assert np.array_equal(views.flat_index(ground), expected)
+
+
+@pytest.mark.parametrize("scene", ["fine", "coarse"])
+def test_best_view_sees_a_voxel_whenever_some_view_of_the_node_does(scene, request):
+    grid, occ, views = request.getfixturevalue(scene)
+    side = grid.side(views.level)
+    centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), views.level)
+    for n in range(3):
+        best = views.best_view[n]
+        assert np.all(views.node_of[best] == n)
+        block = views.visible[n * D : (n + 1) * D]
+        seen = block.any(axis=0)
+        assert np.all(views.visible[best[seen], np.flatnonzero(seen)])
+        # a voxel no view sees gets the most aligned view
+        unseen = np.flatnonzero(~seen)
+        u = centers[unseen] - views.poses[n * D].position
+        norm = np.linalg.norm(u, axis=1)
+        unseen, u = (
+            unseen[norm > 1e-9],
+            u[norm > 1e-9] / norm[norm > 1e-9, None],
+        )  # not the node's own voxel
+        align = views.directions[n * D : (n + 1) * D] @ u.T
+        chosen = np.einsum("ij,ij->i", views.directions[best[unseen]], u)
+        assert np.allclose(chosen, align.max(axis=0))
