@@ -101,7 +101,7 @@ def yaw_pitch_pose(eye, yaw: float, pitch: float) -> Pose:
     return look_at(eye, _vec3(eye, "eye") + d)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Box3D:
     """An axis-aligned box in the world: centre and full size (m)."""
 
@@ -114,6 +114,14 @@ class Box3D:
         if np.any(size <= 0):
             raise ValueError(f"box.size: expected 3 positive numbers in metres, got {size.tolist()}")
         object.__setattr__(self, "size", size)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Box3D) and np.array_equal(self.center, other.center) and np.array_equal(
+            self.size, other.size
+        )
+
+    def __hash__(self) -> int:
+        return hash((tuple(self.center), tuple(self.size)))
 
     @property
     def min(self) -> np.ndarray:

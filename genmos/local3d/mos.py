@@ -68,6 +68,24 @@ class Find(pomdp_py.Action):
 FIND = Find()
 
 
+class Stay(pomdp_py.Action):
+    """Stay here and search locally (the 2D global model's hand-over to a 3D local search)."""
+
+    name = "stay"
+
+    def __hash__(self):
+        return 7927
+
+    def __eq__(self, other):
+        return isinstance(other, Stay)
+
+    def __repr__(self):
+        return "Stay()"
+
+
+STAY = Stay()
+
+
 class MosState(pomdp_py.State):
     """(view, found bit mask, target voxels). Hashable, compared by value."""
 
@@ -120,10 +138,16 @@ def _view_cost(graph: ViewGraph, views: ViewSet, motion: MotionModel, rows) -> n
 
 
 class Tables:
-    """The precomputed look-up tables both models read (one per view graph)."""
+    """The precomputed look-up tables both models read (one per view graph).
+
+    Works for the 3D views (:class:`ViewSet` over a :class:`ViewGraph`) and for the 2D global
+    views alike (:mod:`genmos.global2d.views2d`), which have the same attributes. With
+    ``local_rows`` (per node, the cells a local search there would cover) the model gains Stay.
+    """
 
     def __init__(self, graph: ViewGraph, views: ViewSet, motion: MotionModel, n_targets: int,
-                 voxel_centers: np.ndarray):
+                 voxel_centers: np.ndarray, local_rows: list[bytes] | None = None,
+                 stay_cost: float = 25.0, local_success: float = 1.0):
         self.n_targets = n_targets
         self.all_found = (1 << n_targets) - 1
         self.rows = views.rows
@@ -135,7 +159,10 @@ class Tables:
         # Distance from every node to every planning voxel (for "closer to a target").
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
         self.node_dist = [row.tolist() for row in d]
-        self.actions = [tuple(self.moves[j] for j in graph.neighbors[i]) + (FIND,) for i in range(len(graph))]
+        self.local_rows = local_rows
+        self.stay_cost, self.local_success = stay_cost, local_success
+        extra = (FIND, STAY) if local_rows is not None else (FIND,)
+        self.actions = [tuple(self.moves[j] for j in graph.neighbors[i]) + extra for i in range(len(graph))]
 
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
@@ -183,6 +210,14 @@ class MosModel(pomdp_py.BlackboxModel):
             if seen:
                 return MosState(state.view, state.found | seen, state.targets), _OBS[0], FIND_REWARD, 1
             return state, _OBS[0], -FIND_REWARD, 1
+        if isinstance(action, Stay):
+            local = t.local_rows[t.node_of[state.view]]
+            hits = 0
+            for k, tg in enumerate(state.targets):
+                if not state.found >> k & 1 and local[tg] and self.rng.random() < t.local_success:
+                    hits |= 1 << k
+            reward = -t.stay_cost + FIND_REWARD * bin(hits).count("1")
+            return MosState(state.view, state.found | hits, state.targets), observation(hits), reward, 1
         view = t.look_view(action.node, state)
         bits = t.detected(view, state.targets)
         if bits and self.miss_rate > 0:
@@ -210,6 +245,11 @@ class MosPolicy(pomdp_py.RolloutPolicy):
             if row[tg]:
                 return FIND
         node = t.node_of[state.view]
+        if t.local_rows is not None:
+            local = t.local_rows[node]
+            for tg in unfound:
+                if local[tg]:
+                    return STAY
         here = t.node_dist[node]
         closer = [t.moves[j] for j in t.neighbors[node]
                   if any(t.node_dist[j][tg] < here[tg] for tg in unfound)]

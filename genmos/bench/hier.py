@@ -1,0 +1,171 @@
+"""``genmos bench hier``: hierarchical search for one target in a 5 m x 5 m x 1.5 m lobby.
+
+The lobby is the simulation's lobby layout (:func:`genmos.sim.scenarios.lobby`: walls, a couch,
+two tables, a tall chair, a shelf) given as box point clouds, floor included; no pybullet here.
+One target, a 0.1 m cube, is put at one of 10 plausible spots (the scenario's 8 plus two),
+chosen by the trial's seed. The camera is Spot's hand camera (53 deg, aspect 0.7, 0.2-1.5 m,
+local views at 0.3-1.2 m). The detector is truthful (centre in frustum and in line of sight on a
+0.05 m map of the true boxes) and misses 5% of the time. Budget: 180 s of total system time
+(planning + belief updates + simulated motion at 1.0 m/s and 0.87 rad/s).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from statistics import mean
+
+import numpy as np
+
+from genmos.agent import MoveAction, Observation, RegionRequest
+from genmos.bench.room import motion_time
+from genmos.geometry import Box3D, yaw_pitch_pose
+from genmos.global2d.config import HierarchicalConfig
+from genmos.global2d.hierarchy import HierarchicalSearch
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.observation import Detection, DetectorModel
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.scene import boxes_points
+
+BUDGET_S = 180.0
+MAX_STEPS = 200
+SIDE = 0.1
+CAMERA = FrustumCamera(fov=53.0, aspect=0.7, near=0.2, far=1.5)
+AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
+EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
+
+
+def lobby_boxes() -> list:
+    from genmos.sim.scenarios import lobby
+
+    s = lobby()
+    t, h = s.wall_thickness, s.wall_height
+    boxes = [b for f in s.furniture for b in f.boxes]
+    boxes += [((-t, -t, -0.05), (5 + t, 5 + t, 0.0))]  # floor
+    boxes += [((-t, -t, 0), (5 + t, 0, h)), ((-t, 5, 0), (5 + t, 5 + t, h)),
+              ((-t, 0, 0), (0, 5, h)), ((5, 0, 0), (5 + t, 5, h))]
+    return boxes
+
+
+def spots() -> list[tuple[str, np.ndarray]]:
+    from genmos.sim.scenarios import lobby
+
+    out = [(s.name, np.asarray(s.position, float)) for s in lobby().spots]
+    out += [(name, np.asarray(p, float)) for name, p in EXTRA_SPOTS]
+    return out
+
+
+@dataclass
+class Lobby:
+    points: np.ndarray
+    target: np.ndarray
+    spot: str
+    rng: np.random.Generator
+
+    def __post_init__(self):
+        self.grid = VoxelGrid((-0.2, -0.2, -0.1), 0.05, 128)
+        self.occupancy = OccupancyOctree(self.grid)
+        self.occupancy.add_points(self.points)
+
+    def detect(self, pose) -> list[Detection]:
+        if CAMERA.sees(pose, self.grid, self.occupancy, self.target[None])[0] and self.rng.random() >= 0.05:
+            return [Detection("cat", Box3D(self.target, [SIDE] * 3))]
+        return []
+
+
+def make_lobby(seed: int) -> Lobby:
+    rng = np.random.default_rng(seed)
+    options = spots()
+    name, bottom = options[int(rng.integers(len(options)))]
+    return Lobby(boxes_points(lobby_boxes(), 0.03), bottom + [0, 0, SIDE / 2 + 1e-3], name,
+                 np.random.default_rng(seed + 3))
+
+
+def config(seed: int) -> HierarchicalConfig:
+    local = LocalSearchConfig(
+        targets=(), octree_size=32, resolution=0.1, camera=CAMERA,
+        detector=DetectorModel(alpha=1e8, beta=0.1),
+        view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
+        planner=PlannerConfig(num_sims=200, max_depth=8, exploration_const=1000.0),
+    )
+    return HierarchicalConfig(targets=(TargetSpec("cat", (SIDE,) * 3),), area_box=AREA, local=local,
+                              seed=seed)
+
+
+def run_trial(seed: int) -> dict:
+    world = make_lobby(seed)
+    pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
+    agent = HierarchicalSearch(config(seed), world.points, pose)
+    seen_cells = np.zeros(agent.region.shape, bool)
+    agent.update(Observation(pose, world.detect(pose)))
+    steps = 0
+    while steps < MAX_STEPS and not agent.done and agent.elapsed_s < BUDGET_S:
+        action = agent.plan()
+        if isinstance(action, RegionRequest):
+            inside = np.all((world.points >= action.box.min) & (world.points <= action.box.max), axis=1)
+            agent.update(Observation(pose, point_cloud=world.points[inside], action_id=action.action_id))
+            continue
+        elapsed = 0.0
+        if isinstance(action, MoveAction):
+            elapsed = motion_time(pose, action.viewpoint)
+            pose = action.viewpoint
+        agent.update(Observation(pose, world.detect(pose), action_id=action.action_id, elapsed_s=elapsed))
+        volume = CAMERA.visible_volume(pose, agent.map_grid, agent.map_occ)
+        seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
+        steps += 1
+    found = agent.found().get("cat")
+    ok = found is not None and np.linalg.norm(np.asarray(found.position) - world.target) <= 0.2
+    return {
+        "success": bool(ok and agent.elapsed_s <= BUDGET_S),
+        "spot": world.spot,
+        "total_s": agent.elapsed_s,
+        "length_m": agent.path_length,
+        "planning_s": agent.planning_s,
+        "area_covered_m2": float(seen_cells.sum() * agent.region.cell_size**2),
+        "local_searches": len(agent.local_visits),
+    }
+
+
+def run(trials: int = 20, seed: int = 0, progress=None) -> dict:
+    results = []
+    for i in range(trials):
+        results.append(run_trial(seed + i))
+        if progress:
+            progress(i + 1, trials, results[-1])
+    return {
+        "trials": trials,
+        "success_rate": mean(r["success"] for r in results),
+        "total_s": mean(r["total_s"] for r in results),
+        "length_m": mean(r["length_m"] for r in results),
+        "planning_s": mean(r["planning_s"] for r in results),
+        "area_covered_m2": mean(r["area_covered_m2"] for r in results),
+        "per_trial": results,
+    }
+
+
+def main(args) -> int:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    console = Console()
+    with Progress(console=console) as bar:
+        task = bar.add_task("lobby trials", total=args.trials)
+
+        def progress(i, n, r):
+            bar.update(task, advance=1, description=f"trial {i}/{n}: {'found' if r['success'] else 'missed'} ({r['spot']})")
+
+        result = run(args.trials, args.seed, progress)
+    t = Table(title="genmos bench hier: lobby, one target, 180 s budget")
+    for col in ("trials", "success", "total s", "length m", "planning s", "area covered m^2"):
+        t.add_column(col, justify="right")
+    t.add_row(str(result["trials"]), f"{result['success_rate']:.0%}", f"{result['total_s']:.1f}",
+              f"{result['length_m']:.1f}", f"{result['planning_s']:.1f}", f"{result['area_covered_m2']:.1f}")
+    console.print(t)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({k: v for k, v in result.items() if k != "per_trial"}, f, indent=2)
+        console.print(f"wrote {args.json}")
+    return 0

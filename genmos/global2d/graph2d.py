@@ -1,0 +1,100 @@
+"""TopoGraph: the 2D topological graph of view positions on reachable floor.
+
+Like the 3D view graph: candidates on reachable cells, scored by the belief mass within a
+radius, the best K kept greedily with a minimum separation (the robot's cell is node 0), joined
+by a minimum spanning tree plus nearest neighbours. Edge costs are shortest-path lengths over
+the reachable cells (8-connected), not straight lines through furniture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
+
+from genmos.global2d.config import GraphConfig2D
+from genmos.global2d.region2d import SearchRegion2D
+
+
+@dataclass
+class TopoGraph:
+    """Node positions (K, 2) world, adjacency, and path lengths (K, K) along the floor."""
+
+    positions: np.ndarray
+    neighbors: list[tuple[int, ...]]
+    path_length: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def nearest(self, xy) -> int:
+        return int(np.argmin(np.linalg.norm(self.positions - np.asarray(xy, float)[:2], axis=1)))
+
+    @property
+    def edges(self) -> list[tuple[int, int]]:
+        return sorted({(min(i, j), max(i, j)) for i, ns in enumerate(self.neighbors) for j in ns})
+
+
+def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
+    """Shortest path lengths (m) over reachable cells from each source cell (K, 2) to every cell."""
+    shape = region.shape
+    free = region.reachable
+    ids = np.arange(free.size).reshape(shape)
+    rows, cols, w = [], [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):  # each undirected 8-neighbour offset once
+        xs = slice(max(0, -dx), shape[0] - max(0, dx))
+        ys = slice(max(0, -dy), shape[1] - max(0, dy))
+        xs2 = slice(xs.start + dx, xs.stop + dx)
+        ys2 = slice(ys.start + dy, ys.stop + dy)
+        ok = free[xs, ys] & free[xs2, ys2]
+        rows.append(ids[xs, ys][ok])
+        cols.append(ids[xs2, ys2][ok])
+        w.append(np.full(ok.sum(), np.hypot(dx, dy) * region.cell_size))
+    graph = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(free.size,) * 2)
+    src = ids[tuple(np.asarray(sources).T)]
+    return dijkstra(graph.tocsr(), directed=False, indices=np.atleast_1d(src))
+
+
+def sample_topo_graph(region: SearchRegion2D, mass: np.ndarray, robot_xy, config: GraphConfig2D,
+                      rng: np.random.Generator) -> TopoGraph:
+    """Sample a belief-dependent graph; ``mass`` is the summed 2D belief [ix, iy]."""
+    cells = np.argwhere(region.reachable)
+    if len(cells) == 0:
+        raise ValueError("no reachable floor to place view positions on")
+    pick = rng.choice(len(cells), size=min(config.num_candidates, len(cells) * 4), replace=True)
+    cand = region.centers(cells[pick]) + (rng.random((len(pick), 2)) - 0.5) * region.cell_size * 0.8
+    centers = region.centers()
+    d2 = ((cand[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
+    scores = (d2 <= config.score_radius**2) @ mass.ravel()
+    robot_cell, _ = region.cell_of(np.asarray(robot_xy, float)[None])
+    start = np.asarray(robot_xy, float)[:2]
+    if not region.reachable[tuple(robot_cell[0])]:
+        start = region.centers(cells[np.argmin(np.linalg.norm(region.centers(cells) - start, axis=1))][None])[0]
+    chosen = [start]
+    for i in np.argsort(-scores, kind="stable"):
+        if len(chosen) >= config.num_nodes:
+            break
+        if min(np.linalg.norm(cand[i] - c) for c in chosen) >= config.min_separation:
+            chosen.append(cand[i])
+    positions = np.array(chosen)
+    node_cells, _ = region.cell_of(positions)
+    dist_cells = floor_distances(region, node_cells)
+    flat = np.ravel_multi_index(tuple(node_cells.T), region.shape)
+    dist = dist_cells[:, flat]
+    dist = np.where(np.isfinite(dist), dist, 1e6)
+    k = len(positions)
+    adj = np.zeros((k, k), dtype=bool)
+    if k > 1:
+        mst = minimum_spanning_tree(np.where(dist > 0, dist, 1e-9)).toarray() > 0
+        adj |= mst | mst.T
+    lo_deg, hi_deg = config.degree
+    for i in range(k):
+        for j in np.argsort(dist[i]):
+            if adj[i].sum() >= lo_deg:
+                break
+            if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
+                adj[i, j] = adj[j, i] = True
+    neighbors = [tuple(int(j) for j in np.flatnonzero(adj[i])) for i in range(k)]
+    return TopoGraph(positions, neighbors, dist)

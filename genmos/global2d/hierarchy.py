@@ -1,0 +1,394 @@
+"""HierarchicalSearch: a 2D global search whose Stay action hands over to 3D local agents.
+
+It owns the 2D side (region, one :class:`GridBelief` per target, the topological graph and its
+views, a coarse 3D map of the whole area) and the local agents it has created, kept by region
+so a return visit reuses the belief built there. The loop is the same as for a local agent
+(:mod:`genmos.agent`)::
+
+    Move / Find (global) -> the robot moves or declares; observations update the 2D belief
+    Stay -> RegionRequest(box): the robot sends a point cloud of the box; a LocalSearchAgent
+            is made for it, its belief spread from the 2D belief (each cell's mass over the
+            in-region voxels of its column), and it plans until its region's mass drops below
+            a fraction of what it was, its targets are found, or its step budget ends.
+
+Every camera frame, wherever it comes from, also lowers the 2D belief by projection: a cell by
+the fraction of its column that the 3D field of view saw free (judged on the coarse 3D map).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from genmos.agent import (
+    BeliefSummary,
+    FindAction,
+    FoundObject,
+    MoveAction,
+    Observation,
+    RegionRequest,
+)
+from genmos.geometry import Box3D, Pose
+from genmos.global2d.belief2d import GridBelief
+from genmos.global2d.config import HierarchicalConfig
+from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
+from genmos.global2d.project import ColumnMap
+from genmos.global2d.region2d import SearchRegion2D
+from genmos.global2d.views2d import ViewSet2D, build_views_2d
+from genmos.local3d.agent import LocalSearchAgent
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.mos import Find, Stay, Tables
+from genmos.local3d.observation import UpdateReport
+from genmos.local3d.occupancy import OccupancyOctree, load_points
+from genmos.local3d.planners import PlanningContext, make_planner
+from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+
+GLOBAL_PITCH = np.radians(20.0)
+
+
+def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float) -> VoxelGrid:
+    """The smallest power-of-two cube (<= 128 a side, coarser if needed) covering the area."""
+    extent = float(np.max(hi - lo))
+    res = resolution
+    size = 1
+    while size * res < extent:
+        size *= 2
+        if size > 128:
+            size, res = 128, extent / 128
+            break
+    return VoxelGrid((lo[0], lo[1], lo[2]), res, size)
+
+
+class HierarchicalSearch:
+    """2D global + 3D local multi-object search behind the SearchAgent facade.
+
+    Args:
+        config: the hierarchical configuration.
+        point_cloud: (N, 3) world points of the whole area (floor, furniture).
+        camera_pose: the camera pose now.
+    """
+
+    def __init__(self, config: HierarchicalConfig, point_cloud, camera_pose: Pose):
+        if not config.targets:
+            raise ValueError("targets: a search needs at least one target")
+        self.config = config
+        self.targets = list(config.targets)
+        self.camera = config.local.camera
+        self.detector = config.local.detector
+        self.camera_pose = camera_pose
+        self.points = load_points(point_cloud) if point_cloud is not None else np.zeros((0, 3))
+        if config.area_box is not None:
+            lo, hi = np.asarray(config.area_box[0], float), np.asarray(config.area_box[1], float)
+        elif len(self.points):
+            lo, hi = self.points.min(axis=0), self.points.max(axis=0)
+        else:
+            raise ValueError("area_box: needed when no point cloud of the area is given")
+        self.area = (lo, hi)
+        self.region = SearchRegion2D.from_point_cloud(
+            self.points, camera_pose.position[:2], config.cell_size, (lo, hi), config.floor_band,
+            config.obstacle_band, config.occlusion_band, config.robot_radius)
+        self.map_grid = _map_grid(lo, hi, config.map_resolution)
+        self.map_occ = OccupancyOctree(self.map_grid)
+        self.map_occ.add_points(self.points)
+        map_mask = region_mask(self.map_grid, (lo, hi))
+        self.columns = ColumnMap(self.region, self.map_grid, map_mask)
+        search = self.region.search.ravel() & self.columns.cells_with_voxels()
+        self.beliefs2d = {t.object_id: GridBelief(search.reshape(self.region.shape).astype(float))
+                          for t in self.targets}
+        self.rng = np.random.default_rng(config.seed)
+        self.planner = make_planner(config.planner)
+        self.local_agents: dict[tuple[int, int], LocalSearchAgent] = {}
+        self.active: LocalSearchAgent | None = None
+        self._active_key: tuple[int, int] | None = None
+        self._local_steps = 0
+        self._local_mass0 = 1.0
+        self._found: dict[str, FoundObject] = {}
+        self._detected: dict = {}
+        self._pending = None
+        self._graph: TopoGraph | None = None
+        self._views: ViewSet2D | None = None
+        self._tables: Tables | None = None
+        self._step = 0
+        self._global_planning_s = 0.0
+        self._global_update_s = 0.0
+        self.robot_s = 0.0
+        self.path_length = 0.0
+        self.history: list[tuple[str, Pose]] = []
+        self.last_stats: dict = {}
+        self.local_visits: list[tuple[float, float]] = []
+
+    # ----------------------------------------------------------------------------- facade
+    @property
+    def done(self) -> bool:
+        return len(self._found) == len(self.targets)
+
+    @property
+    def planning_s(self) -> float:
+        return self._global_planning_s + sum(a.planning_s for a in self.local_agents.values())
+
+    @property
+    def update_s(self) -> float:
+        return self._global_update_s + sum(a.update_s for a in self.local_agents.values())
+
+    @property
+    def elapsed_s(self) -> float:
+        return self.planning_s + self.update_s + self.robot_s
+
+    def found(self) -> dict[str, FoundObject]:
+        return dict(self._found)
+
+    def beliefs(self) -> dict[str, BeliefSummary]:
+        out = {}
+        for oid, b in self.beliefs2d.items():
+            p = b.prob
+            cell = np.unravel_index(int(np.argmax(p)), p.shape)
+            xy = self.region.centers(np.array([cell]))[0]
+            out[oid] = BeliefSummary(oid, (float(xy[0]), float(xy[1]), 0.0), float(p[cell]), oid in self._found)
+        return out
+
+    def object_belief(self, object_id: str, level: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The 2D belief as cell centres (z = 0) and probabilities (``level`` is ignored)."""
+        if object_id not in self.beliefs2d:
+            raise KeyError(f"object_id {object_id!r} is not a target; targets are {list(self.beliefs2d)}")
+        p = self.beliefs2d[object_id].prob
+        cells = np.argwhere(p > 0)
+        xy = self.region.centers(cells)
+        return np.column_stack([xy, np.zeros(len(xy))]), p[tuple(cells.T)]
+
+    def belief_map(self, object_id: str) -> np.ndarray:
+        """The 2D belief [ix, iy] of one target (for pictures)."""
+        return self.beliefs2d[object_id].prob
+
+    def view_graph_positions(self) -> np.ndarray:
+        if self._graph is None:
+            return np.zeros((0, 3))
+        p = self._graph.positions
+        return np.column_stack([p, np.full(len(p), self.config.camera_height)])
+
+    def view_graph_edges(self) -> list[tuple[int, int]]:
+        return [] if self._graph is None else self._graph.edges
+
+    # ----------------------------------------------------------------------------- planning
+    def plan(self) -> MoveAction | FindAction | RegionRequest:
+        if self._pending is not None:
+            raise RuntimeError(f"action {self._pending.action_id!r} has not been reported finished; "
+                               "call update() with its observation first")
+        if self.done:
+            raise RuntimeError("all targets are found: nothing to plan")
+        if self.active is not None and self._local_should_end():
+            self.active = None
+        if self.active is not None:
+            self._local_steps += 1
+            action = self.active.plan()
+            self.last_stats = {"level": "local", **self.active.last_stats}
+            self._pending = action
+            return action
+        t0 = time.perf_counter()
+        try:
+            ctx = self._context()
+            choice = self.planner.plan(ctx)
+            self.last_stats = {"level": "global", **ctx.stats}
+            self._step += 1
+            if isinstance(choice, Stay):
+                action = self._stay()
+            elif isinstance(choice, Find):
+                action = FindAction(f"g{self._step}-find")
+            else:
+                view = ctx.stats.get("look_view", self._look_view(choice.node))
+                action = MoveAction(f"g{self._step}-move-{choice.node}", self._views.poses[view])
+        finally:
+            self._global_planning_s += time.perf_counter() - t0
+        if isinstance(action, MoveAction | FindAction | RegionRequest):
+            self._pending = action
+        return action
+
+    def _stay(self):
+        """Start (or resume) a local search around the robot."""
+        extent = self.config.local.octree_size * self.config.local.resolution
+        center = self.camera_pose.position[:2]
+        key = tuple(np.round(center / (extent / 4)).astype(int).tolist())
+        self.local_visits.append((float(center[0]), float(center[1])))
+        if key in self.local_agents:
+            self._activate(key, self.local_agents[key])
+            self._local_steps = 1
+            action = self.active.plan()
+            self.last_stats = {"level": "local", **self.active.last_stats}
+            return action
+        lo, hi = self.area
+        box_lo = np.array([center[0] - extent / 2, center[1] - extent / 2, lo[2]])
+        box_hi = np.array([center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)])
+        return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
+
+    def _context(self) -> PlanningContext:
+        unfound = [t for t in self.targets if t.object_id not in self._found]
+        mass = sum(self.beliefs2d[t.object_id].prob for t in unfound)
+        stale = self._graph is None
+        if not stale:
+            covered = self._views.visible[:-1].any(axis=0) | self._views.local.any(axis=0)
+            stale = float(mass.ravel()[covered].sum() / len(unfound)) < self.config.graph.resample_threshold
+        if stale:
+            self._graph = sample_topo_graph(self.region, mass, self.camera_pose.position, self.config.graph, self.rng)
+        self._build_views()
+        found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
+        detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
+        beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
+        return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
+                               self._views.current, self.rng)
+
+    def _build_views(self) -> None:
+        cam = self.camera
+        hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
+        extent = self.config.local.octree_size * self.config.local.resolution
+        self._views = build_views_2d(self._graph, self.region, self.camera_pose, hfov, cam.far, cam.near,
+                                     self.config.camera_height, GLOBAL_PITCH, extent * 0.8)
+        self._tables = Tables(self._graph, self._views, self.config.local.motion, len(self.targets),
+                              self.region.centers(), local_rows=self._views.local_rows,
+                              stay_cost=self.config.stay_cost, local_success=self.config.local_success)
+
+    def _look_view(self, node: int) -> int:
+        d = len(self._views.poses[:-1]) // len(self._graph)
+        mass = sum(self.beliefs2d[t.object_id].prob.ravel() for t in self.targets if t.object_id not in self._found)
+        block = self._views.visible[node * d : (node + 1) * d]
+        return node * d + int(np.argmax(block @ mass))
+
+    # ----------------------------------------------------------------------------- local search
+    def _local_mass(self, agent: LocalSearchAgent) -> float:
+        cells = self._local_cells(agent)
+        unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
+        return float(np.mean([self.beliefs2d[o].prob.ravel()[cells].sum() for o in unfound])) if unfound else 0.0
+
+    def _local_cells(self, agent: LocalSearchAgent) -> np.ndarray:
+        return ColumnMap(self.region, agent.grid, agent.region).cells_with_voxels()
+
+    def _local_should_end(self) -> bool:
+        agent = self.active
+        if all(t.object_id in self._found for t in self.targets):
+            return True
+        if all(t.object_id in agent.found() or t.object_id in self._found for t in agent.targets):
+            return True
+        if self._local_steps >= self.config.local_max_steps:
+            return True
+        return self._local_mass(agent) < self.config.local_mass_threshold * self._local_mass0
+
+    def _activate(self, key, agent: LocalSearchAgent) -> None:
+        agent.camera_pose = self.camera_pose
+        self.active, self._active_key = agent, key
+        self._local_mass0 = max(self._local_mass(agent), 1e-12)
+
+    def _create_local(self, box: Box3D, points: np.ndarray | None) -> LocalSearchAgent:
+        unfound = tuple(t for t in self.targets if t.object_id not in self._found)
+        lo, hi = box.min, box.max
+        cfg = replace(self.config.local, targets=unfound, origin=(lo[0], lo[1], lo[2]),
+                      region_box=(tuple(lo), tuple(hi)),
+                      seed=int(self.rng.integers(2**31)))
+        if points is None or len(points) == 0:
+            inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
+            points = self.points[inside]
+        agent = LocalSearchAgent(cfg, points, self.camera_pose)
+        columns = ColumnMap(self.region, agent.grid, agent.region)
+        for t in unfound:
+            p2d = self.beliefs2d[t.object_id].prob.ravel()
+            weights = None
+            if t.prior == "occupancy":
+                prior = region_belief(agent.region, [occupancy_prior(agent.occupancy)])
+                weights = prior.dense(0)
+            values = columns.spread(p2d, weights)
+            if values.sum() <= 0:  # no 2D mass here: fall back to uniform over the local region
+                values = agent.region.astype(float)
+            from genmos.local3d.octree import LinearOctree
+            from genmos.local3d.octree_belief import OctreeBelief
+
+            with np.errstate(divide="ignore"):
+                tree = LinearOctree.from_dense(np.log(values))
+            agent.octree_beliefs[t.object_id] = OctreeBelief(agent.grid.size, tree=tree)
+        return agent
+
+    # ----------------------------------------------------------------------------- observations
+    def update(self, observation: Observation) -> UpdateReport:
+        pending = self._pending
+        if observation.action_id is not None and (pending is None or observation.action_id != pending.action_id):
+            expected = None if pending is None else pending.action_id
+            raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
+        t0 = time.perf_counter()
+        self.robot_s += max(float(observation.elapsed_s), 0.0)
+        if isinstance(pending, RegionRequest) and observation.action_id == pending.action_id:
+            points = None if observation.point_cloud is None else load_points(observation.point_cloud)
+            agent = self._create_local(pending.box, points)
+            key = tuple(np.round(self.camera_pose.position[:2] / (pending.box.size[0] / 4)).astype(int).tolist())
+            self.local_agents[key] = agent
+            self._activate(key, agent)
+            self._local_steps = 0
+            self._pending = None
+            self._global_update_s += time.perf_counter() - t0
+            return UpdateReport()
+        pose = observation.camera_pose
+        self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
+        self.camera_pose = pose
+        self.history.append((observation.action_id or "frame", pose))
+        report = UpdateReport()
+        local_t = 0.0
+        if self.active is not None and pending is not None and not pending.action_id.startswith("g"):
+            l0 = time.perf_counter()
+            report = self.active.update(observation)
+            local_t = time.perf_counter() - l0
+            for oid, f in self.active.found().items():
+                if oid not in self._found:
+                    self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
+        self._fold_into_2d(observation)
+        if isinstance(pending, FindAction) and pending.action_id.startswith("g") and observation.action_finished:
+            for oid, det in self._detected.items():
+                pos = det.box.center if det.box is not None else (*pose.position[:2], 0.0)
+                self._found[oid] = FoundObject(oid, tuple(float(v) for v in pos), self.elapsed_s)
+            self._detected = {}
+        if observation.action_finished and observation.action_id is not None:
+            self._pending = None
+        self._global_update_s += time.perf_counter() - t0 - local_t
+        return report
+
+    def _fold_into_2d(self, observation: Observation) -> None:
+        """Lower each cell by the fraction of its column seen; raise the detected cells."""
+        volume = self.camera.visible_volume(observation.camera_pose, self.map_grid, self.map_occ)
+        f = self.columns.seen_fraction(volume.coords).reshape(self.region.shape)
+        beta, alpha = self.detector.beta, self.detector.alpha
+        self._detected = {}
+        for t in self.targets:
+            if t.object_id in self._found:
+                continue
+            factors = 1.0 - f + f * beta
+            for det in observation.detections:
+                if det.object_id != t.object_id:
+                    continue
+                cells = self._box_cells(det)
+                if cells.any():
+                    factors = np.where(cells, alpha, factors)
+                    self._detected[t.object_id] = det
+            self.beliefs2d[t.object_id].update(factors)
+
+    def _box_cells(self, det) -> np.ndarray:
+        centers = self.region.centers().reshape(self.region.shape + (2,))
+        half = self.region.cell_size / 2
+        if det.box is None:  # label only: the cells in view
+            volume = self.camera.visible_volume(self.camera_pose, self.map_grid, self.map_occ)
+            return self.columns.seen_fraction(volume.coords).reshape(self.region.shape) > 0
+        lo, hi = det.box.min[:2], det.box.max[:2]
+        return np.all((centers + half > lo) & (centers - half < hi), axis=2)
+
+
+class _CellSampler:
+    """Adapts a GridBelief to the planners' belief interface (sample, mode, dense)."""
+
+    def __init__(self, belief: GridBelief):
+        self.belief = belief
+
+    def sample(self, rng, n):
+        return self.belief.sample(rng, n)
+
+    def dense(self, level=0):
+        return self.belief.prob
+
+    def mode(self, level=0):
+        p = self.belief.prob
+        cell = np.unravel_index(int(np.argmax(p)), p.shape)
+        return np.array(cell), float(p[cell])

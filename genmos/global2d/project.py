@@ -1,0 +1,65 @@
+"""ColumnMap: moving probability between a 2D cell grid and a 3D voxel grid, conserving mass.
+
+Every (x, y) column of a 3D grid falls in one 2D cell (by its centre). Going down, a 3D field of
+view lowers a cell only in proportion to how much of its column was seen (the reference marked a
+whole column free). Going up, a cell's mass is spread over the in-region voxels of its columns
+(all heights), optionally weighted (an occupancy prior), so each cell keeps exactly its mass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from genmos.global2d.region2d import SearchRegion2D
+from genmos.local3d.grid import VoxelGrid
+
+
+class ColumnMap:
+    """The 2D cell of each voxel of ``mask`` (a bool [x, y, z] region of ``grid``)."""
+
+    def __init__(self, region: SearchRegion2D, grid: VoxelGrid, mask: np.ndarray):
+        self.region, self.grid, self.mask = region, grid, np.asarray(mask, dtype=bool)
+        m = grid.size
+        xy = grid.center(np.stack(np.meshgrid(np.arange(m), np.arange(m), [0], indexing="ij"), -1).reshape(-1, 3))
+        cells, inside = region.cell_of(xy[:, :2])
+        flat = np.where(inside, np.ravel_multi_index(tuple(cells.T), region.shape), -1)
+        self.cell_of_column = flat.reshape(m, m)
+        self.n_cells = region.shape[0] * region.shape[1]
+        self.voxel_cell = np.where(self.mask, self.cell_of_column[:, :, None], -1)
+        valid = self.voxel_cell >= 0
+        self.counts = np.bincount(self.voxel_cell[valid], minlength=self.n_cells).astype(float)
+
+    def seen_fraction(self, coords: np.ndarray) -> np.ndarray:
+        """Fraction (n_cells,) of each cell's column voxels among ground voxels ``coords`` (K, 3)."""
+        coords = np.asarray(coords, dtype=np.int64).reshape(-1, 3)
+        cells = self.voxel_cell[tuple(coords.T)] if len(coords) else np.zeros(0, np.int64)
+        cells = cells[cells >= 0]
+        seen = np.bincount(cells, minlength=self.n_cells).astype(float)
+        return np.divide(seen, self.counts, out=np.zeros_like(seen), where=self.counts > 0)
+
+    def spread(self, cell_mass: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+        """Dense [x, y, z] voxel masses: each cell's mass shared by its in-region voxels.
+
+        With ``weights`` (>= 0, shaped like the grid) the share is proportional to them within the
+        cell (a cell whose voxels all weigh 0 falls back to equal shares).
+        """
+        cell_mass = np.asarray(cell_mass, dtype=float).ravel()
+        valid = self.voxel_cell >= 0
+        cells = self.voxel_cell[valid]
+        w = np.ones(cells.size) if weights is None else np.asarray(weights, dtype=float)[valid]
+        per_cell = np.bincount(cells, weights=w, minlength=self.n_cells)
+        zero = per_cell[cells] <= 0
+        w = np.where(zero, 1.0, w)
+        per_cell = np.bincount(cells, weights=w, minlength=self.n_cells)
+        out = np.zeros(self.mask.shape)
+        out[valid] = cell_mass[cells] * w / per_cell[cells]
+        return out
+
+    def project(self, voxel_mass: np.ndarray) -> np.ndarray:
+        """Cell masses (n_cells,) of a dense [x, y, z] voxel mass array (in-region voxels only)."""
+        valid = self.voxel_cell >= 0
+        return np.bincount(self.voxel_cell[valid], weights=np.asarray(voxel_mass)[valid], minlength=self.n_cells)
+
+    def cells_with_voxels(self) -> np.ndarray:
+        """Bool (n_cells,) of the cells that have at least one in-region voxel here."""
+        return self.counts > 0

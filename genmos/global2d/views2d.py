@@ -1,0 +1,83 @@
+"""ViewSet2D: the global views (8 headings per graph node) and the cells each one sees.
+
+The 2D twin of :mod:`genmos.local3d.views`, with the same attributes, so the same planning
+tables (:class:`genmos.local3d.mos.Tables`) serve both levels. It also holds, per node, the
+cells a local 3D search from there would cover (``local_rows``): what Stay can find.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from genmos.geometry import Pose, yaw_pitch_pose
+from genmos.global2d.fov2d import fan_visible
+from genmos.global2d.graph2d import TopoGraph
+from genmos.global2d.region2d import SearchRegion2D
+
+YAWS = tuple(np.radians(np.arange(0, 360, 45)))
+DIRECTIONS_PER_NODE = len(YAWS)
+
+
+@dataclass
+class ViewSet2D:
+    poses: list[Pose]
+    yaws: np.ndarray
+    node_of: np.ndarray
+    directions: np.ndarray
+    visible: np.ndarray  # (V, n_cells) bool
+    rows: list[bytes]
+    best_view: np.ndarray  # (K, n_cells)
+    local: np.ndarray  # (K, n_cells) bool
+    local_rows: list[bytes]
+    shape: tuple[int, int]
+
+    def flat_index(self, cells: np.ndarray) -> np.ndarray:
+        """Flat cell index of (N, 2) cells."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        return cells[:, 0] * self.shape[1] + cells[:, 1]
+
+    @property
+    def current(self) -> int:
+        return len(self.poses) - 1
+
+
+def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndarray:
+    """Cells whose centre lies in the square of side ``extent`` around ``center_xy``."""
+    c = region.centers().reshape(region.shape + (2,))
+    return np.all(np.abs(c - np.asarray(center_xy, float)[:2]) <= extent / 2, axis=2)
+
+
+def build_views_2d(graph: TopoGraph, region: SearchRegion2D, current_pose: Pose, fov_deg: float,
+                   far: float, near: float, camera_height: float, pitch: float,
+                   local_extent: float) -> ViewSet2D:
+    poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
+    for n, p in enumerate(graph.positions):
+        for yaw in YAWS:
+            poses.append(yaw_pitch_pose([p[0], p[1], camera_height], yaw, pitch))
+            yaws.append(yaw)
+            node_of.append(n)
+            dirs.append([np.cos(yaw), np.sin(yaw)])
+            rows_v.append(fan_visible(region, p, yaw, fov_deg, far, near).ravel())
+    fwd = current_pose.rotation[:, 2]
+    yaw_now = float(np.arctan2(fwd[1], fwd[0]))
+    poses.append(current_pose)
+    yaws.append(yaw_now)
+    node_of.append(graph.nearest(current_pose.position))
+    dirs.append([np.cos(yaw_now), np.sin(yaw_now)])
+    rows_v.append(fan_visible(region, current_pose.position, yaw_now, fov_deg, far, near).ravel())
+    visible = np.array(rows_v)
+    centers = region.centers()
+    dirs = np.array(dirs)
+    d = DIRECTIONS_PER_NODE
+    best = np.zeros((len(graph), centers.shape[0]), dtype=np.int32)
+    local = np.zeros((len(graph), centers.shape[0]), dtype=bool)
+    for n, p in enumerate(graph.positions):
+        u = centers - p
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
+        best[n] = n * d + np.argmax(dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0)
+        local[n] = local_box_cells(region, p, local_extent).ravel()
+    return ViewSet2D(poses, np.array(yaws), np.array(node_of), dirs, visible,
+                     [bytes(r.astype(np.uint8)) for r in visible], best, local,
+                     [bytes(r.astype(np.uint8)) for r in local], region.shape)
