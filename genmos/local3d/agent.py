@@ -231,7 +231,8 @@ class LocalSearchAgent:
                           if d.object_id in unfound and id(d) not in ignored}
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         self.update_s += time.perf_counter() - t0
-        if isinstance(self._pending, FindAction) and observation.action_finished:
+        # only the Find's own observation declares found (not an unsolicited frame meanwhile)
+        if isinstance(self._pending, FindAction) and observation.action_finished and observation.action_id is not None:
             for oid, det in self._detected.items():
                 position = det.box.center if det.box is not None else self.grid.center(
                     self.octree_beliefs[oid].mode(0)[0][None], 0)[0]

@@ -1,0 +1,344 @@
+"""LocalSearchAgent facade: the plan/update protocol, Find, priors, resampling, and a short
+seeded end-to-end search in a small scene (3.2 m cube, 16^3 octree, 100 POUCT simulations).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from genmos.agent import FindAction, MoveAction, Observation
+from genmos.geometry import Box3D, Pose, look_at
+from genmos.local3d.agent import LocalSearchAgent
+from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.observation import Detection
+from genmos.scene import boxes_points, table
+
+CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
+FURNITURE = table(1.2, 1.6, 1.0, 0.8, 0.7) + [((2.4, 0.2, 0.0), (2.9, 0.7, 0.5))]
+POINTS = boxes_points(FURNITURE, spacing=0.05)
+TARGETS = {
+    "cup": np.array([2.6, 2.5, 0.3]),
+    "book": np.array([1.2, 1.6, 0.15]),
+}  # book: under the table
+START = look_at([0.4, 0.4, 1.0], [0.4, 2.0, 0.5])
+SIZE = (0.12, 0.12, 0.12)
+
+
+def config(
+    prior: str = "uniform", kind: str = "pouct", seed: int = 0, targets=("cup",), **kw
+) -> LocalSearchConfig:
+    specs = []
+    for oid in targets:
+        params = {"position": TARGETS[oid].tolist()} if prior == "groundtruth" else {}
+        specs.append(TargetSpec(oid, SIZE, prior, params))
+    base = dict(
+        targets=tuple(specs),
+        octree_size=16,
+        resolution=0.2,
+        origin=(0.0, 0.0, 0.0),
+        camera=CAMERA,
+        view_graph=ViewGraphConfig(num_nodes=8, min_separation=0.6, height_range=(0.3, 1.6)),
+        planner=PlannerConfig(kind=kind, num_sims=100),
+        seed=seed,
+    )
+    base.update(kw)
+    return LocalSearchConfig(**base)
+
+
+def detect(agent: LocalSearchAgent, pose: Pose) -> list[Detection]:
+    """A truthful detector: a target is seen if its centre is in the frustum and in line of sight."""
+    ids = [t.object_id for t in agent.targets]
+    seen = CAMERA.sees(pose, agent.grid, agent.occupancy, np.array([TARGETS[i] for i in ids]))
+    return [Detection(i, Box3D(TARGETS[i], SIZE)) for i, s in zip(ids, seen) if s]
+
+
+def cup_detection(center=TARGETS["cup"]) -> Detection:
+    return Detection("cup", Box3D(center, SIZE))
+
+
+# ----------------------------------------------------------------------------- protocol
+def test_plan_refuses_while_an_action_is_unreported():
+    agent = LocalSearchAgent(config(kind="random"), POINTS, START)
+    action = agent.plan()
+    with pytest.raises(RuntimeError, match=action.action_id):
+        agent.plan()
+    # partial feedback keeps the action pending; an unsolicited frame does not finish it either
+    pose = action.viewpoint if isinstance(action, MoveAction) else START
+    agent.update(Observation(pose, action_id=action.action_id, action_finished=False))
+    agent.update(Observation(pose))
+    with pytest.raises(RuntimeError, match="not been reported"):
+        agent.plan()
+    agent.update(Observation(pose, action_id=action.action_id))
+    assert agent.plan().action_id != action.action_id
+
+
+def test_a_mismatched_action_id_is_refused_and_changes_nothing():
+    agent = LocalSearchAgent(config(kind="random"), POINTS, START)
+    agent.update(Observation(START, [cup_detection()]))
+    action = agent.plan()
+    before = agent.octree_beliefs["cup"].dense(0).copy()
+    state = (agent.camera_pose, agent.path_length, len(agent.history), agent.robot_s, agent.found())
+    moved = look_at([2.0, 2.0, 1.0], TARGETS["cup"])
+    with pytest.raises(ValueError, match=rf"action_id: got 'bogus', expected '{action.action_id}'"):
+        agent.update(
+            Observation(
+                moved,
+                [cup_detection()],
+                point_cloud=np.array([[1.0, 1.0, 1.0]]),
+                action_id="bogus",
+                elapsed_s=5.0,
+            )
+        )
+    assert np.array_equal(agent.octree_beliefs["cup"].dense(0), before)
+    assert (
+        agent.camera_pose,
+        agent.path_length,
+        len(agent.history),
+        agent.robot_s,
+        agent.found(),
+    ) == state
+    assert not agent.occupancy.occupied_points(np.array([[1.0, 1.0, 1.0]]))[0]
+    with pytest.raises(RuntimeError):
+        agent.plan()  # still pending
+    agent.update(Observation(START, action_id=action.action_id))
+    with pytest.raises(ValueError, match="expected None"):
+        agent.update(Observation(START, action_id=action.action_id))  # nothing pending now
+
+
+def test_find_after_a_detection_declares_the_target_at_the_detection_centre():
+    agent = LocalSearchAgent(config(kind="greedy", targets=("cup", "book")), POINTS, START)
+    agent.update(Observation(START, [cup_detection()], elapsed_s=2.0))
+    find = agent.plan()
+    assert isinstance(find, FindAction)
+    reported = TARGETS["cup"] + [0.03, -0.02, 0.01]  # the detection in the Find's frame counts
+    agent.update(Observation(START, [cup_detection(reported)], action_id=find.action_id))
+    found = agent.found()
+    assert list(found) == ["cup"] and np.allclose(found["cup"].position, reported)
+    assert found["cup"].time_s == pytest.approx(agent.elapsed_s)
+    assert agent.beliefs()["cup"].found and not agent.beliefs()["book"].found
+    assert not agent.done
+    # a label-only detection: found at the belief's peak
+    agent.update(Observation(START, [Detection("book")]))
+    find = agent.plan()
+    assert isinstance(find, FindAction)
+    agent.update(Observation(START, [Detection("book", None)], action_id=find.action_id))
+    peak = agent.beliefs()["book"].peak_position
+    assert agent.done and np.allclose(agent.found()["book"].position, peak)
+    with pytest.raises(RuntimeError, match="all targets are found"):
+        agent.plan()
+
+
+def test_find_declares_only_what_its_own_frame_detects():
+    agent = LocalSearchAgent(config(kind="greedy"), POINTS, START)
+    agent.update(Observation(START, [cup_detection()]))
+    find = agent.plan()
+    assert isinstance(find, FindAction)
+    agent.update(Observation(START, [cup_detection()]))  # a frame while the Find is pending
+    assert agent.found() == {}, "an unsolicited frame is not the Find's observation"
+    agent.update(Observation(START, [], action_id=find.action_id))  # the Find's frame: nothing
+    assert agent.found() == {} and not agent.done
+    assert isinstance(agent.plan(), MoveAction)  # no detection left: the greedy baseline moves
+
+
+def test_time_accounting_adds_robot_time_to_measured_time():
+    agent = LocalSearchAgent(config(kind="random"), POINTS, START)
+    for _ in range(3):
+        action = agent.plan()
+        agent.update(Observation(START, action_id=action.action_id, elapsed_s=1.5))
+    assert agent.robot_s == pytest.approx(4.5)
+    assert agent.elapsed_s == pytest.approx(agent.planning_s + agent.update_s + 4.5)
+    assert agent.planning_s > 0 and agent.update_s > 0
+
+
+# ----------------------------------------------------------------------------- priors
+def region_config(prior: str, **params) -> LocalSearchConfig:
+    """One target with the named prior, in a region box smaller than the octree."""
+    target = TargetSpec("cup", SIZE, prior, params)
+    return dataclasses.replace(
+        config(), targets=(target,), region_box=((0.2, 0.2, 0.0), (2.8, 3.0, 1.8))
+    )
+
+
+def test_uniform_prior_is_flat_over_the_region_and_zero_outside():
+    agent = LocalSearchAgent(region_config("uniform"), POINTS, START)
+    dense = agent.octree_beliefs["cup"].dense(0)
+    region = agent.region
+    assert 0 < region.sum() < region.size
+    assert np.allclose(dense[region], 1.0 / region.sum()) and np.all(dense[~region] == 0)
+    centres, probs = agent.object_belief("cup")
+    assert len(centres) == region.sum() and probs.sum() == pytest.approx(1.0)
+
+
+def test_occupancy_prior_weights_occupied_nodes_100_to_1():
+    agent = LocalSearchAgent(region_config("occupancy"), POINTS, START)
+    dense = agent.octree_beliefs["cup"].dense(0)
+    occupied_nodes = agent.occupancy.dense(2)  # 4x4x4 ground voxels per node
+    near = occupied_nodes.repeat(4, 0).repeat(4, 1).repeat(4, 2) & agent.region
+    far = ~occupied_nodes.repeat(4, 0).repeat(4, 1).repeat(4, 2) & agent.region
+    assert near.any() and far.any()
+    assert np.allclose(dense[near], dense[near][0]) and np.allclose(dense[far], dense[far][0])
+    assert dense[near][0] / dense[far][0] == pytest.approx(100.0)
+    # another level and weight
+    agent = LocalSearchAgent(region_config("occupancy", level=1, weight=10.0), POINTS, START)
+    dense = agent.octree_beliefs["cup"].dense(0)
+    near = agent.occupancy.dense(1).repeat(2, 0).repeat(2, 1).repeat(2, 2) & agent.region
+    assert dense[near].max() / dense[agent.region & ~near].max() == pytest.approx(10.0)
+
+
+def test_groundtruth_prior_puts_099_on_the_true_voxel():
+    agent = LocalSearchAgent(config(prior="groundtruth"), POINTS, START)
+    coords = agent.grid.to_voxel(TARGETS["cup"][None])[0]
+    assert agent.octree_beliefs["cup"].prob(0, coords)[0] == pytest.approx(0.99)
+    summary = agent.beliefs()["cup"]
+    assert np.allclose(summary.peak_position, agent.grid.center(coords)[0])
+    assert summary.peak_prob == pytest.approx(0.99) and not summary.found
+
+
+def test_values_prior_is_proportional_inside_the_region():
+    values = np.random.default_rng(1).random((16, 16, 16))
+    agent = LocalSearchAgent(region_config("values", values=values), POINTS, START)
+    dense = agent.octree_beliefs["cup"].dense(0)
+    expected = np.where(agent.region, values, 0.0)
+    assert np.allclose(dense, expected / expected.sum())
+
+
+@pytest.mark.parametrize(
+    ("prior", "params", "message"),
+    [
+        (
+            "gaussian",
+            {},
+            r"targets\[cup\].prior: unknown prior 'gaussian'; choose one of \['uniform', 'occupancy', 'groundtruth', 'values'\]",
+        ),
+        (
+            "groundtruth",
+            {},
+            r"targets\[cup\].prior_params.position: groundtruth prior needs the true position",
+        ),
+        (
+            "groundtruth",
+            {"position": [3.1, 3.1, 3.1]},
+            r"targets\[cup\].prior_params.position: .* outside the search region",
+        ),
+        ("groundtruth", {"position": [9.0, 0.0, 0.0]}, r"outside the search region"),
+        (
+            "values",
+            {"values": np.ones((8, 8, 8))},
+            r"values must be finite, >= 0, shaped \(16, 16, 16\)",
+        ),
+        ("values", {"values": -np.ones((16, 16, 16))}, r"values must be finite, >= 0"),
+        ("values", {"values": np.full((16, 16, 16), np.nan)}, r"values must be finite"),
+        ("values", {"values": np.zeros((16, 16, 16))}, r"gives no mass to the search region"),
+    ],
+)
+def test_bad_priors_are_refused_with_clear_errors(prior, params, message):
+    with pytest.raises(ValueError, match=message):
+        LocalSearchAgent(region_config(prior, **params), POINTS, START)
+
+
+def test_bad_targets_and_regions_are_refused():
+    with pytest.raises(ValueError, match="at least one target"):
+        LocalSearchAgent(dataclasses.replace(config(), targets=()), POINTS, START)
+    with pytest.raises(ValueError, match="ids must be unique"):
+        LocalSearchAgent(config(targets=("cup", "cup")), POINTS, START)
+    with pytest.raises(ValueError, match="region_box"):
+        LocalSearchAgent(config(region_box=((10.0, 10.0, 0.0), (11.0, 11.0, 1.0))), POINTS, START)
+    agent = LocalSearchAgent(config(), POINTS, START)
+    with pytest.raises(KeyError, match="'mug' is not a target"):
+        agent.object_belief("mug")
+
+
+def test_given_beliefs_replace_the_priors():
+    source = LocalSearchAgent(config(prior="groundtruth"), POINTS, START)
+    agent = LocalSearchAgent(config(), POINTS, START, beliefs={"cup": source.octree_beliefs["cup"]})
+    assert agent.beliefs()["cup"].peak_prob == pytest.approx(0.99)
+
+
+# ----------------------------------------------------------------------------- view graph
+def graph_after(agent: LocalSearchAgent) -> np.ndarray:
+    action = agent.plan()
+    agent.update(Observation(agent.camera_pose, action_id=action.action_id))
+    return agent.view_graph_positions()
+
+
+def graph_config(threshold: float) -> LocalSearchConfig:
+    vg = ViewGraphConfig(
+        num_nodes=6, min_separation=0.6, height_range=(0.3, 1.6), resample_threshold=threshold
+    )
+    return config(kind="random", view_graph=vg)
+
+
+def test_low_coverage_resamples_the_graph_from_fresh_candidates():
+    agent = LocalSearchAgent(graph_config(1.01), POINTS, START)  # coverage is always too low
+    graphs = [graph_after(agent) for _ in range(5)]
+    distinct = [
+        g for i, g in enumerate(graphs) if not any(np.array_equal(g, h) for h in graphs[:i])
+    ]
+    assert len(distinct) > 1, "the graph was never resampled"
+    for g in graphs:
+        assert len(g) == 6 and np.allclose(g[0], START.position), "node 0 is where the camera was"
+    for i, g in enumerate(distinct):
+        for h in distinct[:i]:
+            assert not np.any(np.all(np.isclose(g[1:, None], h[None, 1:]), axis=2)), (
+                "reused candidates"
+            )
+
+
+def test_enough_coverage_keeps_the_graph():
+    agent = LocalSearchAgent(graph_config(0.0), POINTS, START)
+    graphs = [graph_after(agent) for _ in range(3)]
+    assert all(np.array_equal(g, graphs[0]) for g in graphs)
+    assert len(agent.view_graph_edges()) >= len(graphs[0]) - 1
+    # a new piece of map is taken in and planning goes on
+    action = agent.plan()
+    cloud = np.array([[2.0, 2.9, 1.5]])
+    agent.update(Observation(agent.camera_pose, point_cloud=cloud, action_id=action.action_id))
+    assert agent.occupancy.occupied_points(cloud)[0]
+    assert len(graph_after(agent)) == 6
+
+
+def test_moves_go_to_graph_nodes():
+    agent = LocalSearchAgent(config(kind="random"), POINTS, START)
+    for _ in range(5):
+        action = agent.plan()
+        if isinstance(action, MoveAction):
+            nodes = agent.view_graph_positions()
+            assert np.min(np.linalg.norm(nodes - action.viewpoint.position, axis=1)) < 1e-9
+            assert action.action_id.endswith(
+                f"move-{int(np.argmin(np.linalg.norm(nodes - action.viewpoint.position, axis=1)))}"
+            )
+        agent.update(Observation(agent.camera_pose, action_id=action.action_id))
+
+
+# ----------------------------------------------------------------------------- end to end
+def search(cfg: LocalSearchConfig, max_steps: int = 40) -> tuple[LocalSearchAgent, list[str]]:
+    pose = START
+    agent = LocalSearchAgent(cfg, POINTS, pose)
+    agent.update(Observation(pose, detect(agent, pose)))
+    trace = []
+    for _ in range(max_steps):
+        if agent.done:
+            break
+        action = agent.plan()
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        trace.append(action.action_id)
+        agent.update(
+            Observation(pose, detect(agent, pose), action_id=action.action_id, elapsed_s=1.0)
+        )
+    return agent, trace
+
+
+def test_seeded_pouct_search_finds_both_targets():
+    agent, trace = search(config(targets=("cup", "book"), seed=3))
+    assert agent.done, f"not found after {len(trace)} steps: {trace}"
+    for oid, f in agent.found().items():
+        assert np.linalg.norm(np.asarray(f.position) - TARGETS[oid]) < 0.05
+    assert agent.last_stats["num_sims"] == 100
+    # the same seed plays the same search
+    again, trace2 = search(config(targets=("cup", "book"), seed=3))
+    assert trace2 == trace and again.path_length == pytest.approx(agent.path_length)
