@@ -1,7 +1,7 @@
 """Planners: POUCT (Find when a target is in view, a move that leads to it otherwise), Greedy
 (toward the belief peak), Random (uniform over nodes), all seeded and deterministic.
 
-The scene: a 3.2 m cube of 0.2 m voxels with a table and a solid block, a sampled view graph
+The scene: a 3.2 m cube of 0.2 m voxels with a table and a closed hollow box, a sampled view graph
 of 8 nodes and its views. Beliefs are concentrated by hand so the right answer is known.
 """
 
@@ -33,7 +33,8 @@ from genmos.scene import boxes_points, table
 GRID = VoxelGrid((0.0, 0.0, 0.0), 0.2, 16)
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
 ROBOT = np.array([0.5, 0.5, 1.0])
-BLOCK = (slice(12, 15), slice(2, 5), slice(0, 3))  # a solid 3x3x3 block; its centre is hidden
+# a closed hollow box up high (above the camera band): its free inside is hidden from every view
+SHELL, HOLLOW = np.s_[11:16, 1:6, 11:16], np.s_[12:15, 2:5, 12:15]
 D = DIRECTIONS_PER_NODE
 
 
@@ -41,9 +42,10 @@ class Scene:
     def __init__(self):
         self.occ = OccupancyOctree(GRID)
         self.occ.add_points(boxes_points(table(1.6, 1.8, 1.0, 0.8, 0.7), spacing=0.05))
-        block = np.zeros((16,) * 3, bool)
-        block[BLOCK] = True
-        self.occ.add_voxels(np.argwhere(block))
+        shell = np.zeros((16,) * 3, bool)
+        shell[SHELL] = True
+        shell[HOLLOW] = False
+        self.occ.add_voxels(np.argwhere(shell))
         self.mask = region_mask(GRID)
         cfg = ViewGraphConfig(num_nodes=8, min_separation=0.8, inflation=0.2)
         self.graph = sample_view_graph(
@@ -171,7 +173,7 @@ def test_greedy_goes_to_the_node_nearest_the_belief_peak(scene):
 
 
 def test_greedy_ignores_a_peak_no_view_can_see(scene):
-    hidden = int(np.ravel_multi_index((13, 3, 1), (16,) * 3))  # the block's centre
+    hidden = int(np.ravel_multi_index((13, 3, 13), (16,) * 3))  # the middle of the hollow box
     assert not scene.views.visible[:, hidden].any()
     peak = visible_somewhere(scene, ROBOT)
     beliefs = [scene.belief_at(hidden, 0.99), scene.belief_at(peak, 0.6)]
