@@ -1,8 +1,13 @@
 """The 2D field of view: a fan of cells within range and angle, occluded by obstacle cells.
 
 A cell is seen if its centre is within ``[near, far]`` of the camera, within half the field of
-view of the heading, and the segment to it crosses no occluder cell before it (the first
-occluder on a line is itself seen). The segments are sampled at a quarter cell, all at once.
+view of the heading, and the segment to it touches no occluder cell before it (the first
+occluder on a line is itself seen; the camera's own cell, or cells if it stands on an edge,
+never block). Cells are closed
+squares: a segment that passes exactly through the corner between two occluders (a diagonal
+wall) is blocked. The cells a segment touches are found exactly, all segments at once: the
+cells around every point where it crosses a grid line, and the cell in the middle of every
+piece between two crossings (a fixed sampling step would let thin clips of a corner through).
 """
 
 from __future__ import annotations
@@ -11,9 +16,12 @@ import numpy as np
 
 from genmos.global2d.region2d import SearchRegion2D
 
+_EPS = 1e-9  # in cells: how close to a grid line a crossing point counts as on it
 
-def fan_visible(region: SearchRegion2D, xy, yaw: float, fov_deg: float, far: float,
-                near: float = 0.0) -> np.ndarray:
+
+def fan_visible(
+    region: SearchRegion2D, xy, yaw: float, fov_deg: float, far: float, near: float = 0.0
+) -> np.ndarray:
     """Bool mask [ix, iy] of the cells seen from (x, y) looking along ``yaw`` (rad)."""
     xy = np.asarray(xy, dtype=float)[:2]
     centers = region.centers().reshape(region.shape + (2,))
@@ -22,19 +30,49 @@ def fan_visible(region: SearchRegion2D, xy, yaw: float, fov_deg: float, far: flo
     ang = np.abs((np.arctan2(d[..., 1], d[..., 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
     cand = (dist >= near) & (dist <= far) & (ang <= np.radians(fov_deg) / 2)
     cells = np.argwhere(cand)
-    if len(cells) == 0:
+    if len(cells) == 0 or not region.occluders.any():
         return cand
-    steps = int(np.ceil(far / (region.cell_size / 4))) + 1
-    t = np.linspace(0.0, 1.0, steps)[None, :, None]
-    ends = region.centers(cells)
-    pts = xy + t * (ends - xy)[:, None, :]  # (K, S, 2)
-    idx = np.floor((pts - region.origin) / region.cell_size).astype(np.int64)
-    inside = np.all((idx >= 0) & (idx < np.array(region.shape)), axis=2)
+    shape = np.array(region.shape)
+    p = (xy - region.origin) / region.cell_size  # in cell units
+    q = cells + 0.5
+    seg = q - p  # (K, 2)
+    eps_t = _EPS / np.maximum(
+        np.linalg.norm(seg, axis=1, keepdims=True), _EPS
+    )  # crossings at the camera
+    # t of every crossing of a grid line (x = k, y = k) between the ends, inf past the ends
+    n_lines = int(np.ceil(np.abs(seg).max())) + 1
+    ts = []
+    for axis in (0, 1):
+        k = np.floor(np.minimum(p[axis], q[:, axis]))[:, None] + 1 + np.arange(n_lines)[None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (k - p[axis]) / seg[:, axis : axis + 1]
+        ts.append(np.where(np.isfinite(t) & (t > eps_t) & (t <= 1), t, np.inf))
+    t = np.sort(
+        np.concatenate([np.zeros((len(cells), 1)), *ts, np.ones((len(cells), 1))], axis=1), axis=1
+    )
+    t = t[:, : int(np.isfinite(t).sum(axis=1).max())]
+    # cells met: the middle of each piece between crossings, and all cells around each crossing
+    finite_t = np.isfinite(t)
+    mids = np.where(
+        finite_t[:, 1:], (t[:, :-1] + np.where(finite_t[:, 1:], t[:, 1:], 0.0)) / 2, np.nan
+    )
+    corners = np.where((t > 0) & (t < 1) & finite_t, t, np.nan)
+    pts_mid = p + mids[..., None] * seg[:, None, :]
+    pts_cross = p + corners[..., None] * seg[:, None, :]
+    offsets = np.array([[-_EPS, -_EPS], [-_EPS, _EPS], [_EPS, -_EPS], [_EPS, _EPS]])
+    pts = np.concatenate(
+        [pts_mid, (pts_cross[:, :, None, :] + offsets).reshape(len(cells), -1, 2)], axis=1
+    )
+    valid = np.all(np.isfinite(pts), axis=2)
+    idx = np.floor(np.where(valid[..., None], pts, -1.0)).astype(np.int64)
+    inside = valid & np.all((idx >= 0) & (idx < shape), axis=2)
     idx = np.where(inside[..., None], idx, 0)
     occl = region.occluders[idx[..., 0], idx[..., 1]] & inside
     own = np.all(idx == cells[:, None, :], axis=2)
-    start = np.floor((xy - region.origin) / region.cell_size).astype(np.int64)
-    at_start = np.all(idx == start, axis=2)
+    starts = np.floor(p + offsets).astype(
+        np.int64
+    )  # the cells the camera is in (or on the edge of)
+    at_start = np.any(np.all(idx[:, :, None, :] == starts[None, None], axis=3), axis=2)
     blocked = (occl & ~own & ~at_start).any(axis=1)
     out = np.zeros(region.shape, dtype=bool)
     out[tuple(cells[~blocked].T)] = True
