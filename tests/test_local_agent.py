@@ -233,6 +233,27 @@ def test_values_prior_is_proportional_inside_the_region():
         ("values", {"values": -np.ones((16, 16, 16))}, r"values must be finite, >= 0"),
         ("values", {"values": np.full((16, 16, 16), np.nan)}, r"values must be finite"),
         ("values", {"values": np.zeros((16, 16, 16))}, r"gives no mass to the search region"),
+        (
+            "values",
+            {},
+            r"targets\[cup\].prior_params.values: the values prior needs a dense array shaped \(16, 16, 16\)",
+        ),
+        (
+            "occupancy",
+            {"level": 7},
+            r"targets\[cup\].prior_params.level: expected an integer in 0..4 for an octree of 16, got 7",
+        ),
+        ("occupancy", {"level": -1}, r"prior_params.level: expected an integer in 0..4"),
+        (
+            "occupancy",
+            {"weight": -5.0},
+            r"targets\[cup\].prior_params.weight: expected a finite number >= 0, got -5.0",
+        ),
+        (
+            "groundtruth",
+            {"position": [1.0, 1.0]},
+            r"targets\[cup\].prior_params.position: expected 3 finite numbers",
+        ),
     ],
 )
 def test_bad_priors_are_refused_with_clear_errors(prior, params, message):

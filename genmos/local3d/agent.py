@@ -61,12 +61,21 @@ def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy:
     kind, params = target.prior, target.prior_params
     if kind == "uniform":
         return region_belief(mask)
+    where = f"targets[{target.object_id}].prior_params"
     if kind == "occupancy":
-        return region_belief(mask, [occupancy_prior(occupancy, params.get("level", 2), params.get("weight", 100.0))])
+        level, weight = params.get("level", 2), params.get("weight", 100.0)
+        if not (isinstance(level, int | np.integer) and 0 <= level <= grid.depth):
+            raise ValueError(f"{where}.level: expected an integer in 0..{grid.depth} for an octree of {grid.size}, got {level!r}")
+        if not (isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0):
+            raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
+        return region_belief(mask, [occupancy_prior(occupancy, int(level), float(weight))])
     if kind == "groundtruth":
         if "position" not in params:
             raise ValueError(f"targets[{target.object_id}].prior_params.position: groundtruth prior needs the true position")
-        coords, inside = grid.to_voxel(np.asarray(params["position"], float)[None])
+        position = np.asarray(params["position"], dtype=float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise ValueError(f"{where}.position: expected 3 finite numbers (x, y, z) in metres, got {params['position']!r}")
+        coords, inside = grid.to_voxel(position[None])
         if not inside[0] or not mask[tuple(coords[0])]:
             raise ValueError(f"targets[{target.object_id}].prior_params.position: {params['position']} is outside the search region")
         belief = region_belief(mask)
@@ -74,6 +83,8 @@ def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy:
         belief.set_values(0, coords, GROUNDTRUTH_MASS / (1 - GROUNDTRUTH_MASS) * max(others, 1.0))
         return belief
     if kind == "values":
+        if "values" not in params:
+            raise ValueError(f"{where}.values: the values prior needs a dense array shaped {mask.shape}")
         values = np.asarray(params["values"], dtype=float)
         return _belief_from_values(values, mask, target)
     if plugins and kind in plugins:
