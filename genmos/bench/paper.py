@@ -60,8 +60,10 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
         region_box=REGION,
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
-        view_graph=ViewGraphConfig(height_range=(0.3, 2.2), inflation=0.1),
-        planner=PlannerConfig(kind=setting.planner, num_sims=200, max_depth=8, exploration_const=1000.0),
+        view_graph=ViewGraphConfig(num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6),
+        # 2000 simulations (the reference used 200): our simulations are ~30x cheaper, and
+        # more of them steady the choice between similar nodes.
+        planner=PlannerConfig(kind=setting.planner, num_sims=2000, max_depth=8, exploration_const=1000.0),
         seed=seed,
     )
 

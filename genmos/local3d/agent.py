@@ -235,7 +235,7 @@ class LocalSearchAgent:
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
         unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
-        volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0)
+        volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0, surface=True)
         report = update_beliefs(unfound, volume, observation.detections, self.config.detector)
         ignored = {id(d) for d, _ in report.ignored}
         self._detected = {d.object_id: d for d in observation.detections
@@ -257,34 +257,41 @@ class LocalSearchAgent:
     def _context(self) -> PlanningContext:
         beliefs = [self.octree_beliefs[t.object_id] for t in self.targets]
         unfound = [b for t, b in zip(self.targets, beliefs) if t.object_id not in self._found]
-        stale = self._graph is None or self._views_version != self.occupancy.version
-        if not stale:
-            covered = self._views.visible[:-1].any(axis=0)
-            mass = sum(b.dense(self.level).ravel() for b in unfound)
-            stale = float(mass[covered].sum() / len(unfound)) < self.config.view_graph.resample_threshold
-        if stale:
-            self._graph = sample_view_graph(self.grid, self.occupancy, unfound, self.camera_pose.position,
-                                            self.config.view_graph, self.rng, region_mask=self.region)
-            self._build_views()
+        if self._graph is None or self._views_version != self.occupancy.version:
+            graph = self._graph if self._graph is not None else self._sample_graph(unfound)
+            self._graph, (self._views, self._tables) = graph, self._build_views(graph)
+            self._views_version = self.occupancy.version
         else:
             self._refresh_current_view()
+            mass = sum(b.dense(self.level).ravel() for b in unfound) / len(unfound)
+            covered = float(mass[self._views.visible[:-1].any(axis=0)].sum())
+            if covered < self.config.view_graph.resample_threshold:
+                # A fresh graph replaces this one only if its views cover more of the belief:
+                # swapping graphs every step would make the robot wander between them.
+                graph = self._sample_graph(unfound)
+                views, tables = self._build_views(graph)
+                if float(mass[views.visible[:-1].any(axis=0)].sum()) > covered:
+                    self._graph, self._views, self._tables = graph, views, tables
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
                                self._views.current, self.rng)
 
-    def _build_views(self) -> None:
-        self._views = build_views(self._graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level)
+    def _sample_graph(self, unfound) -> ViewGraph:
+        return sample_view_graph(self.grid, self.occupancy, unfound, self.camera_pose.position,
+                                 self.config.view_graph, self.rng, region_mask=self.region)
+
+    def _build_views(self, graph: ViewGraph) -> tuple[ViewSet, Tables]:
+        views = build_views(graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level)
         side = self.grid.side(self.level)
         centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
-        self._tables = Tables(self._graph, self._views, self.config.motion, len(self.targets), centers)
-        self._views_version = self.occupancy.version
+        return views, Tables(graph, views, self.config.motion, len(self.targets), centers)
 
     def _refresh_current_view(self) -> None:
         """Recompute only the last view (the camera's actual pose) and its table rows."""
         v, side = self._views.current, self.grid.side(self.level)
         coords = self.camera.visible_volume(self.camera_pose, self.grid, self.occupancy.dense(self.level),
-                                            level=self.level).coords
+                                            level=self.level, surface=True).coords
         row = np.zeros(side**3, dtype=bool)
         row[(coords[:, 0] * side + coords[:, 1]) * side + coords[:, 2]] = True
         self._views.visible[v] = row

@@ -63,7 +63,8 @@ class FrustumCamera:
             np.abs(p[:, 1]) <= z * self.tan_v
         )
 
-    def sees(self, pose: Pose, grid: VoxelGrid, occupancy, points: np.ndarray, level: int = 0) -> np.ndarray:
+    def sees(self, pose: Pose, grid: VoxelGrid, occupancy, points: np.ndarray, level: int = 0,
+             surface: bool = False) -> np.ndarray:
         """Whether each world point (N, 3) is seen: its voxel's centre in the frustum and in
         line of sight (the same test as :meth:`visible_volume`, for a few points only)."""
         coords, inside = grid.to_voxel(points, level)
@@ -72,11 +73,12 @@ class FrustumCamera:
         if ok.any() and occupancy is not None:
             occ = occupancy if isinstance(occupancy, np.ndarray) else occupancy.dense(level)
             ok[ok] = lines_clear(np.ascontiguousarray(occ, dtype=np.bool_), grid.lo, grid.voxel_size(level),
-                                 pose.position, np.ascontiguousarray(coords[ok]))
+                                 pose.position, np.ascontiguousarray(coords[ok]), surface)
         return ok
 
     def visible_volume(
-        self, pose: Pose, grid: VoxelGrid, occupancy=None, level: int = 0, occlusion: bool = True
+        self, pose: Pose, grid: VoxelGrid, occupancy=None, level: int = 0, occlusion: bool = True,
+        surface: bool = False,
     ) -> VisibleVolume:
         """Voxels at ``level`` in the frustum and in line of sight from ``pose``.
 
@@ -87,6 +89,8 @@ class FrustumCamera:
                 array at ``level``); ``None`` means nothing occludes.
             level: resolution level of the returned voxels (0 = ground).
             occlusion: set False to ignore occupancy (the reference's planning model did).
+            surface: also see occupied voxels hidden only by occupied voxels touching them (a
+                surface at a grazing angle; see :func:`genmos.local3d.visibility._clear`).
         """
         if not 0 <= level <= grid.depth:
             raise ValueError(f"level: expected 0..{grid.depth} for a grid of {grid.size}, got {level}")
@@ -112,7 +116,7 @@ class FrustumCamera:
             return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
         mask = frustum_mask(
             occ, grid.lo, vs, pose.position, np.ascontiguousarray(pose.rotation.T),
-            self.tan_h, self.tan_v, self.near, self.far, blo, bhi, bool(occlusion),
+            self.tan_h, self.tan_v, self.near, self.far, blo, bhi, bool(occlusion), bool(surface),
         )
         return VisibleVolume(level, np.argwhere(mask) + blo, grid)
 

@@ -90,7 +90,7 @@ def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
     cams = np.array([p.position for p in poses])
     rots = np.ascontiguousarray(np.array([p.rotation.T for p in poses]))
     table = view_table(np.ascontiguousarray(occ), grid.lo, grid.voxel_size(level), cams, rots,
-                       camera.tan_h, camera.tan_v, camera.near, camera.far)
+                       camera.tan_h, camera.tan_v, camera.near, camera.far, True)
     visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
     dirs = np.array(dirs)

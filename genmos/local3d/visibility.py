@@ -18,9 +18,16 @@ from numba import njit, prange
 
 
 @njit(cache=True, inline="always")
-def _clear(occ, c0, c1, c2, i, j, k):
-    """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k)."""
+def _clear(occ, c0, c1, c2, i, j, k, surface):
+    """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k).
+
+    With ``surface``, an occupied target voxel is also seen when the line is blocked only by
+    occupied voxels touching it: a surface seen at a grazing angle (an object resting on a table
+    top shares the table's voxel at coarse resolutions, and the neighbouring table-top voxels would
+    otherwise hide it from every low viewpoint). Free target voxels are never affected.
+    """
     n0, n1, n2 = occ.shape
+    on_surface = surface and 0 <= i < n0 and 0 <= j < n1 and 0 <= k < n2 and occ[i, j, k]
     x, y, z = int(np.floor(c0)), int(np.floor(c1)), int(np.floor(c2))
     d0, d1, d2 = i + 0.5 - c0, j + 0.5 - c1, k + 0.5 - c2
     s0 = 1 if d0 > 0 else -1
@@ -47,12 +54,14 @@ def _clear(occ, c0, c1, c2, i, j, k):
         if x == i and y == j and z == k:
             return True
         if 0 <= x < n0 and 0 <= y < n1 and 0 <= z < n2 and occ[x, y, z]:
+            if on_surface and abs(x - i) <= 1 and abs(y - j) <= 1 and abs(z - k) <= 1:
+                continue
             return False
     return True
 
 
 @njit(cache=True, parallel=True)
-def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion):
+def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False):
     """uint8 mask over the box [blo, bhi) of voxels in the frustum (and in line of sight).
 
     Args:
@@ -62,6 +71,7 @@ def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, oc
         tan_h, tan_v: tangents of the half field of view, horizontal and vertical.
         blo, bhi: the box of voxels to test (the frustum's bounding box, clipped to the grid).
         occlusion: if False, only the frustum test is made.
+        surface: see :func:`_clear`.
     """
     nx, ny, nz = bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]
     out = np.zeros((nx, ny, nz), dtype=np.uint8)
@@ -84,23 +94,23 @@ def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, oc
                 yc = rot_wc[1, 0] * px + rot_wc[1, 1] * py + rot_wc[1, 2] * pz
                 if abs(yc) > zc * tan_v:
                     continue
-                if not occlusion or _clear(occ, c0, c1, c2, i, j, k):
+                if not occlusion or _clear(occ, c0, c1, c2, i, j, k, surface):
                     out[a, b, c] = 1
     return out
 
 
 @njit(cache=True)
-def lines_clear(occ, lo, vs, cam, voxels):
+def lines_clear(occ, lo, vs, cam, voxels, surface=False):
     """For each target voxel (K, 3), whether the camera at ``cam`` has a clear line of sight."""
     c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
     out = np.zeros(voxels.shape[0], dtype=np.bool_)
     for n in range(voxels.shape[0]):
-        out[n] = _clear(occ, c0, c1, c2, voxels[n, 0], voxels[n, 1], voxels[n, 2])
+        out[n] = _clear(occ, c0, c1, c2, voxels[n, 0], voxels[n, 1], voxels[n, 2], surface)
     return out
 
 
 @njit(cache=True, parallel=True)
-def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far):
+def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, surface=False):
     """uint8 (V, n) table: row v marks the voxels (flat C order over ``occ``) seen by view v.
 
     The batched form of :func:`frustum_mask` for many camera poses (``cams`` (V, 3) positions,
@@ -126,6 +136,6 @@ def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far):
                     yc = r[1, 0] * px + r[1, 1] * py + r[1, 2] * pz
                     if abs(yc) > zc * tan_v:
                         continue
-                    if _clear(occ, c0, c1, c2, i, j, k):
+                    if _clear(occ, c0, c1, c2, i, j, k, surface):
                         out[v, (i * n1 + j) * n2 + k] = 1
     return out
