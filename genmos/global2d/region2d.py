@@ -1,10 +1,11 @@
 """SearchRegion2D: the area as a grid of cells, from a point cloud or an occupancy grid.
 
-From a point cloud the area is sliced by height: points in the floor band mark floor, points in
-the obstacle band mark obstacles for the robot's base, points in the occlusion band mark what
-blocks a camera's view at eye level. Reachable cells are a flood fill of free floor (obstacles
-inflated by the robot's radius) from the robot's cell. Targets may be in any known cell (floor or
-obstacle: on a table, under a couch).
+From a point cloud the area is sliced by height: points in the obstacle band mark obstacles for
+the robot's base, points in the occlusion band mark what blocks a camera's view at eye level.
+The floor is assumed wherever no obstacle is seen (depth sensors see little floor far away, and
+a missing floor point is not a hole); floor-band points are simply not obstacles. Reachable
+cells are a flood fill of the cells farther than the robot's radius from any obstacle, from the
+robot's cell. Targets may be in any cell of the area (on a table, under a couch).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_closing, distance_transform_edt, label
+from scipy.ndimage import distance_transform_edt, label
 
 FINE = 0.05  # m: reachability is worked out on this finer raster, then read at cell centres
 
@@ -57,28 +58,36 @@ class SearchRegion2D:
             lo, hi = points.min(axis=0), points.max(axis=0)
         else:
             raise ValueError("point cloud: empty, and no area_box given: cannot tell where the area is")
-        shape = np.maximum(np.ceil((hi[:2] - lo[:2]) / cell_size).astype(int), 1)
+        shape = np.maximum(np.ceil((hi[:2] - lo[:2]) / cell_size - 1e-9).astype(int), 1)
         origin = lo[:2].copy()
 
-        def mark(band, cell):
+        extent = shape * cell_size  # the cells may reach past hi; points on hi belong to the last cell
+
+        def mark(band, cell, pad=0):
+            """Cells (of side ``cell``) holding points of ``band``, with ``pad`` extra cells around."""
             sel = points[(points[:, 2] >= band[0]) & (points[:, 2] <= band[1])] if len(points) else points
-            n = np.maximum(np.ceil((hi[:2] - lo[:2]) / cell).astype(int), 1)
-            grid = np.zeros(tuple(n), dtype=bool)
+            n = np.maximum(np.ceil(extent / cell - 1e-9).astype(int), 1)
+            grid = np.zeros(tuple(n + 2 * pad), dtype=bool)
             if len(sel):
-                idx = np.floor((sel[:, :2] - origin) / cell).astype(np.int64)
-                ok = np.all((idx >= 0) & (idx < n), axis=1)
+                xy = sel[:, :2]
+                idx = np.floor((xy - origin) / cell).astype(np.int64)
+                if pad == 0:  # points on the area's faces fall in its edge cells
+                    on_edge = (xy >= origin) & (xy <= np.maximum(hi[:2], origin + extent))
+                    idx = np.where(on_edge, np.clip(idx, 0, n - 1), idx)
+                idx = idx + pad
+                ok = np.all((idx >= 0) & (idx < n + 2 * pad), axis=1)
                 grid[tuple(idx[ok].T)] = True
             return grid
 
         floor, obstacles, occluders = (mark(floor_band, cell_size), mark(obstacle_band, cell_size),
                                        mark(occlusion_band, cell_size))
-        fine_floor, fine_obst = mark(floor_band, FINE), mark(obstacle_band, FINE)
-        if not floor.any():  # a cloud without floor points: assume floor everywhere
-            floor[:] = True
-            fine_floor[:] = True
-        fine_floor = binary_closing(fine_floor, iterations=2) | fine_floor  # fill sensor gaps
-        return cls._finish(origin, cell_size, floor | obstacles, obstacles, occluders, robot_xy,
-                           robot_radius, fine_floor, fine_obst, FINE)
+        # the fine raster reaches robot_radius past the area, so that obstacles on or just
+        # outside its edge keep the robot away too; the robot itself stays inside
+        pad = int(np.ceil(robot_radius / FINE)) + 1
+        fine_obst = mark(obstacle_band, FINE, pad)
+        fine_floor = np.pad(np.ones(mark(floor_band, FINE).shape, bool), pad)  # floor assumed (see module)
+        return cls._finish(origin, cell_size, np.ones(floor.shape, bool), obstacles, occluders, robot_xy,
+                           robot_radius, fine_floor, fine_obst, FINE, origin - pad * FINE)
 
     @classmethod
     def from_occupancy_grid(cls, obstacles: np.ndarray, origin, cell_size: float, robot_xy,
@@ -92,22 +101,24 @@ class SearchRegion2D:
 
     @classmethod
     def _finish(cls, origin, cell_size, search, obstacles, occluders, robot_xy, robot_radius,
-                fine_floor, fine_obst, fine):
+                fine_floor, fine_obst, fine, fine_origin=None):
         """Reachable cells: centres farther than ``robot_radius`` from any obstacle, on floor,
-        connected to the robot (all on the fine raster)."""
+        connected to the robot (all on the fine raster, whose corner is ``fine_origin``)."""
+        origin = np.asarray(origin, float)
+        fine_origin = origin if fine_origin is None else np.asarray(fine_origin, float)
         clearance = distance_transform_edt(~fine_obst) * fine if fine_obst.any() else np.full(fine_obst.shape, np.inf)
         free_fine = fine_floor & (clearance > robot_radius)
         if not free_fine.any():
             raise ValueError("the area has no free floor for the robot (check floor_band/obstacle_band/robot_radius)")
         labels, _ = label(free_fine)
-        start = np.floor((np.asarray(robot_xy, float)[:2] - origin) / fine).astype(int)
+        start = np.floor((np.asarray(robot_xy, float)[:2] - fine_origin) / fine).astype(int)
         inside = np.all((start >= 0) & (start < free_fine.shape))
         if not inside or not free_fine[tuple(start)]:  # start from the nearest free pixel
             pix = np.argwhere(free_fine)
-            start = pix[np.argmin(np.linalg.norm((pix + 0.5) * fine + origin - np.asarray(robot_xy, float)[:2], axis=1))]
+            start = pix[np.argmin(np.linalg.norm((pix + 0.5) * fine + fine_origin - np.asarray(robot_xy, float)[:2], axis=1))]
         component = labels == labels[tuple(start)]
         region = cls(origin, cell_size, search, obstacles, occluders, np.zeros(search.shape, bool))
-        centers = np.floor((region.centers() - origin) / fine).astype(int)
+        centers = np.floor((region.centers() - fine_origin) / fine).astype(int)
         centers = np.minimum(centers, np.array(component.shape) - 1)
         region.reachable = component[centers[:, 0], centers[:, 1]].reshape(search.shape)
         return region
