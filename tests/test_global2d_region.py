@@ -138,7 +138,7 @@ def test_a_robot_off_the_free_floor_starts_from_the_nearest_free_spot():
     assert np.array_equal(a.reachable, b.reachable)
 
 
-def test_without_floor_points_the_floor_is_assumed_everywhere():
+def test_without_floor_points_the_wall_still_splits_the_room():
     wall = ((1.45, 0.0, 0.09), (1.55, 3.0, 1.2))  # not even its foot in the floor band
     region = region_of(boxes_points([wall], 0.03))
     x = centers_grid(region)[..., 0]
@@ -146,14 +146,16 @@ def test_without_floor_points_the_floor_is_assumed_everywhere():
     assert region.reachable[x < 1.0].all() and not region.reachable[x > 1.5].any()
 
 
-def test_the_floor_band_decides_where_the_floor_is():
-    """Only the left half has floor points: the right half is not known, not searched, not reached."""
+def test_the_floor_is_assumed_where_no_obstacle_is_seen():
+    """Floor points in the left half only (a depth sensor sees little floor far away): the right
+    half is floor too, searched and reached; floor-band points are never obstacles."""
     half = ((0.0, 0.0, -0.05), (1.45, 3.0, 0.0))
-    pts = boxes_points([half, ((1.0, 1.0, 0.3), (1.2, 1.2, 0.5))], 0.03)
-    region = region_of(pts)
+    post = ((0.95, 0.95, 0.0), (1.15, 1.15, 0.5))
+    region = region_of(boxes_points([half, post], 0.03))
     x = centers_grid(region)[..., 0]
-    assert region.search[x < 1.5].all() and not region.search[x > 1.6].any()
-    assert not region.reachable[x > 1.6].any()
+    assert region.search.all()
+    assert region.reachable[x > 1.6].all()
+    assert region.obstacles.sum() == 1 and region.obstacles[3, 3]  # the post, not the floor
 
 
 def test_errors():
@@ -185,3 +187,33 @@ def test_from_an_occupancy_grid():
     assert wide.reachable[:3].all() and not wide.reachable[3:].any()
     far = SearchRegion2D.from_occupancy_grid(occ, (1.0, -1.0), 0.3, (3.0, 0.0), robot_radius=0.35)
     assert not far.reachable[7, 2] and not far.reachable[6, 2] and far.reachable[6, 5]
+
+
+@pytest.mark.parametrize("side", [3.0, 3.1])
+def test_walls_on_the_area_boundary_keep_the_robot_away(side):
+    """Walls at both ends of the area (on its min and max faces, and just outside) count for the
+    clearance like any other obstacle: the reachable cells are the same distance from all of them."""
+    t = 0.05
+    walls = [
+        ((-t, 0.0, 0.0), (0.0, side, 1.2)),  # its face on the min boundary
+        ((side, 0.0, 0.0), (side + t, side, 1.2)),  # its face on the max boundary
+        ((0.0, -0.1, 0.0), (side, -0.05, 1.2)),  # just outside
+        ((0.0, side + 0.05, 0.0), (side, side + 0.1, 1.2)),
+    ]
+    floor = ((-t, -t, -0.05), (side + t, side + t, 0.0))
+    pts = boxes_points([floor, *walls], 0.03)
+    region = SearchRegion2D.from_point_cloud(
+        pts, (side / 2, side / 2), 0.3, ((0, 0, -0.1), (side, side, 1.5))
+    )
+    d = clearance(region, pts)
+    assert np.all(d[region.reachable] > RADIUS - FINE * np.sqrt(2))
+    assert region.reachable[d > RADIUS + FINE * np.sqrt(2)].all()
+    assert region.obstacles[0].all() and region.obstacles[-1].all()  # the faces on the boundary
+
+
+def test_an_area_of_whole_cells_has_no_extra_row():
+    """2.1 / 0.3 is 7.000000000000001 in floating point: still 7 cells, not 8."""
+    pts = boxes_points([((0.0, 0.0, -0.05), (2.1, 0.9, 0.0))], 0.03)
+    region = SearchRegion2D.from_point_cloud(pts, (1.0, 0.45), 0.3, ((0, 0, -0.1), (2.1, 0.9, 1.0)))
+    assert region.shape == (7, 3)
+    assert region.search.all()  # the floor points on the max faces land in the edge cells
