@@ -2,8 +2,8 @@
 
 Like the 3D view graph: candidates on reachable cells, scored by the belief mass within a
 radius, the best K kept greedily with a minimum separation (the robot's cell is node 0), joined
-by a minimum spanning tree plus nearest neighbours. Edge costs are shortest-path lengths over
-the reachable cells (8-connected), not straight lines through furniture.
+by a minimum spanning tree within the degree cap plus nearest neighbours. Edge costs are
+shortest-path lengths over the reachable cells (8-connected), not straight lines through furniture.
 """
 
 from __future__ import annotations
@@ -12,10 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
+from scipy.sparse.csgraph import dijkstra
 
 from genmos.global2d.config import GraphConfig2D
 from genmos.global2d.region2d import SearchRegion2D
+from genmos.local3d.view_graph import _spanning_tree
 
 
 @dataclass
@@ -86,10 +87,8 @@ def sample_topo_graph(region: SearchRegion2D, mass: np.ndarray, robot_xy, config
     dist = np.where(np.isfinite(dist), dist, 1e6)
     k = len(positions)
     adj = np.zeros((k, k), dtype=bool)
-    if k > 1:
-        mst = minimum_spanning_tree(np.where(dist > 0, dist, 1e-9)).toarray() > 0
-        adj |= mst | mst.T
     lo_deg, hi_deg = config.degree
+    _spanning_tree(dist, hi_deg, adj)  # the minimum spanning tree, under the degree cap
     for i in range(k):
         for j in np.argsort(dist[i]):
             if adj[i].sum() >= lo_deg:

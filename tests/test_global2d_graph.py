@@ -1,0 +1,194 @@
+"""floor_distances (8-connected shortest paths over reachable cells) against a heap-based Dijkstra,
+and the topological graph of view positions: node 0 at the robot, nodes on reachable cells,
+minimum separation, connected, degree cap, edge costs along the floor, seeded, belief-driven."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+
+from genmos.global2d.config import GraphConfig2D
+from genmos.global2d.graph2d import floor_distances, sample_topo_graph
+from genmos.global2d.region2d import SearchRegion2D
+
+CELL = 0.3
+
+
+def occupancy_region(
+    obstacles: np.ndarray, robot_xy, cell: float = CELL, radius: float = 0.0
+) -> SearchRegion2D:
+    return SearchRegion2D.from_occupancy_grid(
+        obstacles, (0.0, 0.0), cell, robot_xy, robot_radius=radius
+    )
+
+
+def dijkstra_reference(free: np.ndarray, source: tuple[int, int], cell: float) -> np.ndarray:
+    """Textbook Dijkstra over the 8-neighbourhood of free cells."""
+    dist = np.full(free.shape, np.inf)
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, (i, j) = heapq.heappop(heap)
+        if d > dist[i, j]:
+            continue
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di or dj) and 0 <= a < free.shape[0] and 0 <= b < free.shape[1] and free[a, b]:
+                    nd = d + math.hypot(di, dj) * cell
+                    if nd < dist[a, b]:
+                        dist[a, b] = nd
+                        heapq.heappush(heap, (nd, (a, b)))
+    return dist
+
+
+def room_with_wall() -> np.ndarray:
+    """20 x 14 cells; a wall at ix = 10 with a gap at the top, and a block of furniture."""
+    occ = np.zeros((20, 14), bool)
+    occ[10, :11] = True
+    occ[3:6, 3:5] = True
+    return occ
+
+
+def test_open_floor_distances_are_octile():
+    region = occupancy_region(np.zeros((9, 7), bool), (0.15, 0.15))
+    d = floor_distances(region, np.array([[2, 3]]))[0].reshape(region.shape)
+    for i in range(9):
+        for j in range(7):
+            a, b = sorted((abs(i - 2), abs(j - 3)))
+            assert d[i, j] == pytest.approx(((b - a) + a * math.sqrt(2)) * CELL)
+
+
+def test_distances_go_around_a_wall_through_its_gap():
+    occ = np.zeros((10, 10), bool)
+    occ[5, :9] = True  # a wall with a gap at iy = 9
+    region = occupancy_region(occ, (0.15, 0.15), cell=1.0)
+    d = floor_distances(region, np.array([[2, 0]]))[0].reshape(region.shape)
+    # (2, 0) -> (5, 9): 3 diagonal + 6 straight steps; the same again down to (8, 0)
+    assert d[8, 0] == pytest.approx(2 * (6 + 3 * math.sqrt(2)))
+    assert d[8, 0] > 6.0  # much longer than the straight line
+    assert np.isinf(d[5, 0])  # the wall itself is not floor
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_distances_match_a_reference_dijkstra_on_random_maps(seed):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((13, 11)) < 0.25
+    occ[0, 0] = False
+    region = occupancy_region(occ, (0.15, 0.15))
+    free = region.reachable
+    sources = np.argwhere(free)[rng.choice(free.sum(), size=3, replace=False)]
+    d = floor_distances(region, sources)
+    assert d.shape == (3, free.size)
+    for k, s in enumerate(sources):
+        ref = dijkstra_reference(free, tuple(s), CELL)
+        assert np.allclose(d[k].reshape(free.shape), ref, rtol=1e-12, atol=1e-12, equal_nan=False)
+        assert np.all(np.isinf(d[k].reshape(free.shape)[~free]))
+
+
+def connected(neighbors) -> bool:
+    seen, todo = {0}, deque([0])
+    while todo:
+        for j in neighbors[todo.popleft()]:
+            if j not in seen:
+                seen.add(j)
+                todo.append(j)
+    return len(seen) == len(neighbors)
+
+
+def uniform_mass(region: SearchRegion2D) -> np.ndarray:
+    m = region.search.astype(float)
+    return m / m.sum()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_graph_properties(seed):
+    occ = room_with_wall()
+    robot = np.array([0.45, 0.45])
+    region = occupancy_region(occ, robot, radius=0.25)
+    config = GraphConfig2D(num_nodes=12, num_candidates=400, min_separation=0.9)
+    g = sample_topo_graph(region, uniform_mass(region), robot, config, np.random.default_rng(seed))
+    k = len(g)
+    assert k == config.num_nodes  # 6 m x 4.2 m holds 12 nodes 0.9 m apart easily
+    assert np.allclose(g.positions[0], robot)  # node 0: the robot
+    cells, inside = region.cell_of(g.positions)
+    assert inside.all() and region.reachable[tuple(cells.T)].all()
+    sep = np.linalg.norm(g.positions[:, None] - g.positions[None], axis=2) + np.eye(k) * 1e9
+    assert sep.min() >= config.min_separation
+    assert connected(g.neighbors)
+    for i, ns in enumerate(g.neighbors):
+        assert i not in ns
+        assert all(i in g.neighbors[j] for j in ns)
+        assert len(ns) <= config.degree[1]
+    assert g.edges == sorted(
+        {(min(i, j), max(i, j)) for i, ns in enumerate(g.neighbors) for j in ns}
+    )
+    # path lengths: shortest paths along the floor between the nodes' cells
+    for i in range(k):
+        ref = dijkstra_reference(region.reachable, tuple(cells[i]), CELL)
+        assert np.allclose(g.path_length[i], ref[tuple(cells.T)], rtol=1e-12)
+    assert np.allclose(g.path_length, g.path_length.T) and np.allclose(np.diag(g.path_length), 0)
+    # nodes on either side of the wall: the path is much longer than the straight line
+    left, right = np.flatnonzero(cells[:, 0] < 9), np.flatnonzero(cells[:, 0] > 11)
+    assert len(left) and len(right)
+    i, j = left[0], right[0]
+    straight = np.linalg.norm(region.centers(cells[[i]]) - region.centers(cells[[j]]))
+    assert g.path_length[i, j] > straight + 0.3
+
+
+@pytest.mark.parametrize("degree", [(3, 5), (2, 3), (1, 2)])
+def test_degree_cap(degree):
+    """The cap holds for every node, and the graph stays connected (a spanning tree within the
+    cap exists whenever the cap is at least 2)."""
+    region = occupancy_region(np.zeros((24, 24), bool), (3.6, 3.6))
+    config = GraphConfig2D(num_nodes=20, num_candidates=600, min_separation=0.6, degree=degree)
+    for seed in range(4):
+        g = sample_topo_graph(
+            region, uniform_mass(region), (3.6, 3.6), config, np.random.default_rng(seed)
+        )
+        assert connected(g.neighbors)
+        assert max(len(ns) for ns in g.neighbors) <= degree[1], (
+            seed,
+            [len(ns) for ns in g.neighbors],
+        )
+
+
+def test_seeded():
+    region = occupancy_region(room_with_wall(), (0.45, 0.45), radius=0.25)
+    config = GraphConfig2D(num_nodes=8, num_candidates=300)
+    mass = uniform_mass(region)
+    a = sample_topo_graph(region, mass, (0.45, 0.45), config, np.random.default_rng(5))
+    b = sample_topo_graph(region, mass, (0.45, 0.45), config, np.random.default_rng(5))
+    c = sample_topo_graph(region, mass, (0.45, 0.45), config, np.random.default_rng(6))
+    assert np.array_equal(a.positions, b.positions) and a.neighbors == b.neighbors
+    assert not np.array_equal(a.positions, c.positions)
+
+
+def test_the_best_covered_belief_gets_a_node():
+    region = occupancy_region(room_with_wall(), (0.45, 0.45), radius=0.25)
+    mass = np.zeros(region.shape)
+    mass[17, 10] = 1.0  # all belief in a far corner, behind the wall
+    config = GraphConfig2D(num_nodes=5, num_candidates=300, score_radius=1.0)
+    g = sample_topo_graph(region, mass, (0.45, 0.45), config, np.random.default_rng(0))
+    target = region.centers(np.array([[17, 10]]))[0]
+    assert np.linalg.norm(g.positions[1] - target) <= config.score_radius
+
+
+def test_a_robot_off_the_floor_starts_at_the_nearest_reachable_cell():
+    occ = room_with_wall()
+    region = occupancy_region(occ, (0.45, 0.45), radius=0.25)
+    robot = region.centers(np.array([[4, 3]]))[0]  # inside the furniture block
+    assert not region.reachable[4, 3]
+    g = sample_topo_graph(
+        region, uniform_mass(region), robot, GraphConfig2D(num_nodes=4), np.random.default_rng(0)
+    )
+    cell, _ = region.cell_of(g.positions[:1])
+    assert region.reachable[tuple(cell[0])]
+    free = region.centers(np.argwhere(region.reachable))
+    assert np.linalg.norm(g.positions[0] - robot) == pytest.approx(
+        np.linalg.norm(free - robot, axis=1).min()
+    )
