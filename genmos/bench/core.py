@@ -57,9 +57,12 @@ def run(repeats: int = 7) -> dict:
         occ.dense(0)  # the occupancy grid is built once per map, not per frame
         prior = region_belief(region_mask(grid), [occupancy_prior(occ)])
         camera.visible_volume(poses[0], grid, occ)  # compile / warm up the kernel
-        it = iter(range(10**9))
-        result["visible_volume_ms"][str(m)] = _timed(
-            lambda: camera.visible_volume(poses[next(it) % repeats], grid, occ), repeats)
+        vv = []
+        for pose in poses:
+            t0 = time.perf_counter()
+            camera.visible_volume(pose, grid, occ)
+            vv.append(time.perf_counter() - t0)
+        result["visible_volume_ms"][str(m)] = median(vv) * 1e3
         det = Detection("book", Box3D([2.0, 1.2, 0.82], [0.14, 0.08, 0.10]))
         times = []
         for i in range(repeats):
