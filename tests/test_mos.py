@@ -66,7 +66,9 @@ class Scene:
 
     def sees(self, view: int, point) -> bool:
         """Ground truth: does the camera of ``view`` see the voxel of ``point``?"""
-        volume = CAMERA.visible_volume(self.views.poses[view], GRID, self.occ, level=0)
+        volume = CAMERA.visible_volume(
+            self.views.poses[view], GRID, self.occ, level=0, surface=True
+        )
         return bool(volume.contains(GRID.to_voxel(np.array([point]))[0])[0])
 
     def center(self, flat: int) -> np.ndarray:
@@ -181,11 +183,11 @@ def test_a_target_behind_the_wall_is_not_detected(scene):
 
 def test_observations_agree_with_the_camera_for_random_states(scene):
     rng = np.random.default_rng(8)
-    free = np.flatnonzero(~scene.occ.dense(0).ravel())
+    voxels = np.arange(GRID.size**3)  # free and occupied (a target may share a surface voxel)
     model = MosModel(scene.tables)
     checked = detected = 0
     for _ in range(40):
-        targets = tuple(int(v) for v in rng.choice(free, 2, replace=False))
+        targets = tuple(int(v) for v in rng.choice(voxels, 2, replace=False))
         found = int(rng.integers(0, 3))
         state = MosState(int(rng.integers(len(scene.views.poses))), found, targets)
         for node in range(3):

@@ -1,7 +1,8 @@
 """ViewSet: the discrete views at the view graph's nodes and the occlusion-aware table rows.
 
 Every row of the table must equal what :meth:`FrustumCamera.visible_volume` says the same pose
-sees at the planning level (occlusion included); the per-node best view must see a voxel when
+sees at the planning level (occlusion included, with the grazing-angle ``surface`` rule the
+agent's belief update uses); the per-node best view must see a voxel when
 any view of the node does.
 """
 
@@ -61,8 +62,8 @@ def coarse():
     return grid, occ, views_for(grid, occ, 1)
 
 
-def visible_mask(grid, occ, pose, level) -> np.ndarray:
-    coords = CAMERA.visible_volume(pose, grid, occ, level=level).coords
+def visible_mask(grid, occ, pose, level, surface: bool = True) -> np.ndarray:
+    coords = CAMERA.visible_volume(pose, grid, occ, level=level, surface=surface).coords
     side = grid.side(level)
     mask = np.zeros((side,) * 3, dtype=bool)
     mask[tuple(coords.T)] = True
@@ -80,10 +81,18 @@ def test_rows_equal_the_visible_volume_at_the_planning_level(scene, request):
     side = grid.side(views.level)
     assert views.visible.shape == (3 * D + 1, side**3)
     assert views.visible.any(axis=1).sum() > 3 * D // 2, "most views see something"
+    occupied = occ.dense(views.level).ravel()
+    grazing = 0
     for v, pose in enumerate(views.poses):
         truth = visible_mask(grid, occ, pose, views.level)
         assert np.array_equal(views.visible[v], truth), f"view {v} differs from visible_volume"
         assert views.rows[v] == truth.astype(np.uint8).tobytes()
+        # the surface rule only adds occupied voxels (seen at a grazing angle); free ones are
+        # exactly the strict line-of-sight answer
+        strict = visible_mask(grid, occ, pose, views.level, surface=False)
+        assert not np.any(strict & ~truth) and not np.any((truth & ~strict) & ~occupied)
+        grazing += int((truth & ~strict).sum())
+    assert grazing > 0, "the wall must show some grazing-angle surface voxels"
 
 
 def test_views_are_every_heading_and_tilt_at_every_node_plus_the_camera(fine):
