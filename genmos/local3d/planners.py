@@ -22,7 +22,7 @@ from genmos.local3d.config import PlannerConfig
 from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.view_graph import ViewGraph
-from genmos.local3d.views import DIRECTIONS_PER_NODE, ViewSet
+from genmos.local3d.views import ViewSet
 
 
 @dataclass
@@ -93,7 +93,7 @@ class GreedyPlanner:
     def plan(self, ctx: PlanningContext) -> Move | Find:
         if ctx.detected:
             return FIND
-        level = ctx.views.level
+        level = getattr(ctx.views, "level", 0)  # 2D views have one level
         seen_by_graph = ctx.views.visible[:-1].any(axis=0)
         best, best_p = None, -1.0
         for k, belief in enumerate(ctx.beliefs):
@@ -103,11 +103,10 @@ class GreedyPlanner:
                 flat = int(np.argmax(observable))
                 if observable[flat] > best_p:
                     best, best_p = flat, observable[flat]
-        side = ctx.views.grid.side(level)
-        peak = ctx.views.grid.center(np.array(np.unravel_index(best, (side,) * 3))[None], level)[0]
-        d = DIRECTIONS_PER_NODE
-        sees = ctx.views.visible[: len(ctx.graph) * d, best].reshape(len(ctx.graph), d).any(axis=1)
-        dist = np.linalg.norm(ctx.graph.positions - peak, axis=1)
+        n_nodes = len(ctx.graph)
+        d = len(ctx.views.visible[:-1]) // n_nodes
+        sees = ctx.views.visible[: n_nodes * d, best].reshape(n_nodes, d).any(axis=1)
+        dist = np.array([ctx.tables.node_dist[n][best] for n in range(n_nodes)])
         node = int(np.argmin(np.where(sees, dist, np.inf))) if sees.any() else int(np.argmin(dist))
         ctx.stats["look_view"] = int(ctx.views.best_view[node, best])
         return ctx.tables.moves[node]

@@ -143,13 +143,8 @@ class GenmosBuilder:
         return dataclasses.replace(parsed, planner=planner)
 
     def build(self, parsed: GenmosConfig, point_cloud, camera_pose, region_box) -> SearchAgent:
-        from genmos.mission.build import (
-            NATIVE_PRIORS,
-            local_config,
-            planner_config,
-            prior_plugins,
-            view_graph_config,
-        )
+        # One place builds agents from agent sections: the mission runner's agent_for.
+        from genmos.mission.build import agent_for, local_config
 
         spec = parsed.spec
         config = local_config(spec, point_cloud=point_cloud)
@@ -160,30 +155,7 @@ class GenmosBuilder:
             )
         if parsed.planner is not None:  # CreatePlanner sets the (local) 3D planner
             config = dataclasses.replace(config, planner=parsed.planner)
-        if spec.search.mode == "hierarchical":
-            try:
-                from genmos.global2d import hierarchy
-            except ModuleNotFoundError as exc:
-                raise ValueError(
-                    f"search.mode: hierarchical search is not available in this build ({exc})"
-                ) from None
-            h = spec.search.hierarchical
-            hconfig = hierarchy.HierarchicalConfig(
-                local=config,
-                cell_size=h.cell_size,
-                planner=planner_config(h.planner),
-                view_graph=view_graph_config(h.view_graph),
-            )
-            return hierarchy.HierarchicalSearch(hconfig, point_cloud, camera_pose)
-        priors: dict[str, Any] = {}
-        if any(t.prior.name not in NATIVE_PRIORS for t in spec.targets):
-            # Only installed plugins (entry points) are looked up, by their registered names.
-            from genmos.plugins.manager import default_registry
-
-            priors = prior_plugins(spec, default_registry())
-        from genmos.local3d.agent import LocalSearchAgent
-
-        return LocalSearchAgent(config, point_cloud, camera_pose, prior_plugins=priors)
+        return agent_for(spec, config, point_cloud, camera_pose)
 
 
 BUILDERS: dict[str, Callable[[], AgentBuilder]] = {"genmos": GenmosBuilder, "echo": EchoBuilder}
