@@ -19,6 +19,11 @@ def _bench(args) -> int:
         from genmos.bench import hier
 
         return hier.main(args)
+    if args.which == "grpc":
+        from genmos.server import bench as grpc_bench
+
+        argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
+        return grpc_bench.main(argv)
     raise AssertionError(args.which)
 
 
@@ -26,8 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="genmos", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    bench = sub.add_parser("bench", help="run a benchmark (core: belief engine, paper: Table I, hier: lobby)")
-    bench.add_argument("which", choices=["core", "paper", "hier"])
+    bench = sub.add_parser(
+        "bench", help="run a benchmark (core: belief engine, paper: Table I, hier: lobby, grpc: call overhead)")
+    bench.add_argument("which", choices=["core", "paper", "hier", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument("--repeats", type=int, default=7, help="repeats per timing (core)")
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")

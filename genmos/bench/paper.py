@@ -126,7 +126,7 @@ def run(trials: int = 20, seed: int = 0, only: list[str] | None = None, progress
             "planning_s": mean(r["planning_s"] for r in results),
             "total_s": mean(r["total_s"] for r in results),
         })
-    return {"rows": rows, "pouct_sims_per_s": median(all_sims) if all_sims else None, "placement": placement}
+    return {"rows": rows, "pouct_sims_per_s": median(all_sims) if all_sims else None}
 
 
 def print_table(result: dict, console) -> None:
@@ -163,6 +163,7 @@ def main(args) -> int:
 
         result = run(args.trials, args.seed, args.only, progress, placement=args.placement)
     print_table(result, console)
+    console.print(f"target placement: {args.placement}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=2)
