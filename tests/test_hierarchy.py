@@ -1,0 +1,300 @@
+"""HierarchicalSearch in the benchmark lobby: the Stay hand-over (a local agent whose belief
+marginal is the 2D belief of its region), 3D fields of view folded into the 2D belief by the seen
+fraction of each column, local beliefs kept and reused, and a seeded end-to-end search."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
+from genmos.bench.hier import CAMERA, config, make_lobby, run_trial
+from genmos.geometry import Box3D, yaw_pitch_pose
+from genmos.global2d.hierarchy import HierarchicalSearch
+from genmos.global2d.project import ColumnMap
+from genmos.local3d.agent import LocalSearchAgent
+from genmos.local3d.config import TargetSpec
+from genmos.local3d.mos import STAY, Move
+from genmos.local3d.observation import Detection
+
+SEED = 1
+START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
+
+
+@pytest.fixture(scope="module")
+def world():
+    return make_lobby(SEED)
+
+
+def make_search(world, **changes) -> HierarchicalSearch:
+    return HierarchicalSearch(replace(config(SEED), **changes), world.points, START)
+
+
+def points_in(world, box: Box3D) -> np.ndarray:
+    inside = np.all((world.points >= box.min) & (world.points <= box.max), axis=1)
+    return world.points[inside]
+
+
+def answer(hs: HierarchicalSearch, world, request: RegionRequest) -> None:
+    hs.update(
+        Observation(
+            hs.camera_pose, point_cloud=points_in(world, request.box), action_id=request.action_id
+        )
+    )
+
+
+def step(hs: HierarchicalSearch, world, action) -> None:
+    """Execute a move or find in the lobby and report it (as the benchmark does)."""
+    pose = action.viewpoint if isinstance(action, MoveAction) else hs.camera_pose
+    hs.update(Observation(pose, world.detect(pose), action_id=action.action_id))
+
+
+def local_marginal(hs: HierarchicalSearch, agent: LocalSearchAgent, object_id: str) -> np.ndarray:
+    """The 3D belief of a local agent summed over each 2D cell's columns (n_cells,)."""
+    dense = agent.octree_beliefs[object_id].dense(0)
+    assert np.all(dense[~agent.region] == 0)
+    return ColumnMap(hs.region, agent.grid, agent.region).project(dense)
+
+
+def full_cells(hs: HierarchicalSearch, agent: LocalSearchAgent) -> np.ndarray:
+    """Cells all of whose columns (at the local resolution) lie in the local region."""
+    cm = ColumnMap(hs.region, agent.grid, agent.region)
+    per_cell = round(hs.region.cell_size / agent.grid.resolution) ** 2
+    columns = np.bincount(
+        cm.cell_of_column[agent.region.any(axis=2)].ravel() + 1, minlength=cm.n_cells + 1
+    )[1:]
+    return columns == per_cell
+
+
+def check_hand_over(hs: HierarchicalSearch, agent: LocalSearchAgent) -> None:
+    for t in agent.targets:
+        p2d = hs.beliefs2d[t.object_id].prob.ravel()
+        got = local_marginal(hs, agent, t.object_id)
+        cells = ColumnMap(hs.region, agent.grid, agent.region).cells_with_voxels()
+        assert got.sum() == pytest.approx(1.0)
+        assert np.all(got[~cells] == 0)  # nothing outside the local region
+        assert np.all(got[cells & (p2d > 0)] > 0)
+        # cells wholly inside the region keep their 2D proportions exactly
+        full = full_cells(hs, agent) & (p2d > 0)
+        assert full.sum() >= 50
+        ref = p2d[full] / p2d[full].sum()
+        assert np.allclose(got[full] / got[full].sum(), ref, rtol=1e-9)
+        # every in-region voxel of a cell with mass has mass (all heights, no holes)
+        dense = agent.octree_beliefs[t.object_id].dense(0)
+        cm = ColumnMap(hs.region, agent.grid, agent.region)
+        with_mass = agent.region & (cm.voxel_cell >= 0)
+        with_mass &= p2d[np.maximum(cm.voxel_cell, 0)] > 0
+        assert np.all(dense[with_mass] > 0)
+
+
+def test_stay_hands_over_a_local_agent_with_the_2d_marginal(world):
+    """Drive the search until the global planner chooses Stay; answer the RegionRequest."""
+    hs = make_search(world)
+    hs.update(Observation(START, world.detect(START)))
+    for _ in range(40):
+        action = hs.plan()
+        if isinstance(action, RegionRequest):
+            break
+        assert hs.active is None, "local actions only come after a hand-over"
+        step(hs, world, action)
+        assert not hs.done, "found before any Stay: choose another seed for this test"
+    else:
+        pytest.fail("the global planner never chose Stay in 40 steps")
+    box = action.box
+    assert np.allclose(box.center[:2], hs.camera_pose.position[:2])
+    assert np.allclose(box.size[:2], config(SEED).local.octree_size * config(SEED).local.resolution)
+    before = {oid: b.prob for oid, b in hs.beliefs2d.items()}
+    answer(hs, world, action)
+    agent = hs.active
+    assert isinstance(agent, LocalSearchAgent) and agent in hs.local_agents.values()
+    for oid, p in before.items():  # the hand-over itself does not touch the 2D belief
+        assert np.array_equal(hs.beliefs2d[oid].prob, p)
+    check_hand_over(hs, agent)
+    # and control now runs through the local agent
+    local = hs.plan()
+    assert isinstance(local, MoveAction | FindAction) and not local.action_id.startswith("g")
+    assert hs.last_stats["level"] == "local"
+
+
+def test_hand_over_with_an_occupancy_prior_keeps_the_marginal(world):
+    """The occupancy prior only shares each cell's mass out within its columns."""
+    target = TargetSpec("cat", (0.1,) * 3, prior="occupancy")
+    hs = make_search(world, targets=(target,))
+    hs.update(Observation(START, world.detect(START)))  # a non-uniform 2D belief
+    box = Box3D([2.8, 1.9, 0.75], [3.2, 3.2, 1.5])
+    agent = hs._create_local(box, points_in(world, box))
+    check_hand_over(hs, agent)
+    # within a full cell, voxels in occupied 4^3 blocks get the prior's weight of 100 x the others
+    dense = agent.octree_beliefs["cat"].dense(0)
+    blocks = agent.occupancy.dense(2)
+    boosted = np.repeat(np.repeat(np.repeat(blocks, 4, 0), 4, 1), 4, 2) & agent.region
+    cm = ColumnMap(hs.region, agent.grid, agent.region)
+    mixed = [
+        c
+        for c in np.flatnonzero(full_cells(hs, agent))
+        if (boosted & (cm.voxel_cell == c)).any()
+        and (~boosted & agent.region & (cm.voxel_cell == c)).any()
+    ]
+    assert mixed
+    for c in mixed[:5]:
+        in_cell = cm.voxel_cell == c
+        hi, lo = dense[in_cell & boosted], dense[in_cell & ~boosted & agent.region]
+        assert (
+            np.allclose(hi, hi[0])
+            and np.allclose(lo, lo[0])
+            and hi[0] / lo[0] == pytest.approx(100.0)
+        )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="hierarchy._create_local spreads each cell's whole 2D mass over the part of the cell "
+    "inside the local box: cells cut by the box edge get up to 9x the density of inner cells "
+    "(they should get mass x the fraction of the cell inside the box)",
+)
+def test_cells_cut_by_the_local_box_get_only_their_share(world):
+    hs = make_search(world)  # a uniform 2D belief over the lobby...
+    box = Box3D([2.83, 1.91, 0.75], [3.2, 3.2, 1.5])  # ...and a box whose edges cut cells
+    agent = hs._create_local(box, points_in(world, box))
+    dense = agent.octree_beliefs["cat"].dense(0)
+    inside = agent.region & (ColumnMap(hs.region, agent.grid, agent.region).voxel_cell >= 0)
+    # ...hand over a uniform 3D belief: every in-region voxel equally likely
+    assert np.allclose(dense[inside], dense[inside].mean(), rtol=1e-6)
+
+
+def visible_fraction(hs: HierarchicalSearch, pose) -> np.ndarray:
+    """Per cell: the fraction of its column's in-area map voxels in the 3D field of view, counted
+    voxel by voxel (independently of ColumnMap)."""
+    volume = CAMERA.visible_volume(pose, hs.map_grid, hs.map_occ)
+    mask = hs.columns.mask
+    all_vox = np.argwhere(mask)
+    cells_all, inside_all = hs.region.cell_of(hs.map_grid.center(all_vox)[:, :2])
+    flat_all = np.ravel_multi_index(tuple(cells_all[inside_all].T), hs.region.shape)
+    total = np.bincount(flat_all, minlength=hs.columns.n_cells)
+    seen_vox = volume.coords[mask[tuple(volume.coords.T)]]
+    cells_seen, inside_seen = hs.region.cell_of(hs.map_grid.center(seen_vox)[:, :2])
+    flat_seen = np.ravel_multi_index(tuple(cells_seen[inside_seen].T), hs.region.shape)
+    seen = np.bincount(flat_seen, minlength=hs.columns.n_cells)
+    return np.divide(seen, total, out=np.zeros(len(seen)), where=total > 0).reshape(hs.region.shape)
+
+
+def test_a_3d_view_lowers_each_cell_by_the_seen_fraction_of_its_column(world):
+    hs = make_search(world)
+    p0 = hs.beliefs2d["cat"].prob
+    pose = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))
+    f = visible_fraction(hs, pose)
+    partial = (f > 0.05) & (f < 0.95) & (p0 > 0)
+    assert partial.sum() >= 5, "the view should see only part of some columns"
+    hs.update(Observation(pose))  # an unsolicited frame, nothing detected
+    beta = config(SEED).local.detector.beta
+    want = p0 * ((1 - f) + f * beta)
+    want /= want.sum()
+    p1 = hs.beliefs2d["cat"].prob
+    assert p1.sum() == pytest.approx(1.0)
+    assert np.allclose(p1, want, rtol=1e-9, atol=1e-15)
+    # a half-seen cell is not treated as a fully seen one
+    unseen = (f == 0) & (p0 > 0)
+    ratio = (p1[partial] / p0[partial]) / (p1[unseen][0] / p0[unseen][0])
+    assert np.allclose(ratio, (1 - f[partial]) + f[partial] * beta)
+    assert np.all(ratio > beta + 0.04)
+
+
+def test_a_detection_raises_the_cells_under_its_box(world):
+    hs = make_search(world)
+    p0 = hs.beliefs2d["cat"].prob
+    pose = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))
+    f = visible_fraction(hs, pose)
+    center = np.array([3.05, 2.85, 0.3])  # a 0.1 m box inside one cell, in view
+    hs.update(Observation(pose, [Detection("cat", Box3D(center, [0.1] * 3))]))
+    det = config(SEED).local.detector
+    cell, _ = hs.region.cell_of(center[None])
+    factors = (1 - f) + f * det.beta
+    factors[tuple(cell[0])] = det.alpha
+    want = p0 * factors
+    want /= want.sum()
+    assert np.allclose(hs.beliefs2d["cat"].prob, want, rtol=1e-9, atol=1e-15)
+
+
+class ScriptedPlanner:
+    """Returns the given global choices in turn (callables get the planning context)."""
+
+    def __init__(self, choices):
+        self.choices = list(choices)
+
+    def plan(self, ctx):
+        choice = self.choices.pop(0)
+        return choice(ctx) if callable(choice) else choice
+
+
+def far_node(ctx) -> Move:
+    here = ctx.graph.positions[ctx.views.node_of[ctx.current_view]]
+    return Move(int(np.argmax(np.linalg.norm(ctx.graph.positions - here, axis=1))))
+
+
+def test_a_local_belief_is_kept_and_reused_on_return(world):
+    hs = make_search(world, local_max_steps=1)
+    hs.planner = ScriptedPlanner([STAY, far_node, STAY, STAY])
+    hs.update(Observation(START, world.detect(START)))
+    request = hs.plan()
+    assert isinstance(request, RegionRequest)
+    answer(hs, world, request)
+    agent = hs.active
+    assert isinstance(agent, LocalSearchAgent)
+    step(hs, world, hs.plan())  # one local step
+    kept = {oid: b.dense(0) for oid, b in agent.octree_beliefs.items()}
+    away = hs.plan()  # the step budget is spent: back to the global planner, which moves away
+    assert hs.active is None and isinstance(away, MoveAction) and away.action_id.startswith("g")
+    assert np.linalg.norm(away.viewpoint.position[:2] - START.position[:2]) > 1.5
+    step(hs, world, away)
+    request2 = hs.plan()  # Stay over there: a new region, a new agent
+    assert isinstance(request2, RegionRequest)
+    answer(hs, world, request2)
+    assert hs.active is not agent and len(hs.local_agents) == 2
+    hs.active = None  # as if that local search had ended ...
+    hs.update(Observation(START, world.detect(START)))  # ... and the robot came back
+    resumed = hs.plan()  # Stay here again
+    assert not isinstance(resumed, RegionRequest), (
+        "the old local agent should be reused, not rebuilt"
+    )
+    assert hs.active is agent and len(hs.local_agents) == 2
+    assert isinstance(resumed, MoveAction | FindAction) and not resumed.action_id.startswith("g")
+    for oid, dense in kept.items():  # its belief is the one it built, not a fresh spread
+        assert np.array_equal(agent.octree_beliefs[oid].dense(0), dense)
+
+
+def test_end_to_end_seeded_search_finds_the_target():
+    result = run_trial(SEED)
+    assert result["success"], result
+    assert result["total_s"] <= 180.0
+    assert result["local_searches"] >= 1
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="hierarchy: a kept local agent gets no frames while inactive (only the 2D belief does), "
+    "so on return its belief ignores what the robot saw of its region in the meantime",
+)
+def test_a_kept_local_belief_learns_from_frames_taken_while_inactive(world):
+    hs = make_search(world)
+    hs.planner = ScriptedPlanner([STAY, STAY])
+    hs.update(Observation(START, world.detect(START)))
+    request = hs.plan()
+    answer(hs, world, request)
+    agent = hs.active
+    before = agent.octree_beliefs["cat"].dense(0)
+    hs.active = None  # the local search ends; the global level takes a frame inside the region
+    frame = yaw_pitch_pose([2.6, 1.2, 1.0], np.radians(60), np.radians(30))
+    hs.update(Observation(frame))
+    hs.update(Observation(START))
+    hs.plan()  # Stay again: the same agent
+    assert hs.active is agent
+    after = agent.octree_beliefs["cat"].dense(0)
+    seen = CAMERA.visible_volume(frame, agent.grid, agent.occupancy, surface=True).coords
+    assert len(seen) > 100
+    seen_mask = np.zeros(agent.region.shape, bool)
+    seen_mask[tuple(seen.T)] = True
+    has = before > 0
+    ratio = after / np.where(has, before, 1.0)
+    assert np.median(ratio[seen_mask & has]) < 0.5 * np.median(ratio[~seen_mask & has])
