@@ -1,6 +1,7 @@
 """floor_distances (8-connected shortest paths over reachable cells) against a heap-based Dijkstra,
 and the topological graph of view positions: node 0 at the robot, nodes on reachable cells,
-minimum separation, connected, degree cap, edge costs along the floor, seeded, belief-driven."""
+minimum separation, connected, degree cap, edge costs along the floor, seeded, belief-driven;
+and the 2D view set built on it."""
 
 from __future__ import annotations
 
@@ -11,9 +12,12 @@ from collections import deque
 import numpy as np
 import pytest
 
+from genmos.geometry import yaw_pitch_pose
 from genmos.global2d.config import GraphConfig2D
+from genmos.global2d.fov2d import fan_visible
 from genmos.global2d.graph2d import floor_distances, sample_topo_graph
 from genmos.global2d.region2d import SearchRegion2D
+from genmos.global2d.views2d import DIRECTIONS_PER_NODE, YAWS, build_views_2d
 
 CELL = 0.3
 
@@ -192,3 +196,45 @@ def test_a_robot_off_the_floor_starts_at_the_nearest_reachable_cell():
     assert np.linalg.norm(g.positions[0] - robot) == pytest.approx(
         np.linalg.norm(free - robot, axis=1).min()
     )
+
+
+def test_views_2d_rows_best_views_and_local_cells():
+    """ViewSet2D: 8 headings per node plus the camera's view, each row the fan seen from there,
+    best views that see a cell when one at that node can, and the local box cells per node."""
+    occ = room_with_wall()
+    region = occupancy_region(occ, (0.45, 0.45), radius=0.25)
+    g = sample_topo_graph(
+        region,
+        uniform_mass(region),
+        (0.45, 0.45),
+        GraphConfig2D(num_nodes=6),
+        np.random.default_rng(1),
+    )
+    pose = yaw_pitch_pose([0.45, 0.45, 1.0], np.radians(30), np.radians(20))
+    views = build_views_2d(g, region, pose, 50.0, 2.0, 0.2, 1.0, np.radians(20), local_extent=1.5)
+    k, d = len(g), DIRECTIONS_PER_NODE
+    assert len(views.poses) == k * d + 1 and views.current == k * d
+    assert views.visible.shape == (k * d + 1, occ.size)
+    for v in range(k * d):
+        n, yaw = v // d, YAWS[v % d]
+        assert views.node_of[v] == n
+        assert np.allclose(views.poses[v].position, [*g.positions[n], 1.0])
+        assert np.array_equal(
+            views.visible[v], fan_visible(region, g.positions[n], yaw, 50.0, 2.0, 0.2).ravel()
+        )
+        assert views.rows[v] == bytes(views.visible[v].astype(np.uint8))
+    cur = fan_visible(region, pose.position, np.radians(30), 50.0, 2.0, 0.2).ravel()
+    assert np.array_equal(views.visible[-1], cur) and views.node_of[-1] == 0
+    for n in range(k):
+        block = views.visible[n * d : (n + 1) * d]
+        best = views.best_view[n]
+        assert np.all((best >= n * d) & (best < (n + 1) * d))
+        seen_here = block.any(axis=0)
+        assert np.all(views.visible[best[seen_here], np.flatnonzero(seen_here)])
+        c = region.centers()
+        square = np.all(np.abs(c - g.positions[n]) <= 0.75, axis=1)
+        assert np.array_equal(views.local[n], square) and views.local_rows[n] == bytes(
+            square.astype(np.uint8)
+        )
+    cells = np.array([[3, 4], [19, 13]])
+    assert views.flat_index(cells).tolist() == [3 * 14 + 4, 19 * 14 + 13]
