@@ -16,8 +16,9 @@ from genmos.geometry import yaw_pitch_pose
 from genmos.global2d.config import GraphConfig2D
 from genmos.global2d.fov2d import fan_visible
 from genmos.global2d.graph2d import floor_distances, sample_topo_graph
-from genmos.global2d.region2d import SearchRegion2D
+from genmos.global2d.region2d import FINE, SearchRegion2D
 from genmos.global2d.views2d import DIRECTIONS_PER_NODE, YAWS, build_views_2d
+from genmos.scene import boxes_points
 
 CELL = 0.3
 
@@ -238,3 +239,61 @@ def test_views_2d_rows_best_views_and_local_cells():
         )
     cells = np.array([[3, 4], [19, 13]])
     assert views.flat_index(cells).tolist() == [3 * 14 + 4, 19 * 14 + 13]
+
+
+def two_rooms(door: float) -> SearchRegion2D:
+    """Two 3 m x 3 m rooms side by side, a 0.1 m wall between them with a door of ``door`` m
+    centred on y = 1.5 (a cell boundary: no cell centre lies in a door narrower than 0.9 m)."""
+    lo, hi = 1.5 - door / 2, 1.5 + door / 2
+    walls = [((2.95, 0.0, 0.0), (3.05, lo, 1.2)), ((2.95, hi, 0.0), (3.05, 3.0, 1.2))]
+    pts = boxes_points([((0.0, 0.0, -0.05), (6.0, 3.0, 0.0)), *walls], 0.03)
+    return SearchRegion2D.from_point_cloud(pts, (1.0, 1.5), CELL, ((0, 0, -0.1), (6, 3, 1.5)))
+
+
+@pytest.mark.parametrize("door", [0.7, 0.8, 1.2])
+def test_paths_go_through_a_door_no_cell_centre_lies_in(door):
+    region = two_rooms(door)
+    assert region.reachable[15:].any()  # the far room is reachable...
+    d = floor_distances(region, np.array([[3, 5]]))[0].reshape(region.shape)
+    far = region.reachable.copy()
+    far[:11] = False
+    assert np.isfinite(d[far]).all()  # ...and so there is a path to every cell of it
+    c = region.centers().reshape(region.shape + (2,))
+    s = region.centers(np.array([[3, 5]]))[0]
+    half = door / 2 - 0.25  # the robot's centre passes within this of the door's middle
+    gaps = np.stack([np.full(41, 3.0), 1.5 + np.linspace(-half, half, 41)], axis=1)
+    via_door = (
+        np.linalg.norm(c[..., None, :] - gaps, axis=-1) + np.linalg.norm(s - gaps, axis=-1)
+    ).min(axis=-1)
+    straight = np.linalg.norm(c - s, axis=2)
+    assert np.all(d[far] >= via_door[far] - 2 * FINE)  # it goes through the door
+    assert np.all(d[far] <= 1.0824 * via_door[far] + 0.6)  # octile steps, and around the jambs
+    assert np.all(d[region.reachable] >= straight[region.reachable] - 2 * FINE)
+    assert np.all(np.isinf(d[~region.reachable]))
+
+
+def test_fine_distances_in_an_open_room_are_close_to_straight_lines():
+    pts = boxes_points([((0.0, 0.0, -0.05), (3.0, 3.0, 0.0))], 0.03)
+    region = SearchRegion2D.from_point_cloud(pts, (1.5, 1.5), CELL, ((0, 0, -0.1), (3, 3, 1.5)))
+    src = np.array([[2, 7]])
+    d = floor_distances(region, src)[0].reshape(region.shape)
+    straight = np.linalg.norm(
+        region.centers().reshape(region.shape + (2,)) - region.centers(src), axis=2
+    )
+    r = region.reachable
+    assert d[2, 7] == 0.0
+    assert np.all(d[r] >= straight[r] - 2 * FINE) and np.all(
+        d[r] <= 1.0824 * straight[r] + 2 * FINE
+    )
+
+
+def test_a_graph_across_two_rooms_has_finite_path_lengths():
+    region = two_rooms(0.8)
+    mass = uniform_mass(region)
+    g = sample_topo_graph(
+        region, mass, (1.0, 1.5), GraphConfig2D(num_nodes=10), np.random.default_rng(0)
+    )
+    cells, _ = region.cell_of(g.positions)
+    assert (cells[:, 0] > 10).any() and (cells[:, 0] < 10).any()  # nodes in both rooms
+    assert np.all(g.path_length < 20.0)  # no "unreachable" 1e6 costs
+    assert connected(g.neighbors)

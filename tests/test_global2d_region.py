@@ -217,3 +217,17 @@ def test_an_area_of_whole_cells_has_no_extra_row():
     region = SearchRegion2D.from_point_cloud(pts, (1.0, 0.45), 0.3, ((0, 0, -0.1), (2.1, 0.9, 1.0)))
     assert region.shape == (7, 3)
     assert region.search.all()  # the floor points on the max faces land in the edge cells
+
+
+def test_the_fine_raster_agrees_with_the_cells():
+    pts = cloud(((1.45, 0.0, 0.0), (1.55, 2.0, 1.2)), *table(2.3, 2.2, 0.8, 0.6, 0.7))
+    region = region_of(pts)
+    assert region.fine == FINE and region.fine_reachable is not None
+    pix = region.fine_pixel(region.centers())
+    assert np.array_equal(
+        region.fine_reachable[tuple(pix.T)].reshape(region.shape), region.reachable
+    )
+    # it reaches robot_radius past the area, where the robot never is
+    assert np.all(region.fine_origin < region.origin - RADIUS)
+    pad = int(round((region.origin[0] - region.fine_origin[0]) / FINE))
+    assert not region.fine_reachable[:pad].any() and not region.fine_reachable[:, :pad].any()

@@ -3,7 +3,8 @@
 Like the 3D view graph: candidates on reachable cells, scored by the belief mass within a
 radius, the best K kept greedily with a minimum separation (the robot's cell is node 0), joined
 by a minimum spanning tree within the degree cap plus nearest neighbours. Edge costs are
-shortest-path lengths over the reachable cells (8-connected), not straight lines through furniture.
+shortest-path lengths along the floor (over the fine raster of the region's reachability), not
+straight lines through furniture.
 """
 
 from __future__ import annotations
@@ -38,10 +39,9 @@ class TopoGraph:
         return sorted({(min(i, j), max(i, j)) for i, ns in enumerate(self.neighbors) for j in ns})
 
 
-def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
-    """Shortest path lengths (m) over reachable cells from each source cell (K, 2) to every cell."""
-    shape = region.shape
-    free = region.reachable
+def _grid_graph(free: np.ndarray, step: float) -> coo_matrix:
+    """The 8-connected graph of the ``free`` pixels of a raster, edges weighted in metres."""
+    shape = free.shape
     ids = np.arange(free.size).reshape(shape)
     rows, cols, w = [], [], []
     for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):  # each undirected 8-neighbour offset once
@@ -52,10 +52,32 @@ def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
         ok = free[xs, ys] & free[xs2, ys2]
         rows.append(ids[xs, ys][ok])
         cols.append(ids[xs2, ys2][ok])
-        w.append(np.full(ok.sum(), np.hypot(dx, dy) * region.cell_size))
-    graph = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(free.size,) * 2)
-    src = ids[tuple(np.asarray(sources).T)]
-    return dijkstra(graph.tocsr(), directed=False, indices=np.atleast_1d(src))
+        w.append(np.full(ok.sum(), np.hypot(dx, dy) * step))
+    return coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(free.size,) * 2)
+
+
+def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
+    """Shortest path lengths (m) along the floor from each source cell (K, 2) to every cell.
+
+    Paths run between cell centres over the fine raster the region's reachability was worked out
+    on (8-connected pixels), so they pass doors too narrow for any cell centre to lie in; a region
+    without one (made by hand) uses its reachable cells, 8-connected. Unreachable cells are inf.
+    """
+    sources = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
+    if region.fine_reachable is None:
+        free = region.reachable
+        graph = _grid_graph(free, region.cell_size)
+        src = np.ravel_multi_index(tuple(sources.T), region.shape)
+        return dijkstra(graph.tocsr(), directed=False, indices=src)
+    free = region.fine_reachable
+    graph = _grid_graph(free, region.fine)
+    cell_pix = region.fine_pixel(region.centers())
+    cell_ids = np.ravel_multi_index(tuple(cell_pix.T), free.shape)
+    src = cell_ids[np.ravel_multi_index(tuple(sources.T), region.shape)]
+    dist = dijkstra(graph.tocsr(), directed=False, indices=src)[:, cell_ids]
+    dist[:, ~region.reachable.ravel()] = np.inf
+    dist[np.arange(len(sources)), np.ravel_multi_index(tuple(sources.T), region.shape)] = 0.0
+    return dist
 
 
 def sample_topo_graph(region: SearchRegion2D, mass: np.ndarray, robot_xy, config: GraphConfig2D,

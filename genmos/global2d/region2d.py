@@ -10,7 +10,7 @@ robot's cell. Targets may be in any cell of the area (on a table, under a couch)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt, label
@@ -28,6 +28,11 @@ class SearchRegion2D:
     obstacles: np.ndarray  # blocks the robot's base
     occluders: np.ndarray  # blocks the view in the 2D model
     reachable: np.ndarray  # free floor connected to the robot
+    # the fine raster reachability was worked out on (its pixels connected to the robot), for
+    # shortest paths that squeeze through doors no cell centre lies in; None: use the cells
+    fine_reachable: np.ndarray | None = field(default=None, repr=False)
+    fine_origin: np.ndarray | None = field(default=None, repr=False)
+    fine: float = 0.0
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -121,4 +126,11 @@ class SearchRegion2D:
         centers = np.floor((region.centers() - fine_origin) / fine).astype(int)
         centers = np.minimum(centers, np.array(component.shape) - 1)
         region.reachable = component[centers[:, 0], centers[:, 1]].reshape(search.shape)
+        region.fine_reachable, region.fine_origin, region.fine = component, fine_origin, float(fine)
         return region
+
+    def fine_pixel(self, xy: np.ndarray) -> np.ndarray:
+        """Fine-raster pixel (N, 2) of world points (N, >=2), clipped into the raster."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, np.shape(xy)[-1])[:, :2]
+        pix = np.floor((xy - self.fine_origin) / self.fine).astype(np.int64)
+        return np.clip(pix, 0, np.array(self.fine_reachable.shape) - 1)
