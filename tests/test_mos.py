@@ -193,8 +193,10 @@ def test_observations_agree_with_the_camera_for_random_states(scene):
         for node in range(3):
             nxt, obs, _, _ = model.sample(state, Move(node))
             assert nxt.targets == targets and nxt.found == found
-            truth = sum(
-                1 << k for k, v in enumerate(targets) if scene.sees(nxt.view, scene.center(v))
+            truth = sum(  # found targets are not observed again (no needless tree branches)
+                1 << k
+                for k, v in enumerate(targets)
+                if not found >> k & 1 and scene.sees(nxt.view, scene.center(v))
             )
             assert obs.bits == truth
             checked += 1

@@ -34,6 +34,7 @@ from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import DIRECTIONS_PER_NODE, ViewSet, build_views, planning_level
 
 GROUNDTRUTH_MASS = 0.99
+REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
 
 
 def grid_for(config: LocalSearchConfig, point_cloud: np.ndarray | None, camera_pose: Pose | None) -> VoxelGrid:
@@ -155,6 +156,9 @@ class LocalSearchAgent:
         self._views: ViewSet | None = None
         self._tables: Tables | None = None
         self._views_version = -1
+        self._refused: list[np.ndarray] = []  # viewpoints the robot failed to reach
+        self._blocked_nodes: set[int] = set()  # their nodes in the current graph
+        self._pending_node = -1
         self._step = 0
         self.planning_s = 0.0
         self.update_s = 0.0
@@ -213,9 +217,10 @@ class LocalSearchAgent:
         if isinstance(choice, Find):
             action: MoveAction | FindAction = FindAction(f"{self._step}-find")
         else:
-            view = ctx.stats.get("look_view", self._look_view(choice.node))
+            view = ctx.stats.get("look_view", ctx.look_views[choice.node])
             pose = self._views.poses[view]
             action = MoveAction(f"{self._step}-move-{choice.node}", pose)
+            self._pending_node = choice.node
         self._pending = action
         self.planning_s += time.perf_counter() - t0
         return action
@@ -249,6 +254,12 @@ class LocalSearchAgent:
                     self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
                 self._found[oid] = FoundObject(oid, tuple(float(v) for v in position), self.elapsed_s)
             self._detected.clear()  # what was just found is no longer a reason to Find
+        if (isinstance(self._pending, MoveAction) and observation.action_finished
+                and observation.action_id is not None
+                and np.linalg.norm(pose.position - self._pending.viewpoint.position) > REFUSED_M):
+            # The robot could not get there: never plan that viewpoint again.
+            self._refused.append(self._pending.viewpoint.position.copy())
+            self._blocked_nodes.add(self._pending_node)
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         return report
@@ -259,6 +270,8 @@ class LocalSearchAgent:
         unfound = [b for t, b in zip(self.targets, beliefs) if t.object_id not in self._found]
         if self._graph is None or self._views_version != self.occupancy.version:
             graph = self._graph if self._graph is not None else self._sample_graph(unfound)
+            if graph is not self._graph:
+                self._blocked_nodes = set()
             self._graph, (self._views, self._tables) = graph, self._build_views(graph)
             self._views_version = self.occupancy.version
         else:
@@ -272,14 +285,34 @@ class LocalSearchAgent:
                 views, tables = self._build_views(graph)
                 if float(mass[views.visible[:-1].any(axis=0)].sum()) > covered:
                     self._graph, self._views, self._tables = graph, views, tables
+                    self._blocked_nodes = set()
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
+        if self._blocked_nodes:
+            here = self._graph.nearest(self.camera_pose.position)
+            if all(j in self._blocked_nodes for j in self._graph.neighbors[here]):
+                # every way out was refused: start over from a fresh graph around the robot
+                self._graph = self._sample_graph(unfound)
+                self._views, self._tables = self._build_views(self._graph)
+                self._blocked_nodes = set()
+            else:
+                self._tables.block(self._blocked_nodes)
+        looks = self._look_views()
         return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
-                               self._views.current, self.rng)
+                               self._views.current, self.rng, look_views=looks)
 
     def _sample_graph(self, unfound) -> ViewGraph:
+        refused = np.array(self._refused).reshape(-1, 3)
+
+        def not_refused(points: np.ndarray) -> np.ndarray:
+            if len(refused) == 0:
+                return np.ones(len(points), dtype=bool)
+            d = np.linalg.norm(points[:, None, :] - refused[None, :, :], axis=2)
+            return d.min(axis=1) > 2 * REFUSED_M
+
         return sample_view_graph(self.grid, self.occupancy, unfound, self.camera_pose.position,
-                                 self.config.view_graph, self.rng, region_mask=self.region)
+                                 self.config.view_graph, self.rng, region_mask=self.region,
+                                 reachable=not_refused)
 
     def _build_views(self, graph: ViewGraph) -> tuple[ViewSet, Tables]:
         views = build_views(graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level)
@@ -301,10 +334,10 @@ class LocalSearchAgent:
         self._views.rows[v] = bytes(row.view(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
-    def _look_view(self, node: int) -> int:
-        """The view at ``node`` that sees the most belief mass of the unfound targets."""
-        d = DIRECTIONS_PER_NODE
+    def _look_views(self) -> list[int]:
+        """Per node, the view that sees the most belief mass of the unfound targets."""
+        d, k = DIRECTIONS_PER_NODE, len(self._graph)
         mass = sum(self.octree_beliefs[t.object_id].dense(self.level).ravel() for t in self.targets
                    if t.object_id not in self._found)
-        block = self._views.visible[node * d : (node + 1) * d]
-        return node * d + int(np.argmax(block @ mass))
+        seen = (self._views.visible[: k * d] @ mass).reshape(k, d)
+        return (np.arange(k) * d + np.argmax(seen, axis=1)).tolist()

@@ -53,6 +53,10 @@ class PlannerConfig:
     exploration_const: float = 1000.0
     discount: float = 0.95
     planning_time: float = -1.0  # seconds; -1 plans by num_sims
+    # The Look after a Move: "target" faces an unfound target of the sampled state (the paper);
+    # "belief" is the view the robot will really take there (most belief mass in view), which
+    # keeps the planner from valuing a node by every direction it could look in at once.
+    implicit_look: str = "target"
 
 
 @dataclass(frozen=True)

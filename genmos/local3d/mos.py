@@ -159,10 +159,19 @@ class Tables:
         # Distance from every node to every planning voxel (for "closer to a target").
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
         self.node_dist = [row.tolist() for row in d]
+        self.belief_looks: list[int] | None = None  # see look_view
+        self.blocked: set[int] = set()
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         self.actions = [tuple(self.moves[j] for j in graph.neighbors[i]) + extra for i in range(len(graph))]
+
+    def block(self, nodes: set[int]) -> None:
+        """Take Moves to ``nodes`` out of every node's actions (the robot could not reach them)."""
+        self.blocked = set(nodes)
+        self.actions = [tuple(a for a in acts if not (isinstance(a, Move) and a.node in self.blocked))
+                        for acts in self.actions]
+        self.neighbors = [tuple(j for j in ns if j not in self.blocked) for ns in self.neighbors]
 
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
@@ -179,7 +188,10 @@ class Tables:
         return bits
 
     def look_view(self, node: int, state: MosState) -> int:
-        """The view at ``node`` facing the nearest unfound target of ``state``."""
+        """The view at ``node`` facing the nearest unfound target of ``state`` (the paper's
+        implicit Look), or, when ``belief_looks`` is set, the view the robot will really take."""
+        if self.belief_looks is not None:
+            return self.belief_looks[node]
         dist = self.node_dist[node]
         best_t, best_d = -1, float("inf")
         for k, t in enumerate(state.targets):
@@ -219,7 +231,7 @@ class MosModel(pomdp_py.BlackboxModel):
             reward = -t.stay_cost + FIND_REWARD * bin(hits).count("1")
             return MosState(state.view, state.found | hits, state.targets), observation(hits), reward, 1
         view = t.look_view(action.node, state)
-        bits = t.detected(view, state.targets)
+        bits = t.detected(view, state.targets) & ~state.found
         if bits and self.miss_rate > 0:
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:

@@ -38,6 +38,7 @@ class PlanningContext:
     current_view: int
     rng: np.random.Generator
     stats: dict = field(default_factory=dict)
+    look_views: list[int] | None = None  # per node, the view the robot would take there
 
 
 class POUCTPlanner:
@@ -60,8 +61,19 @@ class POUCTPlanner:
             discount_factor=cfg.discount, exploration_const=cfg.exploration_const,
             rollout_policy=policy, show_progress=False,
         )
-        random.seed(seed)  # pomdp-py draws its own choices from Python's global generator
-        action = planner.plan(agent)
+        if cfg.implicit_look == "belief":
+            ctx.tables.belief_looks = ctx.look_views
+        elif cfg.implicit_look != "target":
+            raise ValueError(f"planner.implicit_look: expected 'target' or 'belief', got {cfg.implicit_look!r}")
+        # pomdp-py draws its own choices from Python's global generator: seed it for this plan
+        # and give the caller's state back afterwards.
+        saved = random.getstate()
+        random.seed(seed)
+        try:
+            action = planner.plan(agent)
+        finally:
+            random.setstate(saved)
+            ctx.tables.belief_looks = None
         ctx.stats["num_sims"] = planner.last_num_sims
         ctx.stats["planning_time"] = planner.last_planning_time
         return action
@@ -76,7 +88,8 @@ class RandomPlanner:
     def plan(self, ctx: PlanningContext) -> Move | Find:
         if ctx.detected:
             return FIND
-        return ctx.tables.moves[int(ctx.rng.integers(len(ctx.graph)))]
+        nodes = [j for j in range(len(ctx.graph)) if j not in ctx.tables.blocked]
+        return ctx.tables.moves[nodes[int(ctx.rng.integers(len(nodes)))]] if nodes else FIND
 
 
 class GreedyPlanner:
@@ -106,7 +119,8 @@ class GreedyPlanner:
         n_nodes = len(ctx.graph)
         d = len(ctx.views.visible[:-1]) // n_nodes
         sees = ctx.views.visible[: n_nodes * d, best].reshape(n_nodes, d).any(axis=1)
-        dist = np.array([ctx.tables.node_dist[n][best] for n in range(n_nodes)])
+        dist = np.array([np.inf if n in ctx.tables.blocked else ctx.tables.node_dist[n][best]
+                         for n in range(n_nodes)])
         node = int(np.argmin(np.where(sees, dist, np.inf))) if sees.any() else int(np.argmin(dist))
         ctx.stats["look_view"] = int(ctx.views.best_view[node, best])
         return ctx.tables.moves[node]
