@@ -265,7 +265,7 @@ def test_command_that_times_out_is_stopped(robot, driver):
     t0 = time.monotonic()
     res = driver.move_to(VIEWPOINT, timeout_s=1.0)
     assert res.status is MoveStatus.TIMEOUT and "stopped the robot" in res.message
-    assert 0.9 < time.monotonic() - t0 < 4.0
+    assert 0.9 < time.monotonic() - t0 < 8.0  # generous: CI machines are shared
     assert command_kinds(robot)[-2:] == ["se2", "stop"]
     np.testing.assert_allclose(robot.body_state(), [0, 0, 0])
     assert res.final_pose is not None

@@ -2,8 +2,9 @@
 
 Each image is what the simulated robot's camera sees (320x240, vertical fov 53 deg, the sim
 robot's defaults); labels are the 2D boxes of each target's visible pixels, from the
-segmentation. Views are drawn around the targets (75%: 0.4-2.2 m away, camera 0.3-1.3 m high,
-looking near the target) and anywhere in the room (25%), never from inside furniture.
+segmentation. Views are drawn around the targets (60%: 0.4-2.2 m away, camera 0.3-1.3 m high,
+looking near the target), around distractors (20%) and anywhere in the room (20%), never
+from inside furniture.
 
 Train and held-out sets come from different worlds (target placements and distractor seeds),
 so held-out scores measure new arrangements, not memorised ones. Seeded: same output each run.
@@ -36,10 +37,20 @@ def _free(world: SimWorld, eye: np.ndarray, margin: float = 0.08) -> bool:
 
 
 def sample_pose(world: SimWorld, rng: np.random.Generator):
+    """A free camera pose: near a target (60%), near a distractor (20%: the hard negatives),
+    or anywhere in the room (20%)."""
+    lo, hi, names = world.obstacle_arrays()
+    distractors = [(a + b) / 2 for a, b, n in zip(lo, hi, names) if n.startswith("distractor_")]
     for _ in range(200):
-        if rng.random() < 0.75:
+        u = rng.random()
+        if u < 0.8 and (u < 0.6 or not distractors):
             name = world.targets[int(rng.integers(len(world.targets)))]
             c = world.target_centre(name)
+        elif u < 0.8:
+            c = distractors[int(rng.integers(len(distractors)))]
+        else:
+            c = None
+        if c is not None:
             r, a = rng.uniform(0.4, 2.2), rng.uniform(-np.pi, np.pi)
             eye = np.array([c[0] + r * np.cos(a), c[1] + r * np.sin(a), rng.uniform(0.3, 1.3)])
             if not _free(world, eye):
@@ -89,20 +100,19 @@ def save(path: Path, images: np.ndarray, labels: list[np.ndarray], classes: list
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("/tmp/genmos-yolo-data"))
-    ap.add_argument("--per-world", type=int, default=180)
+    ap.add_argument("--per-world", type=int, default=110)
     ap.add_argument("--heldout-per-world", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     with SimWorld("lobby") as w:
         classes = sorted(w.targets)
-    # (placement, world seed, distractors): fixed placements and random ones; held-out worlds
-    # use random placements with seeds never used for training.
-    train_worlds = [(p, s, None) for p, s in ((0, 1), (1, 2), (2, 3), (3, 4))]
-    train_worlds += [
-        ("random", s, d) for s, d in ((11, 6), (12, 10), (13, 3), (14, 8), (15, 12), (16, 5))
-    ]
-    held_worlds = [("random", s, d) for s, d in ((101, 8), (102, 5), (103, 10), (104, 6))]
+    # (placement, world seed, distractors). World seed 0 (the missions' world) is in neither
+    # set; held-out worlds use seeds never used for training. Many worlds with many distractors:
+    # the random_urdfs shapes are what the detector must learn to reject.
+    train_worlds = [(p, s, 12) for p, s in ((0, 1), (1, 2), (2, 3), (3, 4))]
+    train_worlds += [("random", s, 8 + (s % 5) * 3) for s in range(11, 27)]
+    held_worlds = [("random", s, d) for s, d in ((101, 12), (102, 8), (103, 15), (104, 10))]
     t0 = time.time()
     images, labels = build(train_worlds, args.per_world, args.seed, classes)
     save(args.out / "train.npz", images, labels, classes)
