@@ -148,12 +148,6 @@ def test_hand_over_with_an_occupancy_prior_keeps_the_marginal(world):
         )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="hierarchy._create_local spreads each cell's whole 2D mass over the part of the cell "
-    "inside the local box: cells cut by the box edge get up to 9x the density of inner cells "
-    "(they should get mass x the fraction of the cell inside the box)",
-)
 def test_cells_cut_by_the_local_box_get_only_their_share(world):
     hs = make_search(world)  # a uniform 2D belief over the lobby...
     box = Box3D([2.83, 1.91, 0.75], [3.2, 3.2, 1.5])  # ...and a box whose edges cut cells
@@ -260,8 +254,13 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
     )
     assert hs.active is agent and len(hs.local_agents) == 2
     assert isinstance(resumed, MoveAction | FindAction) and not resumed.action_id.startswith("g")
-    for oid, dense in kept.items():  # its belief is the one it built, not a fresh spread
-        assert np.array_equal(agent.octree_beliefs[oid].dense(0), dense)
+    # its belief is the one it built (and kept up to date with the frames taken since), not a
+    # fresh spread of the 2D belief
+    fresh = hs._create_local(request.box, points_in(world, request.box))
+    for oid, dense in kept.items():
+        now = agent.octree_beliefs[oid].dense(0)
+        assert not np.allclose(now, fresh.octree_beliefs[oid].dense(0))
+        assert np.allclose(now.sum(), dense.sum())
 
 
 def test_end_to_end_seeded_search_finds_the_target():
@@ -271,11 +270,6 @@ def test_end_to_end_seeded_search_finds_the_target():
     assert result["local_searches"] >= 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="hierarchy: a kept local agent gets no frames while inactive (only the 2D belief does), "
-    "so on return its belief ignores what the robot saw of its region in the meantime",
-)
 def test_a_kept_local_belief_learns_from_frames_taken_while_inactive(world):
     hs = make_search(world)
     hs.planner = ScriptedPlanner([STAY, STAY])

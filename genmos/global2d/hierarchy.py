@@ -234,8 +234,9 @@ class HierarchicalSearch:
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
+        looks = [self._look_view(n) for n in range(len(self._graph))]
         return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
-                               self._views.current, self.rng)
+                               self._views.current, self.rng, look_views=looks)
 
     def _build_views(self) -> None:
         cam = self.camera
@@ -295,6 +296,12 @@ class HierarchicalSearch:
                 prior = region_belief(agent.region, [occupancy_prior(agent.occupancy)])
                 weights = prior.dense(0)
             values = columns.spread(p2d, weights)
+            # A cell cut by the box edge keeps only the share of its mass that lies inside:
+            # its inside voxels get the density a whole cell would give them.
+            full = self.columns.counts * (self.map_grid.resolution / agent.grid.resolution) ** 3
+            inside = np.divide(columns.counts, full, out=np.zeros_like(full), where=full > 0).clip(0, 1)
+            valid = columns.voxel_cell >= 0
+            values[valid] *= inside[columns.voxel_cell[valid]]
             if values.sum() <= 0:  # no 2D mass here: fall back to uniform over the local region
                 values = agent.region.astype(float)
             from genmos.local3d.octree import LinearOctree
@@ -337,6 +344,7 @@ class HierarchicalSearch:
                 if oid not in self._found:
                     self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
         self._fold_into_2d(observation)
+        self._update_kept_agents(observation)
         if isinstance(pending, FindAction) and pending.action_id.startswith("g") and observation.action_finished:
             for oid, det in self._detected.items():
                 pos = det.box.center if det.box is not None else (*pose.position[:2], 0.0)
@@ -346,6 +354,17 @@ class HierarchicalSearch:
             self._pending = None
         self._global_update_s += time.perf_counter() - t0 - local_t
         return report
+
+    def _update_kept_agents(self, observation: Observation) -> None:
+        """Frames seen near a kept (inactive) local region update its 3D belief too, so a
+        return visit starts from what was seen meanwhile."""
+        reach = self.camera.far + self.config.local.octree_size * self.config.local.resolution
+        for agent in self.local_agents.values():
+            if agent is self.active or agent.done:
+                continue
+            center = agent.grid.lo + agent.grid.extent / 2
+            if np.linalg.norm(observation.camera_pose.position[:2] - center[:2]) <= reach:
+                agent.update(Observation(observation.camera_pose, list(observation.detections)))
 
     def _fold_into_2d(self, observation: Observation) -> None:
         """Lower each cell by the fraction of its column seen; raise the detected cells."""
