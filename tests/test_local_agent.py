@@ -110,7 +110,10 @@ def test_a_mismatched_action_id_is_refused_and_changes_nothing():
 
 
 def test_find_after_a_detection_declares_the_target_at_the_detection_centre():
-    agent = LocalSearchAgent(config(kind="greedy", targets=("cup", "book")), POINTS, START)
+    # scripted detections need not be in view here: no Find cone
+    agent = LocalSearchAgent(
+        config(kind="greedy", targets=("cup", "book"), find_angle_deg=180.0), POINTS, START
+    )
     agent.update(Observation(START, [cup_detection()], elapsed_s=2.0))
     find = agent.plan()
     assert isinstance(find, FindAction)
@@ -363,3 +366,15 @@ def test_seeded_pouct_search_finds_both_targets():
     # the same seed plays the same search
     again, trace2 = search(config(targets=("cup", "book"), seed=3))
     assert trace2 == trace and again.path_length == pytest.approx(agent.path_length)
+
+
+def test_find_counts_only_detections_near_the_view_axis():
+    axis_target = START.position + 1.0 * START.rotation[:, 2]  # straight ahead
+    off_axis = START.transform(np.array([[0.8, 0.0, 1.0]]))[0]  # 38.7 deg off the axis
+    for where, expect in ((axis_target, True), (off_axis, False)):
+        agent = LocalSearchAgent(config(kind="greedy", find_angle_deg=30.0), POINTS, START)
+        agent.update(Observation(START, [cup_detection(where)]))
+        find = agent.plan()
+        assert isinstance(find, FindAction)
+        agent.update(Observation(START, [cup_detection(where)], action_id=find.action_id))
+        assert ("cup" in agent.found()) is expect

@@ -31,7 +31,13 @@ from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
-from genmos.local3d.views import DIRECTIONS_PER_NODE, ViewSet, build_views, planning_level
+from genmos.local3d.views import (
+    DIRECTIONS_PER_NODE,
+    ViewSet,
+    build_views,
+    find_cone,
+    planning_level,
+)
 
 GROUNDTRUTH_MASS = 0.99
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
@@ -249,9 +255,16 @@ class LocalSearchAgent:
         self.update_s += time.perf_counter() - t0
         # only the Find's own observation declares found (not an unsolicited frame meanwhile)
         if isinstance(self._pending, FindAction) and observation.action_finished and observation.action_id is not None:
+            axis = pose.rotation[:, 2]
             for oid, det in self._detected.items():
-                position = det.box.center if det.box is not None else self.grid.center(
-                    self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
+                if det.box is not None:
+                    position = det.box.center
+                    to = position - pose.position
+                    cos = float(np.dot(to, axis) / max(np.linalg.norm(to), 1e-9))
+                    if cos < np.cos(np.radians(self.config.find_angle_deg)):
+                        continue  # seen, but too far off the view axis for Find to count it
+                else:  # label only: where the belief puts it
+                    position = self.grid.center(self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
                 self._found[oid] = FoundObject(oid, tuple(float(v) for v in position), self.elapsed_s)
             self._detected.clear()  # what was just found is no longer a reason to Find
         if (isinstance(self._pending, MoveAction) and observation.action_finished
@@ -315,7 +328,8 @@ class LocalSearchAgent:
                                  reachable=not_refused)
 
     def _build_views(self, graph: ViewGraph) -> tuple[ViewSet, Tables]:
-        views = build_views(graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level)
+        views = build_views(graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level,
+                            self.config.find_angle_deg)
         side = self.grid.side(self.level)
         centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
         return views, Tables(graph, views, self.config.motion, len(self.targets), centers)
@@ -332,6 +346,10 @@ class LocalSearchAgent:
         self._views.directions[v] = self.camera_pose.rotation[:, 2]
         self._views.node_of[v] = self._graph.nearest(self.camera_pose.position)
         self._views.rows[v] = bytes(row.view(np.uint8))
+        side_centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
+        cone = find_cone(self._views.directions[v : v + 1], self.camera_pose.position[None], side_centers,
+                         self.config.find_angle_deg)[0]
+        self._views.find_rows[v] = bytes((row & cone).astype(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
     def _look_views(self) -> list[int]:

@@ -86,5 +86,5 @@ class LocalSearchConfig:
     view_graph: ViewGraphConfig = field(default_factory=ViewGraphConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     motion: MotionModel = field(default_factory=MotionModel)
-    find_angle_deg: float = 30.0  # Find succeeds for targets within this angle of the view axis
+    find_angle_deg: float = 30.0  # Find counts detected targets within this angle of the view axis
     seed: int = 0

@@ -7,7 +7,8 @@
   faces the nearest unfound target of the state; ``Find``.
 - Observation: a bit mask of the targets detected from the new view; a target is detected when
   its voxel is in the view's occlusion-aware visible volume (with an optional miss rate).
-- Reward: Find +1000 if it finds a new target (one in view), -1000 otherwise; Move costs
+- Reward: Find +1000 if it finds a new target (one in view, within ``find_angle_deg`` of the
+  view axis), -1000 otherwise; Move costs
   1 (the look) plus its travel and turn time in seconds.
 
 One :class:`MosModel` (a pomdp-py BlackboxModel) does transition, observation and reward in a
@@ -151,6 +152,8 @@ class Tables:
         self.n_targets = n_targets
         self.all_found = (1 << n_targets) - 1
         self.rows = views.rows
+        # what Find counts from each view (in view and near its axis); the 2D views have no cone
+        self.find_rows = list(getattr(views, "find_rows", views.rows))
         self.node_of = views.node_of.tolist()
         self.best_view = [row.tolist() for row in views.best_view]
         self.neighbors = graph.neighbors
@@ -176,11 +179,12 @@ class Tables:
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
         self.rows[v] = views.rows[v]
+        self.find_rows[v] = getattr(views, "find_rows", views.rows)[v]
         self.node_of[v] = int(views.node_of[v])
         self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
 
-    def detected(self, view: int, targets: tuple[int, ...]) -> int:
-        row = self.rows[view]
+    def detected(self, view: int, targets: tuple[int, ...], rows: list[bytes] | None = None) -> int:
+        row = (rows or self.rows)[view]
         bits = 0
         for k, t in enumerate(targets):
             if row[t]:
@@ -218,7 +222,7 @@ class MosModel(pomdp_py.BlackboxModel):
         if state.found == t.all_found:
             return state, _OBS[0], 0.0, 1
         if isinstance(action, Find):
-            seen = t.detected(state.view, state.targets) & ~state.found
+            seen = t.detected(state.view, state.targets, t.find_rows) & ~state.found
             if seen:
                 return MosState(state.view, state.found | seen, state.targets), _OBS[0], FIND_REWARD, 1
             return state, _OBS[0], -FIND_REWARD, 1
@@ -252,7 +256,7 @@ class MosPolicy(pomdp_py.RolloutPolicy):
     def rollout(self, state: MosState, history=None):
         t = self.t
         unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
-        row = t.rows[state.view]
+        row = t.find_rows[state.view]
         for tg in unfound:
             if row[tg]:
                 return FIND

@@ -60,6 +60,7 @@ class ViewSet:
     best_view: np.ndarray
     level: int
     grid: VoxelGrid
+    find_rows: list[bytes] | None = None  # visible and within the Find cone of the view axis
 
     @property
     def current(self) -> int:
@@ -72,8 +73,16 @@ class ViewSet:
         return (c[:, 0] * s + c[:, 1]) * s + c[:, 2]
 
 
+def find_cone(directions: np.ndarray, positions: np.ndarray, centers: np.ndarray, angle_deg: float) -> np.ndarray:
+    """Bool (V, n): voxel centres within ``angle_deg`` of each view's axis (views at ``positions``)."""
+    u = centers[None, :, :] - positions[:, None, :]
+    u /= np.maximum(np.linalg.norm(u, axis=2, keepdims=True), 1e-9)
+    return np.einsum("vc,vnc->vn", directions, u) >= np.cos(np.radians(angle_deg))
+
+
 def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
-                occupancy: OccupancyOctree, current_pose: Pose, level: int) -> ViewSet:
+                occupancy: OccupancyOctree, current_pose: Pose, level: int,
+                find_angle_deg: float = 90.0) -> ViewSet:
     """Compute every view's visible volume at ``level`` (occlusion-aware)."""
     side = grid.side(level)
     occ = occupancy.dense(level)
@@ -102,4 +111,6 @@ def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
         score = dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d]
         best[n] = n * d + np.argmax(score, axis=0)
     rows = [bytes(row) for row in table]
-    return ViewSet(poses, np.array(node_of), dirs, visible, rows, best, level, grid)
+    cone = find_cone(dirs, np.array([p.position for p in poses]), centers, find_angle_deg)
+    find_rows = [bytes((row & c).astype(np.uint8)) for row, c in zip(visible, cone)]
+    return ViewSet(poses, np.array(node_of), dirs, visible, rows, best, level, grid, find_rows)
