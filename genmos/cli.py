@@ -32,15 +32,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     bench = sub.add_parser(
-        "bench", help="run a benchmark (core: belief engine, paper: Table I, hier: lobby, grpc: call overhead)")
+        "bench",
+        help="run a benchmark (core: belief engine, paper: Table I, hier: lobby, grpc: call overhead)",
+    )
     bench.add_argument("which", choices=["core", "paper", "hier", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument("--repeats", type=int, default=7, help="repeats per timing (core)")
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
     bench.add_argument("--seed", type=int, default=0, help="base seed (paper, hier)")
     bench.add_argument("--only", nargs="+", metavar="NAME", help="only these settings (paper)")
-    bench.add_argument("--placement", choices=["resting", "floating"], default="resting",
-                       help="paper: targets rest on surfaces (default) or float anywhere in free space")
+    bench.add_argument(
+        "--placement",
+        choices=["resting", "floating"],
+        default="resting",
+        help="paper: targets rest on surfaces (default) or float anywhere in free space",
+    )
     bench.set_defaults(func=_bench)
 
     for register in _extra_commands():

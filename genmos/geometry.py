@@ -33,7 +33,9 @@ class Pose:
         object.__setattr__(self, "position", _vec3(self.position, "position"))
         q = np.asarray(self.quaternion, dtype=np.float64).reshape(-1)
         if q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
-            raise ValueError(f"quaternion: expected 4 finite numbers (x, y, z, w), got {self.quaternion!r}")
+            raise ValueError(
+                f"quaternion: expected 4 finite numbers (x, y, z, w), got {self.quaternion!r}"
+            )
         object.__setattr__(self, "quaternion", q / np.linalg.norm(q))
 
     @property
@@ -66,8 +68,10 @@ class Pose:
         return cls(values[:3], values[3:])
 
     def __eq__(self, other) -> bool:
-        return isinstance(other, Pose) and np.array_equal(self.position, other.position) and np.array_equal(
-            self.quaternion, other.quaternion
+        return (
+            isinstance(other, Pose)
+            and np.array_equal(self.position, other.position)
+            and np.array_equal(self.quaternion, other.quaternion)
         )
 
     def __hash__(self) -> int:
@@ -112,12 +116,16 @@ class Box3D:
         object.__setattr__(self, "center", _vec3(self.center, "box.center"))
         size = _vec3(self.size, "box.size")
         if np.any(size <= 0):
-            raise ValueError(f"box.size: expected 3 positive numbers in metres, got {size.tolist()}")
+            raise ValueError(
+                f"box.size: expected 3 positive numbers in metres, got {size.tolist()}"
+            )
         object.__setattr__(self, "size", size)
 
     def __eq__(self, other) -> bool:
-        return isinstance(other, Box3D) and np.array_equal(self.center, other.center) and np.array_equal(
-            self.size, other.size
+        return (
+            isinstance(other, Box3D)
+            and np.array_equal(self.center, other.center)
+            and np.array_equal(self.size, other.size)
         )
 
     def __hash__(self) -> int:

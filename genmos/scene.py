@@ -36,8 +36,15 @@ def boxes_points(boxes: Iterable[Box], spacing: float = 0.02) -> np.ndarray:
     return np.concatenate([box_surface_points(lo, hi, spacing) for lo, hi in boxes])
 
 
-def table(x: float, y: float, width: float, depth: float, height: float, top: float = 0.04,
-          leg: float = 0.05) -> list[Box]:
+def table(
+    x: float,
+    y: float,
+    width: float,
+    depth: float,
+    height: float,
+    top: float = 0.04,
+    leg: float = 0.05,
+) -> list[Box]:
     """A table centred at (x, y): a top of ``top`` thickness at ``height`` and four legs."""
     x0, x1, y0, y1 = x - width / 2, x + width / 2, y - depth / 2, y + depth / 2
     boxes: list[Box] = [((x0, y0, height - top), (x1, y1, height))]
@@ -47,11 +54,21 @@ def table(x: float, y: float, width: float, depth: float, height: float, top: fl
     return boxes
 
 
-def shelf(x: float, y: float, width: float, depth: float, height: float, boards: int = 4,
-          thick: float = 0.03) -> list[Box]:
+def shelf(
+    x: float,
+    y: float,
+    width: float,
+    depth: float,
+    height: float,
+    boards: int = 4,
+    thick: float = 0.03,
+) -> list[Box]:
     """An open shelf centred at (x, y): two sides and ``boards`` horizontal boards."""
     x0, x1, y0, y1 = x - width / 2, x + width / 2, y - depth / 2, y + depth / 2
-    boxes: list[Box] = [((x0, y0, 0.0), (x0 + thick, y1, height)), ((x1 - thick, y0, 0.0), (x1, y1, height))]
+    boxes: list[Box] = [
+        ((x0, y0, 0.0), (x0 + thick, y1, height)),
+        ((x1 - thick, y0, 0.0), (x1, y1, height)),
+    ]
     for z in np.linspace(0.0, height - thick, boards):
         boxes.append(((x0, y0, float(z)), (x1, y1, float(z) + thick)))
     return boxes

@@ -12,8 +12,12 @@ from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec
 @pytest.mark.parametrize("kind", ["pouct", "greedy", "random"])
 def test_refused_viewpoints_are_not_planned_again(kind):
     cfg = LocalSearchConfig(
-        targets=(TargetSpec("cup"),), octree_size=16, resolution=0.2, origin=(0.0, 0.0, 0.0),
-        planner=PlannerConfig(kind=kind, num_sims=100), seed=3,
+        targets=(TargetSpec("cup"),),
+        octree_size=16,
+        resolution=0.2,
+        origin=(0.0, 0.0, 0.0),
+        planner=PlannerConfig(kind=kind, num_sims=100),
+        seed=3,
     )
     start = look_at([1.6, 1.6, 1.0], [2.5, 2.5, 0.5])
     agent = LocalSearchAgent(cfg, None, start)

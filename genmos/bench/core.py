@@ -27,7 +27,11 @@ SIZES = (32, 64, 128)
 
 
 def scene_points() -> np.ndarray:
-    boxes = table(2.0, 1.2, 1.2, 0.8, 0.75) + shelf(2.6, 2.6, 0.9, 0.4, 1.8) + wall((3.0, 0.0, 0.0), (3.1, 2.0, 2.4))
+    boxes = (
+        table(2.0, 1.2, 1.2, 0.8, 0.75)
+        + shelf(2.6, 2.6, 0.9, 0.4, 1.8)
+        + wall((3.0, 0.0, 0.0), (3.1, 2.0, 2.4))
+    )
     return boxes_points(boxes, spacing=0.015)
 
 
@@ -75,7 +79,9 @@ def run(repeats: int = 7) -> dict:
 
     xyz = np.stack(np.meshgrid(*[np.arange(64)] * 3, indexing="ij"), -1).reshape(-1, 3)
     values = np.random.default_rng(0).random(len(xyz)) + 0.5
-    result["octree_full_insert_64_ms"] = _timed(lambda: OctreeBelief(64).set_values(0, xyz, values), repeats)
+    result["octree_full_insert_64_ms"] = _timed(
+        lambda: OctreeBelief(64).set_values(0, xyz, values), repeats
+    )
 
     belief = prior  # the 128^3 occupancy prior, after the loop
     rng = np.random.default_rng(0)
@@ -83,7 +89,9 @@ def run(repeats: int = 7) -> dict:
     belief.sample(rng, 1000)
     result["sample_batch_per_s"] = n / (_timed(lambda: belief.sample(rng, n), 5) / 1e3)
     k = 20000
-    result["sample_single_us"] = _timed(lambda: [belief.sample_one(rng) for _ in range(k)], 5) / k * 1e3
+    result["sample_single_us"] = (
+        _timed(lambda: [belief.sample_one(rng) for _ in range(k)], 5) / k * 1e3
+    )
     result["untouched_256_mb"] = OctreeBelief(256).nbytes / 2**20
     return result
 
@@ -96,10 +104,16 @@ def print_table(result: dict, console) -> None:
     for m in SIZES:
         t.add_column(f"{m}^3", justify="right")
     t.add_column("target", justify="right")
-    t.add_row("belief update (visible volume + 2 targets), ms",
-              *[f"{result['belief_update_ms'][str(m)]:.1f}" for m in SIZES], "5 / 30 / 250")
-    t.add_row("visible volume (occlusion-aware), ms",
-              *[f"{result['visible_volume_ms'][str(m)]:.1f}" for m in SIZES], "")
+    t.add_row(
+        "belief update (visible volume + 2 targets), ms",
+        *[f"{result['belief_update_ms'][str(m)]:.1f}" for m in SIZES],
+        "5 / 30 / 250",
+    )
+    t.add_row(
+        "visible volume (occlusion-aware), ms",
+        *[f"{result['visible_volume_ms'][str(m)]:.1f}" for m in SIZES],
+        "",
+    )
     console.print(t)
     s = Table()
     s.add_column("measure")

@@ -44,8 +44,12 @@ def lobby_boxes() -> list:
     t, h = s.wall_thickness, s.wall_height
     boxes = [b for f in s.furniture for b in f.boxes]
     boxes += [((-t, -t, -0.05), (5 + t, 5 + t, 0.0))]  # floor
-    boxes += [((-t, -t, 0), (5 + t, 0, h)), ((-t, 5, 0), (5 + t, 5 + t, h)),
-              ((-t, 0, 0), (0, 5, h)), ((5, 0, 0), (5 + t, 5, h))]
+    boxes += [
+        ((-t, -t, 0), (5 + t, 0, h)),
+        ((-t, 5, 0), (5 + t, 5 + t, h)),
+        ((-t, 0, 0), (0, 5, h)),
+        ((5, 0, 0), (5 + t, 5, h)),
+    ]
     return boxes
 
 
@@ -70,7 +74,10 @@ class Lobby:
         self.occupancy.add_points(self.points)
 
     def detect(self, pose) -> list[Detection]:
-        if CAMERA.sees(pose, self.grid, self.occupancy, self.target[None])[0] and self.rng.random() >= 0.05:
+        if (
+            CAMERA.sees(pose, self.grid, self.occupancy, self.target[None])[0]
+            and self.rng.random() >= 0.05
+        ):
             return [Detection("cat", Box3D(self.target, [SIDE] * 3))]
         return []
 
@@ -79,19 +86,27 @@ def make_lobby(seed: int) -> Lobby:
     rng = np.random.default_rng(seed)
     options = spots()
     name, bottom = options[int(rng.integers(len(options)))]
-    return Lobby(boxes_points(lobby_boxes(), 0.03), bottom + [0, 0, SIDE / 2 + 1e-3], name,
-                 np.random.default_rng(seed + 3))
+    return Lobby(
+        boxes_points(lobby_boxes(), 0.03),
+        bottom + [0, 0, SIDE / 2 + 1e-3],
+        name,
+        np.random.default_rng(seed + 3),
+    )
 
 
 def config(seed: int) -> HierarchicalConfig:
     local = LocalSearchConfig(
-        targets=(), octree_size=32, resolution=0.1, camera=CAMERA,
+        targets=(),
+        octree_size=32,
+        resolution=0.1,
+        camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
         view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
         planner=PlannerConfig(num_sims=200, max_depth=8, exploration_const=1000.0),
     )
-    return HierarchicalConfig(targets=(TargetSpec("cat", (SIDE,) * 3),), area_box=AREA, local=local,
-                              seed=seed)
+    return HierarchicalConfig(
+        targets=(TargetSpec("cat", (SIDE,) * 3),), area_box=AREA, local=local, seed=seed
+    )
 
 
 def run_trial(seed: int) -> dict:
@@ -104,14 +119,20 @@ def run_trial(seed: int) -> dict:
     while steps < MAX_STEPS and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
         if isinstance(action, RegionRequest):
-            inside = np.all((world.points >= action.box.min) & (world.points <= action.box.max), axis=1)
-            agent.update(Observation(pose, point_cloud=world.points[inside], action_id=action.action_id))
+            inside = np.all(
+                (world.points >= action.box.min) & (world.points <= action.box.max), axis=1
+            )
+            agent.update(
+                Observation(pose, point_cloud=world.points[inside], action_id=action.action_id)
+            )
             continue
         elapsed = 0.0
         if isinstance(action, MoveAction):
             elapsed = motion_time(pose, action.viewpoint)
             pose = action.viewpoint
-        agent.update(Observation(pose, world.detect(pose), action_id=action.action_id, elapsed_s=elapsed))
+        agent.update(
+            Observation(pose, world.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
+        )
         volume = CAMERA.visible_volume(pose, agent.map_grid, agent.map_occ)
         seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
         steps += 1
@@ -155,14 +176,24 @@ def main(args) -> int:
         task = bar.add_task("lobby trials", total=args.trials)
 
         def progress(i, n, r):
-            bar.update(task, advance=1, description=f"trial {i}/{n}: {'found' if r['success'] else 'missed'} ({r['spot']})")
+            bar.update(
+                task,
+                advance=1,
+                description=f"trial {i}/{n}: {'found' if r['success'] else 'missed'} ({r['spot']})",
+            )
 
         result = run(args.trials, args.seed, progress)
     t = Table(title="genmos bench hier: lobby, one target, 180 s budget")
     for col in ("trials", "success", "total s", "length m", "planning s", "area covered m^2"):
         t.add_column(col, justify="right")
-    t.add_row(str(result["trials"]), f"{result['success_rate']:.0%}", f"{result['total_s']:.1f}",
-              f"{result['length_m']:.1f}", f"{result['planning_s']:.1f}", f"{result['area_covered_m2']:.1f}")
+    t.add_row(
+        str(result["trials"]),
+        f"{result['success_rate']:.0%}",
+        f"{result['total_s']:.1f}",
+        f"{result['length_m']:.1f}",
+        f"{result['planning_s']:.1f}",
+        f"{result['area_covered_m2']:.1f}",
+    )
     console.print(t)
     if args.json:
         with open(args.json, "w") as f:

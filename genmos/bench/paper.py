@@ -60,10 +60,14 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
         region_box=REGION,
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
-        view_graph=ViewGraphConfig(num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6),
+        view_graph=ViewGraphConfig(
+            num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6
+        ),
         # 2000 simulations (the reference used 200): our simulations are ~30x cheaper, and
         # more of them steady the choice between similar nodes.
-        planner=PlannerConfig(kind=setting.planner, num_sims=2000, max_depth=8, exploration_const=1000.0),
+        planner=PlannerConfig(
+            kind=setting.planner, num_sims=2000, max_depth=8, exploration_const=1000.0
+        ),
         seed=seed,
     )
 
@@ -81,12 +85,15 @@ def run_trial(setting: Setting, seed: int, placement: str = "resting") -> dict:
         if isinstance(action, MoveAction):
             elapsed = motion_time(pose, action.viewpoint)
             pose = action.viewpoint
-        agent.update(Observation(pose, room.detect(pose), action_id=action.action_id, elapsed_s=elapsed))
+        agent.update(
+            Observation(pose, room.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
+        )
         steps += 1
         if "num_sims" in agent.last_stats and agent.last_stats.get("planning_time", 0) > 0:
             sims.append(agent.last_stats["num_sims"] / agent.last_stats["planning_time"])
     found_ok = all(
-        np.linalg.norm(np.asarray(f.position) - room.targets[oid]) <= 0.2 for oid, f in agent.found().items()
+        np.linalg.norm(np.asarray(f.position) - room.targets[oid]) <= 0.2
+        for oid, f in agent.found().items()
     )
     return {
         "success": bool(agent.done and found_ok and agent.elapsed_s <= BUDGET_S),
@@ -99,8 +106,13 @@ def run_trial(setting: Setting, seed: int, placement: str = "resting") -> dict:
     }
 
 
-def run(trials: int = 20, seed: int = 0, only: list[str] | None = None, progress=None,
-        placement: str = "resting") -> dict:
+def run(
+    trials: int = 20,
+    seed: int = 0,
+    only: list[str] | None = None,
+    progress=None,
+    placement: str = "resting",
+) -> dict:
     names = only or [s.name for s in SETTINGS]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown:
@@ -115,17 +127,19 @@ def run(trials: int = 20, seed: int = 0, only: list[str] | None = None, progress
                 progress(name, i + 1, trials)
         if setting.planner == "pouct":
             all_sims += [s for r in results for s in r["sims_per_s"]]
-        rows.append({
-            "setting": name,
-            "prior": setting.prior,
-            "octree_size": setting.octree_size,
-            "planner": setting.planner,
-            "trials": trials,
-            "success_rate": mean(r["success"] for r in results),
-            "length_m": mean(r["length_m"] for r in results),
-            "planning_s": mean(r["planning_s"] for r in results),
-            "total_s": mean(r["total_s"] for r in results),
-        })
+        rows.append(
+            {
+                "setting": name,
+                "prior": setting.prior,
+                "octree_size": setting.octree_size,
+                "planner": setting.planner,
+                "trials": trials,
+                "success_rate": mean(r["success"] for r in results),
+                "length_m": mean(r["length_m"] for r in results),
+                "planning_s": mean(r["planning_s"] for r in results),
+                "total_s": mean(r["total_s"] for r in results),
+            }
+        )
     return {"rows": rows, "pouct_sims_per_s": median(all_sims) if all_sims else None}
 
 
@@ -146,7 +160,9 @@ def print_table(result: dict, console) -> None:
         )
     console.print(t)
     if result["pouct_sims_per_s"]:
-        console.print(f"POUCT simulations per second (median over planning calls): {result['pouct_sims_per_s']:,.0f}")
+        console.print(
+            f"POUCT simulations per second (median over planning calls): {result['pouct_sims_per_s']:,.0f}"
+        )
 
 
 def main(args) -> int:

@@ -42,7 +42,9 @@ def furniture() -> list[Box]:
 
 
 def _overlaps(lo, hi, boxes: list[Box], pad: float = 0.0) -> bool:
-    return any(np.all(lo < np.asarray(b[1]) + pad) and np.all(hi > np.asarray(b[0]) - pad) for b in boxes)
+    return any(
+        np.all(lo < np.asarray(b[1]) + pad) and np.all(hi > np.asarray(b[0]) - pad) for b in boxes
+    )
 
 
 @dataclass
@@ -63,9 +65,14 @@ class Room:
     def detect(self, pose: Pose) -> list[Detection]:
         """Detections of the targets visible from ``pose``."""
         ids = list(self.targets)
-        seen = self.camera.sees(pose, self.grid, self.occupancy, np.array([self.targets[i] for i in ids]))
-        return [Detection(oid, Box3D(self.targets[oid], [TARGET_SIDE] * 3))
-                for oid, s in zip(ids, seen) if s and self.rng.random() >= self.miss_rate]
+        seen = self.camera.sees(
+            pose, self.grid, self.occupancy, np.array([self.targets[i] for i in ids])
+        )
+        return [
+            Detection(oid, Box3D(self.targets[oid], [TARGET_SIDE] * 3))
+            for oid, s in zip(ids, seen)
+            if s and self.rng.random() >= self.miss_rate
+        ]
 
 
 def _supports(boxes: list[Box]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -79,8 +86,13 @@ def _supports(boxes: list[Box]) -> list[tuple[np.ndarray, np.ndarray]]:
     return tops
 
 
-def make_room(seed: int, camera: FrustumCamera, n_targets: int = 2, miss_rate: float = 0.05,
-              placement: str = "resting") -> Room:
+def make_room(
+    seed: int,
+    camera: FrustumCamera,
+    n_targets: int = 2,
+    miss_rate: float = 0.05,
+    placement: str = "resting",
+) -> Room:
     """A room with ``n_targets`` cubes placed at random in free space (seeded); see the module."""
     if placement not in ("resting", "floating"):
         raise ValueError(f"placement: expected 'resting' or 'floating', got {placement!r}")
@@ -103,7 +115,13 @@ def make_room(seed: int, camera: FrustumCamera, n_targets: int = 2, miss_rate: f
             np.linalg.norm(c - t) > TARGET_SIDE for t in targets.values()
         ):
             targets[f"target{len(targets)}"] = c
-    return Room(boxes_points(boxes, spacing=0.03), targets, camera, miss_rate, np.random.default_rng(seed + 7))
+    return Room(
+        boxes_points(boxes, spacing=0.03),
+        targets,
+        camera,
+        miss_rate,
+        np.random.default_rng(seed + 7),
+    )
 
 
 def start_pose(seed: int, room: Room) -> Pose:

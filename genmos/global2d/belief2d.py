@@ -16,7 +16,12 @@ class GridBelief:
 
     def __init__(self, prior: np.ndarray):
         prior = np.asarray(prior, dtype=float)
-        if prior.ndim != 2 or not np.all(np.isfinite(prior)) or np.any(prior < 0) or not prior.any():
+        if (
+            prior.ndim != 2
+            or not np.all(np.isfinite(prior))
+            or np.any(prior < 0)
+            or not prior.any()
+        ):
             raise ValueError("2D prior: expected a 2D array of finite values >= 0 with some mass")
         with np.errstate(divide="ignore"):
             self._log = np.log(prior)

@@ -54,7 +54,9 @@ class HierarchicalConfig:
     camera_height: float = 1.0
     map_resolution: float = 0.1
     graph: GraphConfig2D = field(default_factory=GraphConfig2D)
-    planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(num_sims=300, max_depth=10))
+    planner: PlannerConfig = field(
+        default_factory=lambda: PlannerConfig(num_sims=300, max_depth=10)
+    )
     local: LocalSearchConfig = field(default_factory=lambda: LocalSearchConfig(targets=()))
     local_mass_threshold: float = 0.3
     local_max_steps: int = 12

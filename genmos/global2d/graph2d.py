@@ -53,7 +53,9 @@ def _grid_graph(free: np.ndarray, step: float) -> coo_matrix:
         rows.append(ids[xs, ys][ok])
         cols.append(ids[xs2, ys2][ok])
         w.append(np.full(ok.sum(), np.hypot(dx, dy) * step))
-    return coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(free.size,) * 2)
+    return coo_matrix(
+        (np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(free.size,) * 2
+    )
 
 
 def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
@@ -80,8 +82,13 @@ def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
     return dist
 
 
-def sample_topo_graph(region: SearchRegion2D, mass: np.ndarray, robot_xy, config: GraphConfig2D,
-                      rng: np.random.Generator) -> TopoGraph:
+def sample_topo_graph(
+    region: SearchRegion2D,
+    mass: np.ndarray,
+    robot_xy,
+    config: GraphConfig2D,
+    rng: np.random.Generator,
+) -> TopoGraph:
     """Sample a belief-dependent graph; ``mass`` is the summed 2D belief [ix, iy]."""
     cells = np.argwhere(region.reachable)
     if len(cells) == 0:
@@ -94,7 +101,9 @@ def sample_topo_graph(region: SearchRegion2D, mass: np.ndarray, robot_xy, config
     robot_cell, _ = region.cell_of(np.asarray(robot_xy, float)[None])
     start = np.asarray(robot_xy, float)[:2]
     if not region.reachable[tuple(robot_cell[0])]:
-        start = region.centers(cells[np.argmin(np.linalg.norm(region.centers(cells) - start, axis=1))][None])[0]
+        start = region.centers(
+            cells[np.argmin(np.linalg.norm(region.centers(cells) - start, axis=1))][None]
+        )[0]
     chosen = [start]
     for i in np.argsort(-scores, kind="stable"):
         if len(chosen) >= config.num_nodes:

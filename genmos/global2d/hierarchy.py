@@ -87,16 +87,25 @@ class HierarchicalSearch:
             raise ValueError("area_box: needed when no point cloud of the area is given")
         self.area = (lo, hi)
         self.region = SearchRegion2D.from_point_cloud(
-            self.points, camera_pose.position[:2], config.cell_size, (lo, hi), config.floor_band,
-            config.obstacle_band, config.occlusion_band, config.robot_radius)
+            self.points,
+            camera_pose.position[:2],
+            config.cell_size,
+            (lo, hi),
+            config.floor_band,
+            config.obstacle_band,
+            config.occlusion_band,
+            config.robot_radius,
+        )
         self.map_grid = _map_grid(lo, hi, config.map_resolution)
         self.map_occ = OccupancyOctree(self.map_grid)
         self.map_occ.add_points(self.points)
         map_mask = region_mask(self.map_grid, (lo, hi))
         self.columns = ColumnMap(self.region, self.map_grid, map_mask)
         search = self.region.search.ravel() & self.columns.cells_with_voxels()
-        self.beliefs2d = {t.object_id: GridBelief(search.reshape(self.region.shape).astype(float))
-                          for t in self.targets}
+        self.beliefs2d = {
+            t.object_id: GridBelief(search.reshape(self.region.shape).astype(float))
+            for t in self.targets
+        }
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
         self.local_agents: dict[tuple[int, int], LocalSearchAgent] = {}
@@ -145,13 +154,17 @@ class HierarchicalSearch:
             p = b.prob
             cell = np.unravel_index(int(np.argmax(p)), p.shape)
             xy = self.region.centers(np.array([cell]))[0]
-            out[oid] = BeliefSummary(oid, (float(xy[0]), float(xy[1]), 0.0), float(p[cell]), oid in self._found)
+            out[oid] = BeliefSummary(
+                oid, (float(xy[0]), float(xy[1]), 0.0), float(p[cell]), oid in self._found
+            )
         return out
 
     def object_belief(self, object_id: str, level: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The 2D belief as cell centres (z = 0) and probabilities (``level`` is ignored)."""
         if object_id not in self.beliefs2d:
-            raise KeyError(f"object_id {object_id!r} is not a target; targets are {list(self.beliefs2d)}")
+            raise KeyError(
+                f"object_id {object_id!r} is not a target; targets are {list(self.beliefs2d)}"
+            )
         p = self.beliefs2d[object_id].prob
         cells = np.argwhere(p > 0)
         xy = self.region.centers(cells)
@@ -173,8 +186,10 @@ class HierarchicalSearch:
     # ----------------------------------------------------------------------------- planning
     def plan(self) -> MoveAction | FindAction | RegionRequest:
         if self._pending is not None:
-            raise RuntimeError(f"action {self._pending.action_id!r} has not been reported finished; "
-                               "call update() with its observation first")
+            raise RuntimeError(
+                f"action {self._pending.action_id!r} has not been reported finished; "
+                "call update() with its observation first"
+            )
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
         if self.active is not None and self._local_should_end():
@@ -218,7 +233,9 @@ class HierarchicalSearch:
             return action
         lo, hi = self.area
         box_lo = np.array([center[0] - extent / 2, center[1] - extent / 2, lo[2]])
-        box_hi = np.array([center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)])
+        box_hi = np.array(
+            [center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)]
+        )
         return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
 
     def _context(self) -> PlanningContext:
@@ -227,30 +244,64 @@ class HierarchicalSearch:
         stale = self._graph is None
         if not stale:
             covered = self._views.visible[:-1].any(axis=0) | self._views.local.any(axis=0)
-            stale = float(mass.ravel()[covered].sum() / len(unfound)) < self.config.graph.resample_threshold
+            stale = (
+                float(mass.ravel()[covered].sum() / len(unfound))
+                < self.config.graph.resample_threshold
+            )
         if stale:
-            self._graph = sample_topo_graph(self.region, mass, self.camera_pose.position, self.config.graph, self.rng)
+            self._graph = sample_topo_graph(
+                self.region, mass, self.camera_pose.position, self.config.graph, self.rng
+            )
         self._build_views()
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
         looks = [self._look_view(n) for n in range(len(self._graph))]
-        return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
-                               self._views.current, self.rng, look_views=looks)
+        return PlanningContext(
+            self._tables,
+            self._graph,
+            self._views,
+            beliefs,
+            found,
+            detected,
+            self._views.current,
+            self.rng,
+            look_views=looks,
+        )
 
     def _build_views(self) -> None:
         cam = self.camera
         hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
         extent = self.config.local.octree_size * self.config.local.resolution
-        self._views = build_views_2d(self._graph, self.region, self.camera_pose, hfov, cam.far, cam.near,
-                                     self.config.camera_height, GLOBAL_PITCH, extent * 0.8)
-        self._tables = Tables(self._graph, self._views, self.config.local.motion, len(self.targets),
-                              self.region.centers(), local_rows=self._views.local_rows,
-                              stay_cost=self.config.stay_cost, local_success=self.config.local_success)
+        self._views = build_views_2d(
+            self._graph,
+            self.region,
+            self.camera_pose,
+            hfov,
+            cam.far,
+            cam.near,
+            self.config.camera_height,
+            GLOBAL_PITCH,
+            extent * 0.8,
+        )
+        self._tables = Tables(
+            self._graph,
+            self._views,
+            self.config.local.motion,
+            len(self.targets),
+            self.region.centers(),
+            local_rows=self._views.local_rows,
+            stay_cost=self.config.stay_cost,
+            local_success=self.config.local_success,
+        )
 
     def _look_view(self, node: int) -> int:
         d = len(self._views.poses[:-1]) // len(self._graph)
-        mass = sum(self.beliefs2d[t.object_id].prob.ravel() for t in self.targets if t.object_id not in self._found)
+        mass = sum(
+            self.beliefs2d[t.object_id].prob.ravel()
+            for t in self.targets
+            if t.object_id not in self._found
+        )
         block = self._views.visible[node * d : (node + 1) * d]
         return node * d + int(np.argmax(block @ mass))
 
@@ -258,7 +309,11 @@ class HierarchicalSearch:
     def _local_mass(self, agent: LocalSearchAgent) -> float:
         cells = self._local_cells(agent)
         unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
-        return float(np.mean([self.beliefs2d[o].prob.ravel()[cells].sum() for o in unfound])) if unfound else 0.0
+        return (
+            float(np.mean([self.beliefs2d[o].prob.ravel()[cells].sum() for o in unfound]))
+            if unfound
+            else 0.0
+        )
 
     def _local_cells(self, agent: LocalSearchAgent) -> np.ndarray:
         return ColumnMap(self.region, agent.grid, agent.region).cells_with_voxels()
@@ -281,9 +336,13 @@ class HierarchicalSearch:
     def _create_local(self, box: Box3D, points: np.ndarray | None) -> LocalSearchAgent:
         unfound = tuple(t for t in self.targets if t.object_id not in self._found)
         lo, hi = box.min, box.max
-        cfg = replace(self.config.local, targets=unfound, origin=(lo[0], lo[1], lo[2]),
-                      region_box=(tuple(lo), tuple(hi)),
-                      seed=int(self.rng.integers(2**31)))
+        cfg = replace(
+            self.config.local,
+            targets=unfound,
+            origin=(lo[0], lo[1], lo[2]),
+            region_box=(tuple(lo), tuple(hi)),
+            seed=int(self.rng.integers(2**31)),
+        )
         if points is None or len(points) == 0:
             inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
             points = self.points[inside]
@@ -299,7 +358,9 @@ class HierarchicalSearch:
             # A cell cut by the box edge keeps only the share of its mass that lies inside:
             # its inside voxels get the density a whole cell would give them.
             full = self.columns.counts * (self.map_grid.resolution / agent.grid.resolution) ** 3
-            inside = np.divide(columns.counts, full, out=np.zeros_like(full), where=full > 0).clip(0, 1)
+            inside = np.divide(columns.counts, full, out=np.zeros_like(full), where=full > 0).clip(
+                0, 1
+            )
             valid = columns.voxel_cell >= 0
             values[valid] *= inside[columns.voxel_cell[valid]]
             if values.sum() <= 0:  # no 2D mass here: fall back to uniform over the local region
@@ -315,15 +376,23 @@ class HierarchicalSearch:
     # ----------------------------------------------------------------------------- observations
     def update(self, observation: Observation) -> UpdateReport:
         pending = self._pending
-        if observation.action_id is not None and (pending is None or observation.action_id != pending.action_id):
+        if observation.action_id is not None and (
+            pending is None or observation.action_id != pending.action_id
+        ):
             expected = None if pending is None else pending.action_id
             raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
         t0 = time.perf_counter()
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         if isinstance(pending, RegionRequest) and observation.action_id == pending.action_id:
-            points = None if observation.point_cloud is None else load_points(observation.point_cloud)
+            points = (
+                None if observation.point_cloud is None else load_points(observation.point_cloud)
+            )
             agent = self._create_local(pending.box, points)
-            key = tuple(np.round(self.camera_pose.position[:2] / (pending.box.size[0] / 4)).astype(int).tolist())
+            key = tuple(
+                np.round(self.camera_pose.position[:2] / (pending.box.size[0] / 4))
+                .astype(int)
+                .tolist()
+            )
             self.local_agents[key] = agent
             self._activate(key, agent)
             self._local_steps = 0
@@ -336,7 +405,11 @@ class HierarchicalSearch:
         self.history.append((observation.action_id or "frame", pose))
         report = UpdateReport()
         local_t = 0.0
-        if self.active is not None and pending is not None and not pending.action_id.startswith("g"):
+        if (
+            self.active is not None
+            and pending is not None
+            and not pending.action_id.startswith("g")
+        ):
             l0 = time.perf_counter()
             report = self.active.update(observation)
             local_t = time.perf_counter() - l0
@@ -345,7 +418,11 @@ class HierarchicalSearch:
                     self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
         self._fold_into_2d(observation)
         self._update_kept_agents(observation)
-        if isinstance(pending, FindAction) and pending.action_id.startswith("g") and observation.action_finished:
+        if (
+            isinstance(pending, FindAction)
+            and pending.action_id.startswith("g")
+            and observation.action_finished
+        ):
             for oid, det in self._detected.items():
                 pos = det.box.center if det.box is not None else (*pose.position[:2], 0.0)
                 self._found[oid] = FoundObject(oid, tuple(float(v) for v in pos), self.elapsed_s)

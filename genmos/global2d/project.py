@@ -20,7 +20,9 @@ class ColumnMap:
     def __init__(self, region: SearchRegion2D, grid: VoxelGrid, mask: np.ndarray):
         self.region, self.grid, self.mask = region, grid, np.asarray(mask, dtype=bool)
         m = grid.size
-        xy = grid.center(np.stack(np.meshgrid(np.arange(m), np.arange(m), [0], indexing="ij"), -1).reshape(-1, 3))
+        xy = grid.center(
+            np.stack(np.meshgrid(np.arange(m), np.arange(m), [0], indexing="ij"), -1).reshape(-1, 3)
+        )
         cells, inside = region.cell_of(xy[:, :2])
         flat = np.where(inside, np.ravel_multi_index(tuple(cells.T), region.shape), -1)
         self.cell_of_column = flat.reshape(m, m)
@@ -58,7 +60,9 @@ class ColumnMap:
     def project(self, voxel_mass: np.ndarray) -> np.ndarray:
         """Cell masses (n_cells,) of a dense [x, y, z] voxel mass array (in-region voxels only)."""
         valid = self.voxel_cell >= 0
-        return np.bincount(self.voxel_cell[valid], weights=np.asarray(voxel_mass)[valid], minlength=self.n_cells)
+        return np.bincount(
+            self.voxel_cell[valid], weights=np.asarray(voxel_mass)[valid], minlength=self.n_cells
+        )
 
     def cells_with_voxels(self) -> np.ndarray:
         """Bool (n_cells,) of the cells that have at least one in-region voxel here."""

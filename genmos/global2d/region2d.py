@@ -52,25 +52,43 @@ class SearchRegion2D:
         return self.origin + (np.asarray(cells) + 0.5) * self.cell_size
 
     @classmethod
-    def from_point_cloud(cls, points: np.ndarray, robot_xy, cell_size: float = 0.3,
-                         area_box=None, floor_band=(-0.1, 0.08), obstacle_band=(0.1, 1.0),
-                         occlusion_band=(0.8, 1.3), robot_radius: float = 0.25) -> SearchRegion2D:
+    def from_point_cloud(
+        cls,
+        points: np.ndarray,
+        robot_xy,
+        cell_size: float = 0.3,
+        area_box=None,
+        floor_band=(-0.1, 0.08),
+        obstacle_band=(0.1, 1.0),
+        occlusion_band=(0.8, 1.3),
+        robot_radius: float = 0.25,
+    ) -> SearchRegion2D:
         points = np.asarray(points, dtype=float)
-        points = points[np.all(np.isfinite(points), axis=1)] if len(points) else points.reshape(0, 3)
+        points = (
+            points[np.all(np.isfinite(points), axis=1)] if len(points) else points.reshape(0, 3)
+        )
         if area_box is not None:
             lo, hi = np.asarray(area_box[0], float), np.asarray(area_box[1], float)
         elif len(points):
             lo, hi = points.min(axis=0), points.max(axis=0)
         else:
-            raise ValueError("point cloud: empty, and no area_box given: cannot tell where the area is")
+            raise ValueError(
+                "point cloud: empty, and no area_box given: cannot tell where the area is"
+            )
         shape = np.maximum(np.ceil((hi[:2] - lo[:2]) / cell_size - 1e-9).astype(int), 1)
         origin = lo[:2].copy()
 
-        extent = shape * cell_size  # the cells may reach past hi; points on hi belong to the last cell
+        extent = (
+            shape * cell_size
+        )  # the cells may reach past hi; points on hi belong to the last cell
 
         def mark(band, cell, pad=0):
             """Cells (of side ``cell``) holding points of ``band``, with ``pad`` extra cells around."""
-            sel = points[(points[:, 2] >= band[0]) & (points[:, 2] <= band[1])] if len(points) else points
+            sel = (
+                points[(points[:, 2] >= band[0]) & (points[:, 2] <= band[1])]
+                if len(points)
+                else points
+            )
             n = np.maximum(np.ceil(extent / cell - 1e-9).astype(int), 1)
             grid = np.zeros(tuple(n + 2 * pad), dtype=bool)
             if len(sel):
@@ -84,43 +102,100 @@ class SearchRegion2D:
                 grid[tuple(idx[ok].T)] = True
             return grid
 
-        floor, obstacles, occluders = (mark(floor_band, cell_size), mark(obstacle_band, cell_size),
-                                       mark(occlusion_band, cell_size))
+        floor, obstacles, occluders = (
+            mark(floor_band, cell_size),
+            mark(obstacle_band, cell_size),
+            mark(occlusion_band, cell_size),
+        )
         # the fine raster reaches robot_radius past the area, so that obstacles on or just
         # outside its edge keep the robot away too; the robot itself stays inside
         pad = int(np.ceil(robot_radius / FINE)) + 1
         fine_obst = mark(obstacle_band, FINE, pad)
-        fine_floor = np.pad(np.ones(mark(floor_band, FINE).shape, bool), pad)  # floor assumed (see module)
-        return cls._finish(origin, cell_size, np.ones(floor.shape, bool), obstacles, occluders, robot_xy,
-                           robot_radius, fine_floor, fine_obst, FINE, origin - pad * FINE)
+        fine_floor = np.pad(
+            np.ones(mark(floor_band, FINE).shape, bool), pad
+        )  # floor assumed (see module)
+        return cls._finish(
+            origin,
+            cell_size,
+            np.ones(floor.shape, bool),
+            obstacles,
+            occluders,
+            robot_xy,
+            robot_radius,
+            fine_floor,
+            fine_obst,
+            FINE,
+            origin - pad * FINE,
+        )
 
     @classmethod
-    def from_occupancy_grid(cls, obstacles: np.ndarray, origin, cell_size: float, robot_xy,
-                            occluders: np.ndarray | None = None, robot_radius: float = 0.25) -> SearchRegion2D:
+    def from_occupancy_grid(
+        cls,
+        obstacles: np.ndarray,
+        origin,
+        cell_size: float,
+        robot_xy,
+        occluders: np.ndarray | None = None,
+        robot_radius: float = 0.25,
+    ) -> SearchRegion2D:
         obstacles = np.asarray(obstacles, dtype=bool)
         if obstacles.ndim != 2:
             raise ValueError(f"occupancy grid: expected a 2D array, got shape {obstacles.shape}")
         occ = obstacles if occluders is None else np.asarray(occluders, dtype=bool)
-        return cls._finish(np.asarray(origin, float)[:2], cell_size, np.ones_like(obstacles), obstacles, occ,
-                           robot_xy, robot_radius, np.ones_like(obstacles), obstacles, cell_size)
+        return cls._finish(
+            np.asarray(origin, float)[:2],
+            cell_size,
+            np.ones_like(obstacles),
+            obstacles,
+            occ,
+            robot_xy,
+            robot_radius,
+            np.ones_like(obstacles),
+            obstacles,
+            cell_size,
+        )
 
     @classmethod
-    def _finish(cls, origin, cell_size, search, obstacles, occluders, robot_xy, robot_radius,
-                fine_floor, fine_obst, fine, fine_origin=None):
+    def _finish(
+        cls,
+        origin,
+        cell_size,
+        search,
+        obstacles,
+        occluders,
+        robot_xy,
+        robot_radius,
+        fine_floor,
+        fine_obst,
+        fine,
+        fine_origin=None,
+    ):
         """Reachable cells: centres farther than ``robot_radius`` from any obstacle, on floor,
         connected to the robot (all on the fine raster, whose corner is ``fine_origin``)."""
         origin = np.asarray(origin, float)
         fine_origin = origin if fine_origin is None else np.asarray(fine_origin, float)
-        clearance = distance_transform_edt(~fine_obst) * fine if fine_obst.any() else np.full(fine_obst.shape, np.inf)
+        clearance = (
+            distance_transform_edt(~fine_obst) * fine
+            if fine_obst.any()
+            else np.full(fine_obst.shape, np.inf)
+        )
         free_fine = fine_floor & (clearance > robot_radius)
         if not free_fine.any():
-            raise ValueError("the area has no free floor for the robot (check floor_band/obstacle_band/robot_radius)")
+            raise ValueError(
+                "the area has no free floor for the robot (check floor_band/obstacle_band/robot_radius)"
+            )
         labels, _ = label(free_fine)
         start = np.floor((np.asarray(robot_xy, float)[:2] - fine_origin) / fine).astype(int)
         inside = np.all((start >= 0) & (start < free_fine.shape))
         if not inside or not free_fine[tuple(start)]:  # start from the nearest free pixel
             pix = np.argwhere(free_fine)
-            start = pix[np.argmin(np.linalg.norm((pix + 0.5) * fine + fine_origin - np.asarray(robot_xy, float)[:2], axis=1))]
+            start = pix[
+                np.argmin(
+                    np.linalg.norm(
+                        (pix + 0.5) * fine + fine_origin - np.asarray(robot_xy, float)[:2], axis=1
+                    )
+                )
+            ]
         component = labels == labels[tuple(start)]
         region = cls(origin, cell_size, search, obstacles, occluders, np.zeros(search.shape, bool))
         centers = np.floor((region.centers() - fine_origin) / fine).astype(int)

@@ -49,9 +49,17 @@ def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndar
     return np.all(np.abs(c - np.asarray(center_xy, float)[:2]) <= extent / 2, axis=2)
 
 
-def build_views_2d(graph: TopoGraph, region: SearchRegion2D, current_pose: Pose, fov_deg: float,
-                   far: float, near: float, camera_height: float, pitch: float,
-                   local_extent: float) -> ViewSet2D:
+def build_views_2d(
+    graph: TopoGraph,
+    region: SearchRegion2D,
+    current_pose: Pose,
+    fov_deg: float,
+    far: float,
+    near: float,
+    camera_height: float,
+    pitch: float,
+    local_extent: float,
+) -> ViewSet2D:
     poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
     for n, p in enumerate(graph.positions):
         for yaw in YAWS:
@@ -76,8 +84,19 @@ def build_views_2d(graph: TopoGraph, region: SearchRegion2D, current_pose: Pose,
     for n, p in enumerate(graph.positions):
         u = centers - p
         u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
-        best[n] = n * d + np.argmax(dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0)
+        best[n] = n * d + np.argmax(
+            dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0
+        )
         local[n] = local_box_cells(region, p, local_extent).ravel()
-    return ViewSet2D(poses, np.array(yaws), np.array(node_of), dirs, visible,
-                     [bytes(r.astype(np.uint8)) for r in visible], best, local,
-                     [bytes(r.astype(np.uint8)) for r in local], region.shape)
+    return ViewSet2D(
+        poses,
+        np.array(yaws),
+        np.array(node_of),
+        dirs,
+        visible,
+        [bytes(r.astype(np.uint8)) for r in visible],
+        best,
+        local,
+        [bytes(r.astype(np.uint8)) for r in local],
+        region.shape,
+    )

@@ -43,7 +43,9 @@ GROUNDTRUTH_MASS = 0.99
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
 
 
-def grid_for(config: LocalSearchConfig, point_cloud: np.ndarray | None, camera_pose: Pose | None) -> VoxelGrid:
+def grid_for(
+    config: LocalSearchConfig, point_cloud: np.ndarray | None, camera_pose: Pose | None
+) -> VoxelGrid:
     """Place the octree: ``origin`` if given, else centred (x, y) on the region box, the cloud,
     or the camera, with its bottom at the region's floor (or the cloud's lowest point, or 0)."""
     extent = config.octree_size * config.resolution
@@ -59,11 +61,20 @@ def grid_for(config: LocalSearchConfig, point_cloud: np.ndarray | None, camera_p
         center, floor = camera_pose.position, 0.0
     else:
         center, floor = np.zeros(3), 0.0
-    return VoxelGrid((center[0] - extent / 2, center[1] - extent / 2, floor), config.resolution, config.octree_size)
+    return VoxelGrid(
+        (center[0] - extent / 2, center[1] - extent / 2, floor),
+        config.resolution,
+        config.octree_size,
+    )
 
 
-def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy: OccupancyOctree,
-               plugins: Mapping | None = None) -> OctreeBelief:
+def make_prior(
+    target: TargetSpec,
+    mask: np.ndarray,
+    grid: VoxelGrid,
+    occupancy: OccupancyOctree,
+    plugins: Mapping | None = None,
+) -> OctreeBelief:
     """The initial belief of one target from its named prior."""
     kind, params = target.prior, target.prior_params
     if kind == "uniform":
@@ -72,26 +83,38 @@ def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy:
     if kind == "occupancy":
         level, weight = params.get("level", 2), params.get("weight", 100.0)
         if not (isinstance(level, int | np.integer) and 0 <= level <= grid.depth):
-            raise ValueError(f"{where}.level: expected an integer in 0..{grid.depth} for an octree of {grid.size}, got {level!r}")
-        if not (isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0):
+            raise ValueError(
+                f"{where}.level: expected an integer in 0..{grid.depth} for an octree of {grid.size}, got {level!r}"
+            )
+        if not (
+            isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0
+        ):
             raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
         return region_belief(mask, [occupancy_prior(occupancy, int(level), float(weight))])
     if kind == "groundtruth":
         if "position" not in params:
-            raise ValueError(f"targets[{target.object_id}].prior_params.position: groundtruth prior needs the true position")
+            raise ValueError(
+                f"targets[{target.object_id}].prior_params.position: groundtruth prior needs the true position"
+            )
         position = np.asarray(params["position"], dtype=float)
         if position.shape != (3,) or not np.all(np.isfinite(position)):
-            raise ValueError(f"{where}.position: expected 3 finite numbers (x, y, z) in metres, got {params['position']!r}")
+            raise ValueError(
+                f"{where}.position: expected 3 finite numbers (x, y, z) in metres, got {params['position']!r}"
+            )
         coords, inside = grid.to_voxel(position[None])
         if not inside[0] or not mask[tuple(coords[0])]:
-            raise ValueError(f"targets[{target.object_id}].prior_params.position: {params['position']} is outside the search region")
+            raise ValueError(
+                f"targets[{target.object_id}].prior_params.position: {params['position']} is outside the search region"
+            )
         belief = region_belief(mask)
         others = float(mask.sum()) - 1.0
         belief.set_values(0, coords, GROUNDTRUTH_MASS / (1 - GROUNDTRUTH_MASS) * max(others, 1.0))
         return belief
     if kind == "values":
         if "values" not in params:
-            raise ValueError(f"{where}.values: the values prior needs a dense array shaped {mask.shape}")
+            raise ValueError(
+                f"{where}.values: the values prior needs a dense array shaped {mask.shape}"
+            )
         values = np.asarray(params["values"], dtype=float)
         return _belief_from_values(values, mask, target)
     if plugins and kind in plugins:
@@ -100,14 +123,18 @@ def make_prior(target: TargetSpec, mask: np.ndarray, grid: VoxelGrid, occupancy:
         ctx = PriorContext(target.object_id, grid, mask, occupancy, dict(params))
         return _belief_from_values(np.asarray(plugins[kind].values(ctx), float), mask, target)
     known = ["uniform", "occupancy", "groundtruth", "values", *sorted(plugins or {})]
-    raise ValueError(f"targets[{target.object_id}].prior: unknown prior {kind!r}; choose one of {known}")
+    raise ValueError(
+        f"targets[{target.object_id}].prior: unknown prior {kind!r}; choose one of {known}"
+    )
 
 
 def _belief_from_values(values: np.ndarray, mask: np.ndarray, target: TargetSpec) -> OctreeBelief:
     from genmos.local3d.octree import LinearOctree
 
     if values.shape != mask.shape or not np.all(np.isfinite(values)) or np.any(values < 0):
-        raise ValueError(f"targets[{target.object_id}].prior: values must be finite, >= 0, shaped {mask.shape}")
+        raise ValueError(
+            f"targets[{target.object_id}].prior: values must be finite, >= 0, shaped {mask.shape}"
+        )
     density = np.where(mask, values, 0.0)
     if not density.any():
         raise ValueError(f"targets[{target.object_id}].prior: gives no mass to the search region")
@@ -126,9 +153,15 @@ class LocalSearchAgent:
         prior_plugins: prior objects by name (from installed plugins) for targets that name them.
     """
 
-    def __init__(self, config: LocalSearchConfig, point_cloud: np.ndarray | None = None,
-                 camera_pose: Pose | None = None, *, beliefs: Mapping[str, OctreeBelief] | None = None,
-                 prior_plugins: Mapping | None = None):
+    def __init__(
+        self,
+        config: LocalSearchConfig,
+        point_cloud: np.ndarray | None = None,
+        camera_pose: Pose | None = None,
+        *,
+        beliefs: Mapping[str, OctreeBelief] | None = None,
+        prior_plugins: Mapping | None = None,
+    ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
         ids = [t.object_id for t in config.targets]
@@ -142,7 +175,9 @@ class LocalSearchAgent:
         self.occupancy = OccupancyOctree(self.grid)
         if points is not None:
             self.occupancy.add_points(points)
-        self.region = region_mask(self.grid, config.region_box, self.occupancy, config.occupancy_fill_height)
+        self.region = region_mask(
+            self.grid, config.region_box, self.occupancy, config.occupancy_fill_height
+        )
         if not self.region.any():
             raise ValueError("region_box: the search region does not overlap the octree")
         self.targets = list(config.targets)
@@ -151,7 +186,9 @@ class LocalSearchAgent:
             if beliefs is not None and t.object_id in beliefs:
                 self.octree_beliefs[t.object_id] = beliefs[t.object_id]
             else:
-                self.octree_beliefs[t.object_id] = make_prior(t, self.region, self.grid, self.occupancy, prior_plugins)
+                self.octree_beliefs[t.object_id] = make_prior(
+                    t, self.region, self.grid, self.occupancy, prior_plugins
+                )
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
         self.level = planning_level(self.grid)
@@ -197,7 +234,9 @@ class LocalSearchAgent:
 
     def object_belief(self, object_id: str, level: int = 0) -> tuple[np.ndarray, np.ndarray]:
         if object_id not in self.octree_beliefs:
-            raise KeyError(f"object_id {object_id!r} is not a target; targets are {list(self.octree_beliefs)}")
+            raise KeyError(
+                f"object_id {object_id!r} is not a target; targets are {list(self.octree_beliefs)}"
+            )
         dense = self.octree_beliefs[object_id].dense(level)
         coords = np.argwhere(dense > 0)
         return self.grid.center(coords, level), dense[tuple(coords.T)]
@@ -211,8 +250,10 @@ class LocalSearchAgent:
     def plan(self) -> MoveAction | FindAction:
         """Plan the next action (raises RuntimeError while the last one is unreported)."""
         if self._pending is not None:
-            raise RuntimeError(f"action {self._pending.action_id!r} has not been reported finished; "
-                               "call update() with its observation first")
+            raise RuntimeError(
+                f"action {self._pending.action_id!r} has not been reported finished; "
+                "call update() with its observation first"
+            )
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
         t0 = time.perf_counter()
@@ -249,12 +290,19 @@ class LocalSearchAgent:
         volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0, surface=True)
         report = update_beliefs(unfound, volume, observation.detections, self.config.detector)
         ignored = {id(d) for d, _ in report.ignored}
-        self._detected = {d.object_id: d for d in observation.detections
-                          if d.object_id in unfound and id(d) not in ignored}
+        self._detected = {
+            d.object_id: d
+            for d in observation.detections
+            if d.object_id in unfound and id(d) not in ignored
+        }
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         self.update_s += time.perf_counter() - t0
         # only the Find's own observation declares found (not an unsolicited frame meanwhile)
-        if isinstance(self._pending, FindAction) and observation.action_finished and observation.action_id is not None:
+        if (
+            isinstance(self._pending, FindAction)
+            and observation.action_finished
+            and observation.action_id is not None
+        ):
             axis = pose.rotation[:, 2]
             for oid, det in self._detected.items():
                 if det.box is not None:
@@ -265,11 +313,16 @@ class LocalSearchAgent:
                         continue  # seen, but too far off the view axis for Find to count it
                 else:  # label only: where the belief puts it
                     position = self.grid.center(self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
-                self._found[oid] = FoundObject(oid, tuple(float(v) for v in position), self.elapsed_s)
+                self._found[oid] = FoundObject(
+                    oid, tuple(float(v) for v in position), self.elapsed_s
+                )
             self._detected.clear()  # what was just found is no longer a reason to Find
-        if (isinstance(self._pending, MoveAction) and observation.action_finished
-                and observation.action_id is not None
-                and np.linalg.norm(pose.position - self._pending.viewpoint.position) > REFUSED_M):
+        if (
+            isinstance(self._pending, MoveAction)
+            and observation.action_finished
+            and observation.action_id is not None
+            and np.linalg.norm(pose.position - self._pending.viewpoint.position) > REFUSED_M
+        ):
             # The robot could not get there: never plan that viewpoint again.
             self._refused.append(self._pending.viewpoint.position.copy())
             self._blocked_nodes.add(self._pending_node)
@@ -311,8 +364,17 @@ class LocalSearchAgent:
             else:
                 self._tables.block(self._blocked_nodes)
         looks = self._look_views()
-        return PlanningContext(self._tables, self._graph, self._views, beliefs, found, detected,
-                               self._views.current, self.rng, look_views=looks)
+        return PlanningContext(
+            self._tables,
+            self._graph,
+            self._views,
+            beliefs,
+            found,
+            detected,
+            self._views.current,
+            self.rng,
+            look_views=looks,
+        )
 
     def _sample_graph(self, unfound) -> ViewGraph:
         refused = np.array(self._refused).reshape(-1, 3)
@@ -323,13 +385,27 @@ class LocalSearchAgent:
             d = np.linalg.norm(points[:, None, :] - refused[None, :, :], axis=2)
             return d.min(axis=1) > 2 * REFUSED_M
 
-        return sample_view_graph(self.grid, self.occupancy, unfound, self.camera_pose.position,
-                                 self.config.view_graph, self.rng, region_mask=self.region,
-                                 reachable=not_refused)
+        return sample_view_graph(
+            self.grid,
+            self.occupancy,
+            unfound,
+            self.camera_pose.position,
+            self.config.view_graph,
+            self.rng,
+            region_mask=self.region,
+            reachable=not_refused,
+        )
 
     def _build_views(self, graph: ViewGraph) -> tuple[ViewSet, Tables]:
-        views = build_views(graph, self.camera, self.grid, self.occupancy, self.camera_pose, self.level,
-                            self.config.find_angle_deg)
+        views = build_views(
+            graph,
+            self.camera,
+            self.grid,
+            self.occupancy,
+            self.camera_pose,
+            self.level,
+            self.config.find_angle_deg,
+        )
         side = self.grid.side(self.level)
         centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
         return views, Tables(graph, views, self.config.motion, len(self.targets), centers)
@@ -337,8 +413,13 @@ class LocalSearchAgent:
     def _refresh_current_view(self) -> None:
         """Recompute only the last view (the camera's actual pose) and its table rows."""
         v, side = self._views.current, self.grid.side(self.level)
-        coords = self.camera.visible_volume(self.camera_pose, self.grid, self.occupancy.dense(self.level),
-                                            level=self.level, surface=True).coords
+        coords = self.camera.visible_volume(
+            self.camera_pose,
+            self.grid,
+            self.occupancy.dense(self.level),
+            level=self.level,
+            surface=True,
+        ).coords
         row = np.zeros(side**3, dtype=bool)
         row[(coords[:, 0] * side + coords[:, 1]) * side + coords[:, 2]] = True
         self._views.visible[v] = row
@@ -347,15 +428,22 @@ class LocalSearchAgent:
         self._views.node_of[v] = self._graph.nearest(self.camera_pose.position)
         self._views.rows[v] = bytes(row.view(np.uint8))
         side_centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
-        cone = find_cone(self._views.directions[v : v + 1], self.camera_pose.position[None], side_centers,
-                         self.config.find_angle_deg)[0]
+        cone = find_cone(
+            self._views.directions[v : v + 1],
+            self.camera_pose.position[None],
+            side_centers,
+            self.config.find_angle_deg,
+        )[0]
         self._views.find_rows[v] = bytes((row & cone).astype(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
     def _look_views(self) -> list[int]:
         """Per node, the view that sees the most belief mass of the unfound targets."""
         d, k = DIRECTIONS_PER_NODE, len(self._graph)
-        mass = sum(self.octree_beliefs[t.object_id].dense(self.level).ravel() for t in self.targets
-                   if t.object_id not in self._found)
+        mass = sum(
+            self.octree_beliefs[t.object_id].dense(self.level).ravel()
+            for t in self.targets
+            if t.object_id not in self._found
+        )
         seen = (self._views.visible[: k * d] @ mass).reshape(k, d)
         return (np.arange(k) * d + np.argmax(seen, axis=1)).tolist()

@@ -36,7 +36,9 @@ class FrustumCamera:
         if not self.aspect > 0:
             raise ValueError(f"aspect: expected width/height > 0, got {self.aspect}")
         if not 0 <= self.near < self.far:
-            raise ValueError(f"near/far: expected 0 <= near < far (m), got near={self.near}, far={self.far}")
+            raise ValueError(
+                f"near/far: expected 0 <= near < far (m), got near={self.near}, far={self.far}"
+            )
 
     @property
     def tan_v(self) -> float:
@@ -59,12 +61,22 @@ class FrustumCamera:
         """Whether world points (N, 3) lie inside the frustum."""
         p = pose.inverse_transform(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         z = p[:, 2]
-        return (z >= self.near) & (z <= self.far) & (np.abs(p[:, 0]) <= z * self.tan_h) & (
-            np.abs(p[:, 1]) <= z * self.tan_v
+        return (
+            (z >= self.near)
+            & (z <= self.far)
+            & (np.abs(p[:, 0]) <= z * self.tan_h)
+            & (np.abs(p[:, 1]) <= z * self.tan_v)
         )
 
-    def sees(self, pose: Pose, grid: VoxelGrid, occupancy, points: np.ndarray, level: int = 0,
-             surface: bool = False) -> np.ndarray:
+    def sees(
+        self,
+        pose: Pose,
+        grid: VoxelGrid,
+        occupancy,
+        points: np.ndarray,
+        level: int = 0,
+        surface: bool = False,
+    ) -> np.ndarray:
         """Whether each world point (N, 3) is seen: its voxel's centre in the frustum and in
         line of sight (the same test as :meth:`visible_volume`, for a few points only)."""
         coords, inside = grid.to_voxel(points, level)
@@ -72,12 +84,23 @@ class FrustumCamera:
         ok = inside & self.in_frustum(pose, centers)
         if ok.any() and occupancy is not None:
             occ = occupancy if isinstance(occupancy, np.ndarray) else occupancy.dense(level)
-            ok[ok] = lines_clear(np.ascontiguousarray(occ, dtype=np.bool_), grid.lo, grid.voxel_size(level),
-                                 pose.position, np.ascontiguousarray(coords[ok]), surface)
+            ok[ok] = lines_clear(
+                np.ascontiguousarray(occ, dtype=np.bool_),
+                grid.lo,
+                grid.voxel_size(level),
+                pose.position,
+                np.ascontiguousarray(coords[ok]),
+                surface,
+            )
         return ok
 
     def visible_volume(
-        self, pose: Pose, grid: VoxelGrid, occupancy=None, level: int = 0, occlusion: bool = True,
+        self,
+        pose: Pose,
+        grid: VoxelGrid,
+        occupancy=None,
+        level: int = 0,
+        occlusion: bool = True,
         surface: bool = False,
     ) -> VisibleVolume:
         """Voxels at ``level`` in the frustum and in line of sight from ``pose``.
@@ -93,7 +116,9 @@ class FrustumCamera:
                 surface at a grazing angle; see :func:`genmos.local3d.visibility._clear`).
         """
         if not 0 <= level <= grid.depth:
-            raise ValueError(f"level: expected 0..{grid.depth} for a grid of {grid.size}, got {level}")
+            raise ValueError(
+                f"level: expected 0..{grid.depth} for a grid of {grid.size}, got {level}"
+            )
         side = grid.side(level)
         vs = grid.voxel_size(level)
         if occupancy is None:
@@ -115,8 +140,19 @@ class FrustumCamera:
         if np.any(bhi <= blo):
             return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
         mask = frustum_mask(
-            occ, grid.lo, vs, pose.position, np.ascontiguousarray(pose.rotation.T),
-            self.tan_h, self.tan_v, self.near, self.far, blo, bhi, bool(occlusion), bool(surface),
+            occ,
+            grid.lo,
+            vs,
+            pose.position,
+            np.ascontiguousarray(pose.rotation.T),
+            self.tan_h,
+            self.tan_v,
+            self.near,
+            self.far,
+            blo,
+            bhi,
+            bool(occlusion),
+            bool(surface),
         )
         return VisibleVolume(level, np.argwhere(mask) + blo, grid)
 

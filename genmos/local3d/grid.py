@@ -29,7 +29,9 @@ class VoxelGrid:
         if len(origin) != 3 or not all(np.isfinite(origin)):
             raise ValueError(f"origin: expected 3 finite numbers in metres, got {self.origin!r}")
         if not (np.isfinite(self.resolution) and self.resolution > 0):
-            raise ValueError(f"resolution: expected a positive number of metres, got {self.resolution!r}")
+            raise ValueError(
+                f"resolution: expected a positive number of metres, got {self.resolution!r}"
+            )
         object.__setattr__(self, "origin", origin)
         object.__setattr__(self, "resolution", float(self.resolution))
 

@@ -99,8 +99,12 @@ class MosState(pomdp_py.State):
         return hash((self.view, self.found, self.targets))
 
     def __eq__(self, other):
-        return (isinstance(other, MosState) and self.view == other.view and self.found == other.found
-                and self.targets == other.targets)
+        return (
+            isinstance(other, MosState)
+            and self.view == other.view
+            and self.found == other.found
+            and self.targets == other.targets
+        )
 
     def __repr__(self):
         return f"MosState(view={self.view}, found={self.found:b}, targets={self.targets})"
@@ -146,9 +150,17 @@ class Tables:
     ``local_rows`` (per node, the cells a local search there would cover) the model gains Stay.
     """
 
-    def __init__(self, graph: ViewGraph, views: ViewSet, motion: MotionModel, n_targets: int,
-                 voxel_centers: np.ndarray, local_rows: list[bytes] | None = None,
-                 stay_cost: float = 25.0, local_success: float = 1.0):
+    def __init__(
+        self,
+        graph: ViewGraph,
+        views: ViewSet,
+        motion: MotionModel,
+        n_targets: int,
+        voxel_centers: np.ndarray,
+        local_rows: list[bytes] | None = None,
+        stay_cost: float = 25.0,
+        local_success: float = 1.0,
+    ):
         self.n_targets = n_targets
         self.all_found = (1 << n_targets) - 1
         self.rows = views.rows
@@ -167,13 +179,17 @@ class Tables:
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
-        self.actions = [tuple(self.moves[j] for j in graph.neighbors[i]) + extra for i in range(len(graph))]
+        self.actions = [
+            tuple(self.moves[j] for j in graph.neighbors[i]) + extra for i in range(len(graph))
+        ]
 
     def block(self, nodes: set[int]) -> None:
         """Take Moves to ``nodes`` out of every node's actions (the robot could not reach them)."""
         self.blocked = set(nodes)
-        self.actions = [tuple(a for a in acts if not (isinstance(a, Move) and a.node in self.blocked))
-                        for acts in self.actions]
+        self.actions = [
+            tuple(a for a in acts if not (isinstance(a, Move) and a.node in self.blocked))
+            for acts in self.actions
+        ]
         self.neighbors = [tuple(j for j in ns if j not in self.blocked) for ns in self.neighbors]
 
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
@@ -224,7 +240,12 @@ class MosModel(pomdp_py.BlackboxModel):
         if isinstance(action, Find):
             seen = t.detected(state.view, state.targets, t.find_rows) & ~state.found
             if seen:
-                return MosState(state.view, state.found | seen, state.targets), _OBS[0], FIND_REWARD, 1
+                return (
+                    MosState(state.view, state.found | seen, state.targets),
+                    _OBS[0],
+                    FIND_REWARD,
+                    1,
+                )
             return state, _OBS[0], -FIND_REWARD, 1
         if isinstance(action, Stay):
             local = t.local_rows[t.node_of[state.view]]
@@ -233,14 +254,24 @@ class MosModel(pomdp_py.BlackboxModel):
                 if not state.found >> k & 1 and local[tg] and self.rng.random() < t.local_success:
                     hits |= 1 << k
             reward = -t.stay_cost + FIND_REWARD * bin(hits).count("1")
-            return MosState(state.view, state.found | hits, state.targets), observation(hits), reward, 1
+            return (
+                MosState(state.view, state.found | hits, state.targets),
+                observation(hits),
+                reward,
+                1,
+            )
         view = t.look_view(action.node, state)
         bits = t.detected(view, state.targets) & ~state.found
         if bits and self.miss_rate > 0:
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:
                     bits &= ~(1 << k)
-        return MosState(view, state.found, state.targets), observation(bits), -t.view_cost[state.view][view], 1
+        return (
+            MosState(view, state.found, state.targets),
+            observation(bits),
+            -t.view_cost[state.view][view],
+            1,
+        )
 
 
 class MosPolicy(pomdp_py.RolloutPolicy):
@@ -267,8 +298,11 @@ class MosPolicy(pomdp_py.RolloutPolicy):
                 if local[tg]:
                     return STAY
         here = t.node_dist[node]
-        closer = [t.moves[j] for j in t.neighbors[node]
-                  if any(t.node_dist[j][tg] < here[tg] for tg in unfound)]
+        closer = [
+            t.moves[j]
+            for j in t.neighbors[node]
+            if any(t.node_dist[j][tg] < here[tg] for tg in unfound)
+        ]
         if not closer:
             closer = [t.moves[j] for j in t.neighbors[node]] or [FIND]
         return closer[int(self.rng.random() * len(closer))]

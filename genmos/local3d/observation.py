@@ -39,8 +39,12 @@ class DetectorModel:
     beta: float = 0.1
 
     def __post_init__(self):
-        if not (np.isfinite(self.alpha) and self.alpha > 0 and np.isfinite(self.beta) and self.beta > 0):
-            raise ValueError(f"detector alpha and beta must be finite and > 0, got {self.alpha}, {self.beta}")
+        if not (
+            np.isfinite(self.alpha) and self.alpha > 0 and np.isfinite(self.beta) and self.beta > 0
+        ):
+            raise ValueError(
+                f"detector alpha and beta must be finite and > 0, got {self.alpha}, {self.beta}"
+            )
 
 
 @dataclass
@@ -71,7 +75,9 @@ def update_beliefs(
     per_target: dict[str, list[np.ndarray]] = {oid: [] for oid in beliefs}
     for det in detections:
         if det.object_id not in beliefs:
-            report.ignored.append((det, f"object_id {det.object_id!r} is not a target of this search"))
+            report.ignored.append(
+                (det, f"object_id {det.object_id!r} is not a target of this search")
+            )
             continue
         codes = labelled_codes(volume, det)
         if codes.size == 0:
@@ -79,9 +85,15 @@ def update_beliefs(
             continue
         per_target[det.object_id].append(codes)
     for oid, belief in beliefs.items():
-        labelled = unique_sorted(np.concatenate(per_target[oid])) if per_target[oid] else volume.codes[:0]
+        labelled = (
+            unique_sorted(np.concatenate(per_target[oid])) if per_target[oid] else volume.codes[:0]
+        )
         report.labelled[oid] = int(labelled.size)
-        codes = unique_sorted(np.concatenate([volume.codes, labelled])) if labelled.size else volume.codes
+        codes = (
+            unique_sorted(np.concatenate([volume.codes, labelled]))
+            if labelled.size
+            else volume.codes
+        )
         if codes.size == 0:
             continue
         factors = np.full(codes.size, model.beta)

@@ -40,7 +40,9 @@ def load_points(cloud) -> np.ndarray:
             pcd = o3d.io.read_point_cloud(str(path))
             cloud = np.asarray(pcd.points)
             if cloud.size == 0 and path.stat().st_size > 0:
-                raise PointCloudError(f"open3d read no points from {str(path)!r}: is it a .pcd/.ply file?")
+                raise PointCloudError(
+                    f"open3d read no points from {str(path)!r}: is it a .pcd/.ply file?"
+                )
     elif hasattr(cloud, "points") and not isinstance(cloud, np.ndarray):
         cloud = np.asarray(cloud.points)
     points = np.asarray(cloud, dtype=np.float64)
@@ -137,7 +139,9 @@ class OccupancyOctree:
         ``z_min``/``z_max`` are world heights (m); voxels overlapping the band count.
         """
         if not (np.isfinite(z_min) and np.isfinite(z_max) and z_min <= z_max):
-            raise ValueError(f"project_2d: expected finite z_min <= z_max (m), got {z_min}, {z_max}")
+            raise ValueError(
+                f"project_2d: expected finite z_min <= z_max (m), got {z_min}, {z_max}"
+            )
         vs = self.grid.voxel_size(level)
         k0 = int(np.clip(np.floor((z_min - self.grid.origin[2]) / vs), 0, self.grid.side(level)))
         k1 = int(np.clip(np.ceil((z_max - self.grid.origin[2]) / vs), 0, self.grid.side(level)))

@@ -105,7 +105,11 @@ class LinearOctree:
     def copy(self) -> LinearOctree:
         other = LinearOctree.__new__(LinearOctree)
         other.depth, other.size = self.depth, self.size
-        other.starts, other.levels, other.logd = self.starts.copy(), self.levels.copy(), self.logd.copy()
+        other.starts, other.levels, other.logd = (
+            self.starts.copy(),
+            self.levels.copy(),
+            self.logd.copy(),
+        )
         return other
 
     # ----------------------------------------------------------------------------- addressing
@@ -150,7 +154,9 @@ class LinearOctree:
             split[idx] = True
             counts = np.where(split, 8, 1)
             levels = np.repeat(self.levels - split.astype(np.int8), counts)
-            within = np.arange(levels.size, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+            within = np.arange(levels.size, dtype=np.int64) - np.repeat(
+                np.cumsum(counts) - counts, counts
+            )
             self.starts = np.repeat(self.starts, counts) + (within << (3 * levels.astype(np.int64)))
             self.levels = levels
             self.logd = np.repeat(self.logd, counts)
@@ -209,8 +215,10 @@ class LinearOctree:
         for level in range(self.depth):
             span_parent = 1 << (3 * (level + 1))
             n = self.starts.size
-            cand = np.flatnonzero((self.levels[: max(n - 7, 0)] == level)
-                                  & (self.starts[: max(n - 7, 0)] % span_parent == 0))
+            cand = np.flatnonzero(
+                (self.levels[: max(n - 7, 0)] == level)
+                & (self.starts[: max(n - 7, 0)] % span_parent == 0)
+            )
             if cand.size == 0:
                 continue
             ok = np.ones(cand.size, dtype=bool)
@@ -223,7 +231,11 @@ class LinearOctree:
             drop[(heads[:, None] + np.arange(1, 8)).ravel()] = True
             self.levels[heads] = level + 1
             keep = ~drop
-            self.starts, self.levels, self.logd = self.starts[keep], self.levels[keep], self.logd[keep]
+            self.starts, self.levels, self.logd = (
+                self.starts[keep],
+                self.levels[keep],
+                self.logd[keep],
+            )
 
     # ----------------------------------------------------------------------------- queries
     @property
@@ -256,14 +268,18 @@ class LinearOctree:
             ia = np.searchsorted(self.starts, a, side="left")
             ib = np.searchsorted(self.starts, a + (1 << (3 * level)), side="left")
             lengths = ib - ia
-            leaf_idx = np.repeat(ia - (np.cumsum(lengths) - lengths), lengths) + np.arange(lengths.sum())
+            leaf_idx = np.repeat(ia - (np.cumsum(lengths) - lengths), lengths) + np.arange(
+                lengths.sum()
+            )
             out[multi] = _logsumexp_segments(self.leaf_log_mass()[leaf_idx], lengths)
         return out
 
     def dense_log_density(self) -> np.ndarray:
         """The ground cells' log densities as an (m, m, m) array indexed [x, y, z]."""
         flat = np.empty(self.size**3, dtype=np.float64)
-        flat[_morton_order(self.size)] = np.repeat(self.logd, 1 << (3 * self.levels.astype(np.int64)))
+        flat[_morton_order(self.size)] = np.repeat(
+            self.logd, 1 << (3 * self.levels.astype(np.int64))
+        )
         return flat.reshape(self.size, self.size, self.size)
 
     def dense_log_mass(self, level: int) -> np.ndarray:

@@ -37,7 +37,9 @@ class OctreeBelief:
     def __init__(self, size: int, default_value: float = 1.0, *, tree: LinearOctree | None = None):
         if tree is None:
             if not (np.isfinite(default_value) and default_value > 0):
-                raise ValueError(f"default_value must be a positive finite number, got {default_value}")
+                raise ValueError(
+                    f"default_value must be a positive finite number, got {default_value}"
+                )
             tree = LinearOctree(size, float(np.log(default_value)))
         self.tree = tree
         self.size = tree.size
@@ -105,7 +107,11 @@ class OctreeBelief:
         self.tree.assign_log(level, codes, logd)
         self.tree.prune()
         if backup is not None and not np.isfinite(self.tree.logd).any():
-            self.tree.starts, self.tree.levels, self.tree.logd = backup.starts, backup.levels, backup.logd
+            self.tree.starts, self.tree.levels, self.tree.logd = (
+                backup.starts,
+                backup.levels,
+                backup.logd,
+            )
             raise ValueError(
                 "set_values would give every voxel the value 0 (the belief would have no mass); "
                 "keep at least one node of the search region > 0"
@@ -141,7 +147,9 @@ class OctreeBelief:
         """Keep the stored log densities near 0 so no exp() ever overflows."""
         finite = self.tree.logd[np.isfinite(self.tree.logd)]
         if finite.size == 0:
-            raise ValueError("the belief has no mass: every voxel has value 0 (empty search region?)")
+            raise ValueError(
+                "the belief has no mass: every voxel has value 0 (empty search region?)"
+            )
         top = float(finite.max())
         if top != 0.0:
             self.tree.shift(-top)
@@ -170,4 +178,6 @@ class OctreeBelief:
         cum = self._cumulative()
         leaf = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), cum.size - 1)
         span = int(self._spans[leaf])
-        return morton.decode_one(int(self.tree.starts[leaf]) + min(int(rng.random() * span), span - 1))
+        return morton.decode_one(
+            int(self.tree.starts[leaf]) + min(int(rng.random() * span), span - 1)
+        )

@@ -49,22 +49,33 @@ class POUCTPlanner:
         self.num_samples = num_samples
 
     def plan(self, ctx: PlanningContext) -> Move | Find:
-        targets = np.stack([ctx.views.flat_index(b.sample(ctx.rng, self.num_samples)) for b in ctx.beliefs], axis=1)
+        targets = np.stack(
+            [ctx.views.flat_index(b.sample(ctx.rng, self.num_samples)) for b in ctx.beliefs], axis=1
+        )
         seed = int(ctx.rng.integers(2**31))
         py_rng = random.Random(seed)
         policy = MosPolicy(ctx.tables, py_rng)
-        agent = pomdp_py.Agent(JointBelief(ctx.current_view, ctx.found, targets), policy,
-                               blackbox_model=MosModel(ctx.tables, rng=py_rng))
+        agent = pomdp_py.Agent(
+            JointBelief(ctx.current_view, ctx.found, targets),
+            policy,
+            blackbox_model=MosModel(ctx.tables, rng=py_rng),
+        )
         cfg = self.config
         planner = pomdp_py.POUCT(
-            max_depth=cfg.max_depth, planning_time=cfg.planning_time, num_sims=cfg.num_sims,
-            discount_factor=cfg.discount, exploration_const=cfg.exploration_const,
-            rollout_policy=policy, show_progress=False,
+            max_depth=cfg.max_depth,
+            planning_time=cfg.planning_time,
+            num_sims=cfg.num_sims,
+            discount_factor=cfg.discount,
+            exploration_const=cfg.exploration_const,
+            rollout_policy=policy,
+            show_progress=False,
         )
         if cfg.implicit_look == "belief":
             ctx.tables.belief_looks = ctx.look_views
         elif cfg.implicit_look != "target":
-            raise ValueError(f"planner.implicit_look: expected 'target' or 'belief', got {cfg.implicit_look!r}")
+            raise ValueError(
+                f"planner.implicit_look: expected 'target' or 'belief', got {cfg.implicit_look!r}"
+            )
         # pomdp-py draws its own choices from Python's global generator: seed it for this plan
         # and give the caller's state back afterwards.
         saved = random.getstate()
@@ -119,8 +130,12 @@ class GreedyPlanner:
         n_nodes = len(ctx.graph)
         d = len(ctx.views.visible[:-1]) // n_nodes
         sees = ctx.views.visible[: n_nodes * d, best].reshape(n_nodes, d).any(axis=1)
-        dist = np.array([np.inf if n in ctx.tables.blocked else ctx.tables.node_dist[n][best]
-                         for n in range(n_nodes)])
+        dist = np.array(
+            [
+                np.inf if n in ctx.tables.blocked else ctx.tables.node_dist[n][best]
+                for n in range(n_nodes)
+            ]
+        )
         node = int(np.argmin(np.where(sees, dist, np.inf))) if sees.any() else int(np.argmin(dist))
         ctx.stats["look_view"] = int(ctx.views.best_view[node, best])
         return ctx.tables.moves[node]
@@ -133,5 +148,7 @@ def make_planner(config: PlannerConfig):
     try:
         cls = PLANNERS[config.kind]
     except KeyError:
-        raise ValueError(f"planner.kind: unknown planner {config.kind!r}; choose one of {sorted(PLANNERS)}") from None
+        raise ValueError(
+            f"planner.kind: unknown planner {config.kind!r}; choose one of {sorted(PLANNERS)}"
+        ) from None
     return cls(config)

@@ -69,7 +69,9 @@ def region_mask(
     return mask
 
 
-def occupancy_prior(occupancy: OccupancyOctree, level: int = 2, weight: float = 100.0) -> PriorValues:
+def occupancy_prior(
+    occupancy: OccupancyOctree, level: int = 2, weight: float = 100.0
+) -> PriorValues:
     """The paper's occupancy prior: each occupied node at ``level`` gets ``weight * (2**level)**3``."""
     coords = occupancy.occupied_voxels(level)
     return PriorValues(level, coords, np.full(len(coords), weight * (1 << level) ** 3))
@@ -88,14 +90,18 @@ def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> Octre
     depth = m.bit_length() - 1
     for prior in priors:
         if not 0 <= prior.level <= depth:
-            raise ValueError(f"prior level: expected 0..{depth} for an octree of {m}, got {prior.level}")
+            raise ValueError(
+                f"prior level: expected 0..{depth} for an octree of {m}, got {prior.level}"
+            )
         side, k = m >> prior.level, 1 << prior.level
         coords = np.asarray(prior.coords, dtype=np.int64).reshape(-1, 3)
         values = np.broadcast_to(np.asarray(prior.values, dtype=np.float64), (len(coords),))
         if not np.all(np.isfinite(values) & (values >= 0)):
             raise ValueError("prior values must be finite and >= 0")
         if len(coords) and (coords.min() < 0 or coords.max() >= side):
-            raise ValueError(f"prior coords out of range for level {prior.level}: each must be in [0, {side})")
+            raise ValueError(
+                f"prior coords out of range for level {prior.level}: each must be in [0, {side})"
+            )
         node = np.full((side, side, side), np.nan)
         node[tuple(coords.T)] = values / k**3
         fine = node.repeat(k, 0).repeat(k, 1).repeat(k, 2)

@@ -68,13 +68,17 @@ def belief_mass_grid(beliefs, level: int) -> np.ndarray:
     return total
 
 
-def _mass_near(points: np.ndarray, centers: np.ndarray, mass: np.ndarray, radius: float) -> np.ndarray:
+def _mass_near(
+    points: np.ndarray, centers: np.ndarray, mass: np.ndarray, radius: float
+) -> np.ndarray:
     """For each point, the mass of coarse cells whose centre is within ``radius``."""
     d2 = ((points[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
     return (d2 <= radius * radius) @ mass
 
 
-def coverage(positions: np.ndarray, grid: VoxelGrid, mass: np.ndarray, level: int, radius: float) -> float:
+def coverage(
+    positions: np.ndarray, grid: VoxelGrid, mass: np.ndarray, level: int, radius: float
+) -> float:
     """Belief mass (averaged over targets when ``mass`` sums them) within ``radius`` of any node."""
     centers = grid.center(np.argwhere(np.ones(mass.shape, bool)), level)
     d2 = ((centers[:, None, :] - positions[None, :, :]) ** 2).sum(axis=2)
@@ -108,8 +112,10 @@ def sample_view_graph(
     zlo, zhi = config.height_range
     lo[2], hi[2] = max(lo[2], zlo), min(hi[2], zhi)
     if hi[2] <= lo[2]:
-        raise ValueError(f"view_graph.height_range {config.height_range} is outside the octree's heights "
-                         f"[{grid.lo[2]:.2f}, {grid.hi[2]:.2f}] m")
+        raise ValueError(
+            f"view_graph.height_range {config.height_range} is outside the octree's heights "
+            f"[{grid.lo[2]:.2f}, {grid.hi[2]:.2f}] m"
+        )
     cand = lo + rng.random((config.num_candidates, 3)) * (hi - lo)
     idx, inside = grid.to_voxel(cand)
     ok = inside.copy()
@@ -179,8 +185,12 @@ def _spanning_tree(weight: np.ndarray, max_degree: int, adj: np.ndarray) -> None
             adj[i, j] = adj[j, i] = True
 
 
-def connect(positions: np.ndarray, degree: tuple[int, int], occupancy: OccupancyOctree | None = None,
-            free: np.ndarray | None = None) -> ViewGraph:
+def connect(
+    positions: np.ndarray,
+    degree: tuple[int, int],
+    occupancy: OccupancyOctree | None = None,
+    free: np.ndarray | None = None,
+) -> ViewGraph:
     """Edges for the nodes: a spanning tree (so the graph is connected) plus nearest neighbours.
 
     Edges through obstacles cost double (the robot must go around), so the tree prefers free

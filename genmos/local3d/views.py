@@ -73,16 +73,24 @@ class ViewSet:
         return (c[:, 0] * s + c[:, 1]) * s + c[:, 2]
 
 
-def find_cone(directions: np.ndarray, positions: np.ndarray, centers: np.ndarray, angle_deg: float) -> np.ndarray:
+def find_cone(
+    directions: np.ndarray, positions: np.ndarray, centers: np.ndarray, angle_deg: float
+) -> np.ndarray:
     """Bool (V, n): voxel centres within ``angle_deg`` of each view's axis (views at ``positions``)."""
     u = centers[None, :, :] - positions[:, None, :]
     u /= np.maximum(np.linalg.norm(u, axis=2, keepdims=True), 1e-9)
     return np.einsum("vc,vnc->vn", directions, u) >= np.cos(np.radians(angle_deg))
 
 
-def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
-                occupancy: OccupancyOctree, current_pose: Pose, level: int,
-                find_angle_deg: float = 90.0) -> ViewSet:
+def build_views(
+    graph: ViewGraph,
+    camera: FrustumCamera,
+    grid: VoxelGrid,
+    occupancy: OccupancyOctree,
+    current_pose: Pose,
+    level: int,
+    find_angle_deg: float = 90.0,
+) -> ViewSet:
     """Compute every view's visible volume at ``level`` (occlusion-aware)."""
     side = grid.side(level)
     occ = occupancy.dense(level)
@@ -98,8 +106,18 @@ def build_views(graph: ViewGraph, camera: FrustumCamera, grid: VoxelGrid,
     dirs.append(current_pose.rotation[:, 2])
     cams = np.array([p.position for p in poses])
     rots = np.ascontiguousarray(np.array([p.rotation.T for p in poses]))
-    table = view_table(np.ascontiguousarray(occ), grid.lo, grid.voxel_size(level), cams, rots,
-                       camera.tan_h, camera.tan_v, camera.near, camera.far, True)
+    table = view_table(
+        np.ascontiguousarray(occ),
+        grid.lo,
+        grid.voxel_size(level),
+        cams,
+        rots,
+        camera.tan_h,
+        camera.tan_v,
+        camera.near,
+        camera.far,
+        True,
+    )
     visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
     dirs = np.array(dirs)

@@ -61,7 +61,9 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
 
 
 @njit(cache=True, parallel=True)
-def frustum_mask(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False):
+def frustum_mask(
+    occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False
+):
     """uint8 mask over the box [blo, bhi) of voxels in the frustum (and in line of sight).
 
     Args:
