@@ -315,14 +315,14 @@ class Hierarchical(_Section):
         0.1, gt=0, description="voxel of the coarse 3D map of the whole area (m)"
     )
     local_mass_threshold: float = Field(
-        0.3,
+        0.2,
         gt=0,
         le=1,
         description="a local search ends when its region keeps less than this share of its mass",
     )
-    local_max_steps: int = Field(12, ge=1, description="... or after this many local steps")
+    local_max_steps: int = Field(20, ge=1, description="... or after this many local steps")
     stay_cost: float = Field(
-        25.0, ge=0, description="the planner's estimate of a local search's cost (s)"
+        10.0, ge=0, description="the planner's estimate of a local search's cost (s)"
     )
     local_success: float = Field(
         0.8,
