@@ -92,6 +92,24 @@ class BeliefSummary:
     found: bool
 
 
+def check_can_plan(pending: Action | None) -> None:
+    """Raise RuntimeError if ``pending`` (the last planned action) has not been reported."""
+    if pending is not None:
+        raise RuntimeError(
+            f"action {pending.action_id!r} has not been reported finished; "
+            "call update() with its observation first"
+        )
+
+
+def check_action_id(pending: Action | None, observation: Observation) -> None:
+    """Raise ValueError if ``observation`` names an action other than ``pending``."""
+    if observation.action_id is not None and (
+        pending is None or observation.action_id != pending.action_id
+    ):
+        expected = None if pending is None else pending.action_id
+        raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
+
+
 @runtime_checkable
 class SearchAgent(Protocol):
     """What every search agent offers; see the module docstring for the loop."""

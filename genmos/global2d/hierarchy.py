@@ -29,6 +29,8 @@ from genmos.agent import (
     MoveAction,
     Observation,
     RegionRequest,
+    check_action_id,
+    check_can_plan,
 )
 from genmos.geometry import Box3D, Pose
 from genmos.global2d.belief2d import GridBelief
@@ -185,11 +187,7 @@ class HierarchicalSearch:
 
     # ----------------------------------------------------------------------------- planning
     def plan(self) -> MoveAction | FindAction | RegionRequest:
-        if self._pending is not None:
-            raise RuntimeError(
-                f"action {self._pending.action_id!r} has not been reported finished; "
-                "call update() with its observation first"
-            )
+        check_can_plan(self._pending)
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
         if self.active is not None and self._local_should_end():
@@ -376,11 +374,7 @@ class HierarchicalSearch:
     # ----------------------------------------------------------------------------- observations
     def update(self, observation: Observation) -> UpdateReport:
         pending = self._pending
-        if observation.action_id is not None and (
-            pending is None or observation.action_id != pending.action_id
-        ):
-            expected = None if pending is None else pending.action_id
-            raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
+        check_action_id(pending, observation)
         t0 = time.perf_counter()
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         if isinstance(pending, RegionRequest) and observation.action_id == pending.action_id:

@@ -20,7 +20,15 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from genmos.agent import BeliefSummary, FindAction, FoundObject, MoveAction, Observation
+from genmos.agent import (
+    BeliefSummary,
+    FindAction,
+    FoundObject,
+    MoveAction,
+    Observation,
+    check_action_id,
+    check_can_plan,
+)
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig, TargetSpec
 from genmos.local3d.grid import VoxelGrid
@@ -249,11 +257,7 @@ class LocalSearchAgent:
 
     def plan(self) -> MoveAction | FindAction:
         """Plan the next action (raises RuntimeError while the last one is unreported)."""
-        if self._pending is not None:
-            raise RuntimeError(
-                f"action {self._pending.action_id!r} has not been reported finished; "
-                "call update() with its observation first"
-            )
+        check_can_plan(self._pending)
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
         t0 = time.perf_counter()
@@ -274,11 +278,7 @@ class LocalSearchAgent:
 
     def update(self, observation: Observation) -> UpdateReport:
         """Fold in the robot's observation after the pending action (or an unsolicited frame)."""
-        if observation.action_id is not None and (
-            self._pending is None or observation.action_id != self._pending.action_id
-        ):
-            expected = None if self._pending is None else self._pending.action_id
-            raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
+        check_action_id(self._pending, observation)
         t0 = time.perf_counter()
         if observation.point_cloud is not None:
             self.occupancy.add_points(observation.point_cloud)

@@ -60,6 +60,17 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
     return True
 
 
+@njit(cache=True, inline="always")
+def _in_frustum(r, px, py, pz, tan_h, tan_v, near, far):
+    """Whether the offset (px, py, pz) from the camera lies in the frustum (``r``: world to camera)."""
+    zc = r[2, 0] * px + r[2, 1] * py + r[2, 2] * pz
+    if zc < near or zc > far:
+        return False
+    if abs(r[0, 0] * px + r[0, 1] * py + r[0, 2] * pz) > zc * tan_h:
+        return False
+    return abs(r[1, 0] * px + r[1, 1] * py + r[1, 2] * pz) <= zc * tan_v
+
+
 @njit(cache=True, parallel=True)
 def frustum_mask(
     occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False
@@ -87,14 +98,7 @@ def frustum_mask(
             for c in range(nz):
                 k = blo[2] + c
                 pz = lo[2] + (k + 0.5) * vs - cam[2]
-                zc = rot_wc[2, 0] * px + rot_wc[2, 1] * py + rot_wc[2, 2] * pz
-                if zc < near or zc > far:
-                    continue
-                xc = rot_wc[0, 0] * px + rot_wc[0, 1] * py + rot_wc[0, 2] * pz
-                if abs(xc) > zc * tan_h:
-                    continue
-                yc = rot_wc[1, 0] * px + rot_wc[1, 1] * py + rot_wc[1, 2] * pz
-                if abs(yc) > zc * tan_v:
+                if not _in_frustum(rot_wc, px, py, pz, tan_h, tan_v, near, far):
                     continue
                 if not occlusion or _clear(occ, c0, c1, c2, i, j, k, surface):
                     out[a, b, c] = 1
@@ -102,12 +106,12 @@ def frustum_mask(
 
 
 @njit(cache=True)
-def lines_clear(occ, lo, vs, cam, voxels, surface=False):
+def lines_clear(occ, lo, vs, cam, targets, surface=False):
     """For each target voxel (K, 3), whether the camera at ``cam`` has a clear line of sight."""
     c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
-    out = np.zeros(voxels.shape[0], dtype=np.bool_)
-    for n in range(voxels.shape[0]):
-        out[n] = _clear(occ, c0, c1, c2, voxels[n, 0], voxels[n, 1], voxels[n, 2], surface)
+    out = np.zeros(targets.shape[0], dtype=np.bool_)
+    for n in range(targets.shape[0]):  # compiled; a few targets per call
+        out[n] = _clear(occ, c0, c1, c2, targets[n, 0], targets[n, 1], targets[n, 2], surface)
     return out
 
 
@@ -129,14 +133,7 @@ def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, surface=False):
                 py = lo[1] + (j + 0.5) * vs - cams[v, 1]
                 for k in range(n2):
                     pz = lo[2] + (k + 0.5) * vs - cams[v, 2]
-                    zc = r[2, 0] * px + r[2, 1] * py + r[2, 2] * pz
-                    if zc < near or zc > far:
-                        continue
-                    xc = r[0, 0] * px + r[0, 1] * py + r[0, 2] * pz
-                    if abs(xc) > zc * tan_h:
-                        continue
-                    yc = r[1, 0] * px + r[1, 1] * py + r[1, 2] * pz
-                    if abs(yc) > zc * tan_v:
+                    if not _in_frustum(r, px, py, pz, tan_h, tan_v, near, far):
                         continue
                     if _clear(occ, c0, c1, c2, i, j, k, surface):
                         out[v, (i * n1 + j) * n2 + k] = 1

@@ -224,7 +224,7 @@ def main() -> None:
             f"epoch {epoch + 1}/{args.epochs} loss {total / max(1, n // args.batch):.3f} ({time.time() - t0:.0f} s)",
             flush=True,
         )
-    model.eval()
+    model.train(False)  # inference mode (torch's Module.eval)
     args.out.mkdir(parents=True, exist_ok=True)
     onnx_path = args.out / "lobby_yolo.onnx"
     dummy = torch.zeros(1, 3, h, w)
