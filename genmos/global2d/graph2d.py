@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from genmos.global2d.config import GraphConfig2D
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.local3d.view_graph import _spanning_tree
+from genmos.local3d.view_graph import degree_limited_edges
 
 
 @dataclass
@@ -117,14 +117,6 @@ def sample_topo_graph(
     dist = dist_cells[:, flat]
     dist = np.where(np.isfinite(dist), dist, 1e6)
     k = len(positions)
-    adj = np.zeros((k, k), dtype=bool)
-    lo_deg, hi_deg = config.degree
-    _spanning_tree(dist, hi_deg, adj)  # the minimum spanning tree, under the degree cap
-    for i in range(k):
-        for j in np.argsort(dist[i]):
-            if adj[i].sum() >= lo_deg:
-                break
-            if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
-                adj[i, j] = adj[j, i] = True
+    adj = degree_limited_edges(dist, config.degree)
     neighbors = [tuple(int(j) for j in np.flatnonzero(adj[i])) for i in range(k)]
     return TopoGraph(positions, neighbors, dist)

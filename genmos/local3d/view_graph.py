@@ -142,6 +142,23 @@ def sample_view_graph(
     return connect(positions, config.degree, occupancy, free)
 
 
+def degree_limited_edges(weight: np.ndarray, degree: tuple[int, int]) -> np.ndarray:
+    """Adjacency (K, K) for nodes with pairwise ``weight``: the minimum spanning tree under the
+    degree cap ``degree[1]``, then nearest neighbours until each node has ``degree[0]`` edges
+    (never past the cap). Shared by the 3D view graph and the 2D topological graph."""
+    k = len(weight)
+    adj = np.zeros((k, k), dtype=bool)
+    lo_deg, hi_deg = degree
+    _spanning_tree(weight, hi_deg, adj)
+    for i in range(k):  # K <= ~20 nodes
+        for j in np.argsort(weight[i]):
+            if adj[i].sum() >= lo_deg:
+                break
+            if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
+                adj[i, j] = adj[j, i] = True
+    return adj
+
+
 def _segment_free(a: np.ndarray, b: np.ndarray, grid: VoxelGrid, free: np.ndarray) -> bool:
     n = max(int(np.ceil(np.linalg.norm(b - a) / (grid.resolution / 2))), 2)
     pts = a + np.linspace(0, 1, n)[:, None] * (b - a)
@@ -206,15 +223,7 @@ def connect(
             for j in range(i + 1, k):
                 if not _segment_free(positions[i], positions[j], occupancy.grid, free):
                     weight[i, j] = weight[j, i] = 2 * dist[i, j]
-    adj = np.zeros((k, k), dtype=bool)
-    lo_deg, hi_deg = degree
-    _spanning_tree(weight, hi_deg, adj)
-    for i in range(k):
-        for j in np.argsort(weight[i]):
-            if adj[i].sum() >= lo_deg:
-                break
-            if j != i and not adj[i, j] and adj[j].sum() < hi_deg:
-                adj[i, j] = adj[j, i] = True
+    adj = degree_limited_edges(weight, degree)
     neighbors = [tuple(int(j) for j in np.flatnonzero(adj[i])) for i in range(k)]
     # sparse, so that an edge of length 0 (coincident nodes) is still an edge: a dense matrix
     # treats (near-)zero entries as missing edges
