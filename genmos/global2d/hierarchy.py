@@ -129,6 +129,8 @@ class HierarchicalSearch:
         self.history: list[tuple[str, Pose]] = []
         self.last_stats: dict = {}
         self.local_visits: list[tuple[float, float]] = []
+        self._local_exit = False  # end the active local search at the next plan
+        self._find_failed = False  # the last global Find found nothing
 
     # ----------------------------------------------------------------------------- facade
     @property
@@ -251,6 +253,11 @@ class HierarchicalSearch:
                 self.region, mass, self.camera_pose.position, self.config.graph, self.rng
             )
         self._build_views()
+        if self._find_failed:
+            here = self._views.node_of[self._views.current]
+            self._tables.actions[here] = tuple(
+                a for a in self._tables.actions[here] if not isinstance(a, Find)
+            )
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
@@ -318,6 +325,9 @@ class HierarchicalSearch:
 
     def _local_should_end(self) -> bool:
         agent = self.active
+        if self._local_exit:
+            self._local_exit = False
+            return True
         if all(t.object_id in self._found for t in self.targets):
             return True
         if all(t.object_id in agent.found() or t.object_id in self._found for t in agent.targets):
@@ -407,6 +417,12 @@ class HierarchicalSearch:
             l0 = time.perf_counter()
             report = self.active.update(observation)
             local_t = time.perf_counter() - l0
+            if any(
+                d.object_id not in self._found and "outside" in why for d, why in report.ignored
+            ):
+                self._local_exit = (
+                    True  # a target seen beyond this region: the global level decides
+                )
             for oid, f in self.active.found().items():
                 if oid not in self._found:
                     self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
@@ -420,7 +436,12 @@ class HierarchicalSearch:
             for oid, det in self._detected.items():
                 pos = det.box.center if det.box is not None else (*pose.position[:2], 0.0)
                 self._found[oid] = FoundObject(oid, tuple(float(v) for v in pos), self.elapsed_s)
+            # a Find that found nothing is not tried again from here: the 2D field of view can
+            # think a cell in view that the camera does not see, and would repeat it forever
+            self._find_failed = not self._detected
             self._detected = {}
+        elif isinstance(pending, MoveAction | RegionRequest):
+            self._find_failed = False
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         self._global_update_s += time.perf_counter() - t0 - local_t
