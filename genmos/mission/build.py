@@ -109,6 +109,7 @@ def planner_config(p: Planner) -> PlannerConfig:
         exploration_const=p.exploration_const,
         discount=p.discount,
         planning_time=p.planning_time,
+        implicit_look=p.implicit_look,
     )
 
 

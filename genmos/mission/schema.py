@@ -248,6 +248,11 @@ class Planner(_Section):
     planning_time: float = Field(
         _PL.planning_time, description="seconds per step; -1 plans by num_sims instead"
     )
+    implicit_look: Literal["belief", "target"] = Field(
+        _PL.implicit_look,
+        description="the Look after a Move in planning: belief (the view the robot will take) "
+        "or target (faces a target of the sampled state, as in the paper)",
+    )
 
     @model_validator(mode="after")
     def _time(self):
@@ -291,7 +296,9 @@ class Hierarchical(_Section):
     )
     local_resolution: float = Field(0.1, gt=0, description="side of a local 3D voxel (m)")
     planner: Planner = Field(
-        default_factory=lambda: Planner(num_sims=300, max_depth=10),
+        # the paper's target look: with "belief" looks the global level found 30% of 20
+        # lobby trials, against 55%
+        default_factory=lambda: Planner(num_sims=300, max_depth=10, implicit_look="target"),
         description="the global 2D planner",
     )
     graph: Graph2D = Field(
