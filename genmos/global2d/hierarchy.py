@@ -46,6 +46,7 @@ from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
 from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.local3d.views import most_mass_views
 
 GLOBAL_PITCH = np.radians(20.0)
 
@@ -211,7 +212,7 @@ class HierarchicalSearch:
             elif isinstance(choice, Find):
                 action = FindAction(f"g{self._step}-find")
             else:
-                view = ctx.stats.get("look_view", self._look_view(choice.node))
+                view = ctx.stats.get("look_view", ctx.look_views[choice.node])
                 action = MoveAction(f"g{self._step}-move-{choice.node}", self._views.poses[view])
         finally:
             self._global_planning_s += time.perf_counter() - t0
@@ -261,7 +262,7 @@ class HierarchicalSearch:
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
-        looks = [self._look_view(n) for n in range(len(self._graph))]
+        looks = self._look_views()
         return PlanningContext(
             self._tables,
             self._graph,
@@ -300,15 +301,14 @@ class HierarchicalSearch:
             local_success=self.config.local_success,
         )
 
-    def _look_view(self, node: int) -> int:
-        d = len(self._views.poses[:-1]) // len(self._graph)
+    def _look_views(self) -> list[int]:
+        """Per node, the global view that sees the most 2D belief mass of the unfound targets."""
         mass = sum(
             self.beliefs2d[t.object_id].prob.ravel()
             for t in self.targets
             if t.object_id not in self._found
         )
-        block = self._views.visible[node * d : (node + 1) * d]
-        return node * d + int(np.argmax(block @ mass))
+        return most_mass_views(self._views.visible, mass, len(self._graph))
 
     # ----------------------------------------------------------------------------- local search
     def _local_mass(self, agent: LocalSearchAgent) -> float:

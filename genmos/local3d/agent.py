@@ -40,10 +40,10 @@ from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
-    DIRECTIONS_PER_NODE,
     ViewSet,
     build_views,
     find_cone,
+    most_mass_views,
     planning_level,
 )
 
@@ -200,6 +200,9 @@ class LocalSearchAgent:
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
         self.level = planning_level(self.grid)
+        side = self.grid.side(self.level)
+        # centres of the planning-level voxels, in the flat order of the view tables
+        self._plan_centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
         self._found: dict[str, FoundObject] = {}
         self._detected: dict[str, Detection] = {}
         self._pending: MoveAction | FindAction | None = None
@@ -406,9 +409,9 @@ class LocalSearchAgent:
             self.level,
             self.config.find_angle_deg,
         )
-        side = self.grid.side(self.level)
-        centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
-        return views, Tables(graph, views, self.config.motion, len(self.targets), centers)
+        return views, Tables(
+            graph, views, self.config.motion, len(self.targets), self._plan_centers
+        )
 
     def _refresh_current_view(self) -> None:
         """Recompute only the last view (the camera's actual pose) and its table rows."""
@@ -427,11 +430,10 @@ class LocalSearchAgent:
         self._views.directions[v] = self.camera_pose.rotation[:, 2]
         self._views.node_of[v] = self._graph.nearest(self.camera_pose.position)
         self._views.rows[v] = bytes(row.view(np.uint8))
-        side_centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
         cone = find_cone(
             self._views.directions[v : v + 1],
             self.camera_pose.position[None],
-            side_centers,
+            self._plan_centers,
             self.config.find_angle_deg,
         )[0]
         self._views.find_rows[v] = bytes((row & cone).astype(np.uint8))
@@ -439,11 +441,9 @@ class LocalSearchAgent:
 
     def _look_views(self) -> list[int]:
         """Per node, the view that sees the most belief mass of the unfound targets."""
-        d, k = DIRECTIONS_PER_NODE, len(self._graph)
         mass = sum(
             self.octree_beliefs[t.object_id].dense(self.level).ravel()
             for t in self.targets
             if t.object_id not in self._found
         )
-        seen = (self._views.visible[: k * d] @ mass).reshape(k, d)
-        return (np.arange(k) * d + np.argmax(seen, axis=1)).tolist()
+        return most_mass_views(self._views.visible, mass, len(self._graph))

@@ -73,6 +73,14 @@ class ViewSet:
         return (c[:, 0] * s + c[:, 1]) * s + c[:, 2]
 
 
+def most_mass_views(visible: np.ndarray, mass: np.ndarray, n_nodes: int) -> list[int]:
+    """Per node, the index of its view (nodes own equal consecutive blocks of ``visible``, the
+    last row being the current view) that sees the most of ``mass`` (flat, like a row)."""
+    d = (len(visible) - 1) // n_nodes
+    seen = (visible[: n_nodes * d] @ mass).reshape(n_nodes, d)
+    return (np.arange(n_nodes) * d + np.argmax(seen, axis=1)).tolist()
+
+
 def find_cone(
     directions: np.ndarray, positions: np.ndarray, centers: np.ndarray, angle_deg: float
 ) -> np.ndarray:
