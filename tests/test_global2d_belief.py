@@ -152,3 +152,18 @@ def test_bad_factors_are_rejected_and_leave_the_belief_alone(factors):
     with pytest.raises(ValueError):
         belief.update(factors)
     assert np.array_equal(belief.prob, before)
+
+
+def test_from_log_normalises_unnormalised_log_values_once():
+    rng = np.random.default_rng(8)
+    p = rng.random((5, 4))
+    p[0, 0] = 0.0
+    with np.errstate(divide="ignore"):
+        logs = np.log(p) + 900.0  # far beyond what exp() can hold
+    b = GridBelief.from_log(logs)
+    assert np.allclose(b.prob, p / p.sum(), rtol=1e-12)
+    assert b.prob[0, 0] == 0.0 and b.prob.sum() == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="no mass"):
+        GridBelief.from_log(np.full((2, 2), -np.inf))
+    with pytest.raises(ValueError, match="log prior"):
+        GridBelief.from_log(np.array([[0.0, np.nan]]))

@@ -297,3 +297,27 @@ def test_a_graph_across_two_rooms_has_finite_path_lengths():
     assert (cells[:, 0] > 10).any() and (cells[:, 0] < 10).any()  # nodes in both rooms
     assert np.all(g.path_length < 20.0)  # no "unreachable" 1e6 costs
     assert connected(g.neighbors)
+
+
+# ----------------------------------------------------------------------------- local boxes
+@pytest.mark.parametrize(
+    "robot, expected",
+    [
+        ((2.5, 2.5), (2.5, 2.5)),  # well inside: centred on the robot
+        ((0.3, 4.9), (1.6, 3.4)),  # in a corner: pushed in on both axes
+        ((4.0, 2.0), (3.4, 2.0)),  # near one wall
+    ],
+)
+def test_local_box_is_shifted_inside_the_area(robot, expected):
+    from genmos.global2d.views2d import local_box_center
+
+    c = local_box_center(robot, 3.2, (0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
+    assert np.allclose(c, expected)
+    assert np.all(c - 1.6 >= -1e-9) and np.all(c + 1.6 <= 5.0 + 1e-9)
+
+
+def test_local_box_larger_than_the_area_is_centred_on_it():
+    from genmos.global2d.views2d import local_box_center
+
+    assert np.allclose(local_box_center((0.2, 1.9), 3.2, (0, 0), (2.0, 2.0)), (1.0, 1.0))
+    assert np.allclose(local_box_center((0.2, 1.9), 3.2), (0.2, 1.9))  # no area: unchanged

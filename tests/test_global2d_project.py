@@ -154,3 +154,17 @@ def test_seen_fraction_counts_only_in_region_voxels(setup):
     assert np.all((f >= 0) & (f <= 1))
     all_voxels = np.argwhere(np.ones(mask.shape, bool))
     assert np.allclose(cm.seen_fraction(all_voxels), cm.cells_with_voxels().astype(float))
+
+
+def test_cell_log_mass_is_the_log_of_the_column_marginal_without_overflow(setup):
+    region, grid, mask, cm = setup
+    rng = np.random.default_rng(6)
+    values = rng.random(mask.shape) * mask
+    logs = np.where(mask, np.log(np.maximum(values, 1e-300)), -np.inf)
+    want = cm.project(np.where(mask, values, 0.0))
+    got = cm.cell_log_mass(logs)
+    has = want > 0
+    assert np.allclose(np.exp(got[has]), want[has], rtol=1e-10)
+    assert np.all(np.isneginf(got[~cm.cells_with_voxels()]))
+    # shifted by 2000 in log space (e^2000 overflows): the same, shifted
+    assert np.allclose(cm.cell_log_mass(logs + 2000.0)[has], got[has] + 2000.0, rtol=1e-12)

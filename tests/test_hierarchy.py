@@ -103,7 +103,12 @@ def test_stay_hands_over_a_local_agent_with_the_2d_marginal(world):
     else:
         pytest.fail("the global planner never chose Stay in 40 steps")
     box = action.box
-    assert np.allclose(box.center[:2], hs.camera_pose.position[:2])
+    # the box is centred on the robot, shifted inside the area so none of it lies beyond it
+    extent = config(SEED).local.octree_size * config(SEED).local.resolution
+    lo, hi = np.asarray(hs.area[0][:2]), np.asarray(hs.area[1][:2])
+    expected = np.clip(hs.camera_pose.position[:2], lo + extent / 2, hi - extent / 2)
+    assert np.allclose(box.center[:2], expected)
+    assert np.all(box.min[:2] >= lo - 1e-9) and np.all(box.max[:2] <= hi + 1e-9)
     assert np.allclose(box.size[:2], config(SEED).local.octree_size * config(SEED).local.resolution)
     before = {oid: b.prob for oid, b in hs.beliefs2d.items()}
     answer(hs, world, action)
@@ -138,6 +143,9 @@ def test_hand_over_with_an_occupancy_prior_keeps_the_marginal(world):
         and (~boosted & agent.region & (cm.voxel_cell == c)).any()
     ]
     assert mixed
+    unseen = visible_fraction(hs, START).ravel() == 0  # the START frame left these as they were
+    mixed = [c for c in mixed if unseen[c]]
+    assert mixed
     for c in mixed[:5]:
         in_cell = cm.voxel_cell == c
         hi, lo = dense[in_cell & boosted], dense[in_cell & ~boosted & agent.region]
@@ -161,7 +169,7 @@ def test_cells_cut_by_the_local_box_get_only_their_share(world):
 def visible_fraction(hs: HierarchicalSearch, pose) -> np.ndarray:
     """Per cell: the fraction of its column's in-area map voxels in the 3D field of view, counted
     voxel by voxel (independently of ColumnMap)."""
-    volume = CAMERA.visible_volume(pose, hs.map_grid, hs.map_occ)
+    volume = CAMERA.visible_volume(pose, hs.map_grid, hs.map_occ, surface=True)
     mask = hs.columns.mask
     all_vox = np.argwhere(mask)
     cells_all, inside_all = hs.region.cell_of(hs.map_grid.center(all_vox)[:, :2])
@@ -292,3 +300,30 @@ def test_a_kept_local_belief_learns_from_frames_taken_while_inactive(world):
     has = before > 0
     ratio = after / np.where(has, before, 1.0)
     assert np.median(ratio[seen_mask & has]) < 0.5 * np.median(ratio[~seen_mask & has])
+
+
+def test_the_same_view_twice_lowers_a_cell_only_as_far_as_what_is_left_of_its_column(world):
+    """The 2D belief is the column marginal of a 3D belief: seeing the same voxels again lowers
+    only them again, not the unseen rest of the column."""
+    hs = make_search(world)
+    p0 = hs.beliefs2d["cat"].prob
+    pose = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))
+    f = visible_fraction(hs, pose)
+    beta = config(SEED).local.detector.beta
+    for _ in range(3):
+        hs.update(Observation(pose))
+    want = p0 * ((1 - f) + f * beta**3)  # per column: the unseen part, plus the seen part x beta^3
+    want /= want.sum()
+    assert np.allclose(hs.beliefs2d["cat"].prob, want, rtol=1e-9, atol=1e-15)
+    compounding = p0 * ((1 - f) + f * beta) ** 3
+    partial = (f > 0.2) & (f < 0.8)
+    assert partial.any() and not np.allclose(want[partial], (compounding / compounding.sum())[partial])
+
+
+def test_a_support_prior_puts_the_2d_prior_where_the_surfaces_are(world):
+    target = TargetSpec("cat", (0.1,) * 3, prior="support")
+    hs = make_search(world, targets=(target,))
+    p = hs.beliefs2d["cat"].prob
+    # a cell under a table top holds the floor and the top: more than a bare floor cell
+    table, bare = hs.region.cell_of(np.array([[1.3, 1.4, 0.0], [2.8, 2.2, 0.0]]))[0]
+    assert p[tuple(table)] > 1.5 * p[tuple(bare)] > 0

@@ -215,7 +215,7 @@ def test_values_prior_is_proportional_inside_the_region():
         (
             "gaussian",
             {},
-            r"targets\[cup\].prior: unknown prior 'gaussian'; choose one of \['uniform', 'occupancy', 'groundtruth', 'values'\]",
+            r"targets\[cup\].prior: unknown prior 'gaussian'; choose one of \['uniform', 'occupancy', 'support', 'groundtruth', 'values'\]",
         ),
         (
             "groundtruth",

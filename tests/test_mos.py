@@ -235,15 +235,38 @@ def test_joint_belief_hands_out_its_samples_in_turn():
 
 
 # ----------------------------------------------------------------------------- rollout
-def test_actions_are_the_moves_to_neighbours_and_find(scene):
+def test_actions_are_the_moves_to_neighbours_a_turn_in_place_and_find(scene):
     policy = MosPolicy(scene.tables)
     targets = (0, 1)
     assert policy.get_all_actions(MosState(SOUTH * D + 3, 0, targets)) == (
         Move(WEST),
         Move(EAST),
+        Move(SOUTH),
         FIND,
     )
-    assert policy.get_all_actions(MosState(scene.views.current, 0, targets)) == (Move(SOUTH), FIND)
+    assert policy.get_all_actions(MosState(scene.views.current, 0, targets)) == (
+        Move(SOUTH),
+        Move(WEST),
+        FIND,
+    )
+
+
+def test_without_turn_in_place_only_neighbours_and_find():
+    s = Scene()
+    side = GRID.side(0)
+    centers = GRID.center(np.argwhere(np.ones((side,) * 3, bool)), 0)
+    tables = Tables(s.graph, s.views, MOTION, 2, centers, turn_in_place=False)
+    assert tables.actions[SOUTH] == (Move(WEST), Move(EAST), FIND)
+
+
+def test_turn_in_place_costs_only_the_turn_and_the_look(scene):
+    t = scene.tables
+    targets = (scene.voxel(BEHIND), scene.voxel(SOUTHERN))
+    start = view_facing(scene, SOUTH, (1.0, 0.0, 0.0))
+    nxt, _, reward, _ = MosModel(t).sample(MosState(start, 0, targets), Move(SOUTH))
+    assert t.node_of[nxt.view] == SOUTH
+    cos = float(np.clip(scene.views.directions[start] @ scene.views.directions[nxt.view], -1, 1))
+    assert reward == pytest.approx(-(1.0 + np.arccos(cos) / MOTION.turn_speed))
 
 
 def test_rollout_finds_when_an_unfound_target_is_in_view(scene):
@@ -285,3 +308,18 @@ def test_rollout_moves_only_closer_to_some_unfound_target_uniformly(scene):
     assert not scene.tables.detected(west_view, far_west)
     assert closer_moves(scene, WEST, far_west, 0) == set()
     assert policy.rollout(MosState(west_view, 0, far_west)) == Move(SOUTH)
+
+
+def test_fractional_rows_detect_with_probability_value_over_255(scene):
+    """The 2D global views hold detection probabilities (x 255); with an rng, detection is drawn."""
+    t = scene.tables
+    row = bytearray(len(t.rows[0]))
+    row[3], row[5], row[7] = 64, 255, 0
+    rows = [bytes(row)]
+    rng = random.Random(12)
+    n = 20000
+    hits = sum(t.detected(0, (3,), rows, rng) for _ in range(n))
+    p = 64 / 255
+    assert abs(hits / n - p) < 4 * np.sqrt(p * (1 - p) / n)
+    assert all(t.detected(0, (5, 7), rows, rng) == 0b01 for _ in range(100))  # 255: always, 0: never
+    assert t.detected(0, (3, 7), rows) == 0b01  # no rng: any value > 0 is a detection

@@ -63,7 +63,7 @@ def site(tmp_path, monkeypatch):
 def test_builtin_priors_come_from_the_entry_point():
     registry = discover()
     names = registry.names("prior")
-    assert {"uniform", "occupancy", "groundtruth", "from-file"} <= set(names)
+    assert {"uniform", "occupancy", "support", "groundtruth", "from-file"} <= set(names)
     info = registry.get("prior", "uniform")
     assert info.source.distribution == "genmos" and info.source.plugin == "genmos:builtin"
     assert info.source.version  # taken from the installed metadata
@@ -253,6 +253,22 @@ def test_occupancy_prior_raises_whole_level2_nodes():
         builtin.OccupancyPrior({"level": 1.5})
     with pytest.raises(ValueError, match="weight must be > 0"):
         builtin.OccupancyPrior({"weight": -1})
+
+
+def test_support_prior_raises_the_top_of_each_surface_and_the_voxels_above():
+    occ = np.zeros((8, 8, 8), dtype=bool)
+    occ[2, 3, 1:4] = True  # a post: its top voxel is (2, 3, 3)
+    values = builtin.SupportPrior({"weight": 30, "above": 2}).values(
+        context(occupancy=FakeOccupancy(occ))
+    )
+    assert values[2, 3, 3] == values[2, 3, 4] == values[2, 3, 5] == 30.0
+    assert values[2, 3, 2] == values[2, 3, 6] == 1.0  # inside the post; three above its top
+    assert (values == 30.0).sum() == 3
+    assert np.all(builtin.SupportPrior({}).values(context()) == 1.0)  # no map: uniform
+    with pytest.raises(ValueError, match="above must be an integer"):
+        builtin.SupportPrior({"above": -1})
+    with pytest.raises(ValueError, match="prior 'support': unknown param"):
+        builtin.SupportPrior({"level": 2})
 
 
 def test_groundtruth_prior_puts_prob_on_the_true_voxel():

@@ -9,7 +9,14 @@ from hypothesis import strategies as st
 
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
-from genmos.local3d.prior import PriorValues, occupancy_prior, region_belief, region_mask
+from genmos.local3d.prior import (
+    PriorValues,
+    occupancy_prior,
+    region_belief,
+    region_mask,
+    support_mask,
+    support_prior,
+)
 
 
 def assert_exact_region(mask: np.ndarray, leaf_invariants) -> None:
@@ -173,3 +180,43 @@ def test_fill_below_obstacles_includes_the_space_under_a_table_top():
     assert np.all(belief.dense(0)[~filled] == 0)
     with pytest.raises(ValueError, match="occupancy"):
         region_mask(grid, region_box, fill_below_obstacles=True)
+
+
+def _support_reference(occ: np.ndarray, above: int) -> np.ndarray:
+    """Voxel by voxel: top-surface voxels (occupied, free or grid top above) and ``above`` more."""
+    out = np.zeros_like(occ)
+    n = occ.shape[2]
+    for i, j, k in np.argwhere(occ):
+        if k + 1 >= n or not occ[i, j, k + 1]:
+            for dz in range(above + 1):
+                if k + dz < n:
+                    out[i, j, k + dz] = True
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    voxels=st.lists(st.tuples(*[st.integers(0, 7)] * 3), min_size=0, max_size=60),
+    above=st.integers(0, 3),
+)
+def test_support_mask_matches_a_voxel_by_voxel_reference(voxels, above):
+    occ = np.zeros((8, 8, 8), bool)
+    for v in voxels:
+        occ[v] = True
+    np.testing.assert_array_equal(support_mask(occ, above), _support_reference(occ, above))
+
+
+def test_support_prior_raises_surfaces_not_the_air_or_the_inside_of_things():
+    occ = OccupancyOctree(VoxelGrid((0, 0, 0), 0.1, 16))
+    floor = np.argwhere(np.ones((16, 16, 1), bool))
+    table = np.argwhere(np.ones((4, 4, 3), bool)) + [4, 4, 4]  # a 3-voxel-thick slab at z 4..6
+    occ.add_voxels(np.concatenate([floor, table]))
+    belief = region_belief(np.ones((16,) * 3, bool), [support_prior(occ, 100.0, above=1)])
+    dense = belief.dense(0)
+    unit = dense[0, 0, 5]  # plain air
+    assert dense[0, 0, 0] / unit == pytest.approx(100.0)  # the floor's top voxel
+    assert dense[0, 0, 1] / unit == pytest.approx(100.0)  # and the one above it
+    assert dense[5, 5, 7] / unit == pytest.approx(100.0)  # on the table top
+    assert dense[5, 5, 5] / unit == pytest.approx(1.0)  # inside the slab: not a surface
+    assert dense[5, 5, 0] / unit == pytest.approx(100.0)  # the floor under the table
+    assert dense[5, 5, 8] / unit == pytest.approx(1.0)  # two above the table top: air

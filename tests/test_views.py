@@ -22,6 +22,8 @@ from genmos.local3d.views import (
     YAWS,
     ViewSet,
     build_views,
+    most_mass_views,
+    near_current,
     planning_level,
     view_direction,
 )
@@ -160,3 +162,28 @@ def test_best_view_sees_a_voxel_whenever_some_view_of_the_node_does(scene, reque
         align = views.directions[n * D : (n + 1) * D] @ u.T
         chosen = np.einsum("ij,ij->i", views.directions[best[unseen]], u)
         assert np.allclose(chosen, align.max(axis=0))
+
+
+def test_most_mass_views_picks_per_node_the_view_that_sees_most_mass(fine):
+    _, _, views = fine
+    rng = np.random.default_rng(3)
+    mass = rng.random(views.visible.shape[1])
+    looks = most_mass_views(views.visible, mass, 3)
+    for n, v in enumerate(looks):
+        seen = [float(views.visible[u] @ mass) for u in range(n * D, (n + 1) * D)]
+        assert v // D == n and float(views.visible[v] @ mass) == pytest.approx(max(seen))
+
+
+def test_a_turn_in_place_never_looks_again_where_the_camera_looks(fine):
+    _, _, views = fine
+    near = near_current(views)
+    here = int(views.node_of[views.current])
+    # the views marked are exactly those of the current node within 20 degrees of its axis
+    cos = views.directions[: views.current] @ views.directions[views.current]
+    expected = (views.node_of[: views.current] == here) & (cos > np.cos(np.radians(20.0)))
+    assert near.any() and np.array_equal(near, expected)
+    # mass only where the camera already looks: the turn in place must pick another view
+    mass = views.visible[views.current].astype(float)
+    looks = most_mass_views(views.visible, mass, 3, exclude=near)
+    assert not near[looks[here]]
+    assert most_mass_views(views.visible, mass, 3)[here] != looks[here]

@@ -348,3 +348,33 @@ def test_bad_level_or_mismatched_occupancy_is_a_clear_error():
         WIDE.visible_volume(pose, GRID, np.zeros((8, 8, 8), bool))  # a level-1 map at level 0
     with pytest.raises(ValueError, match="occupancy"):
         WIDE.visible_volume(pose, GRID, OccupancyOctree(VoxelGrid((0, 0, 0), 0.1, 32)))
+
+
+# --------------------------------------------------------------------------- grazing floors
+def floor_scene(extra: np.ndarray | None = None) -> OccupancyOctree:
+    """A floor layer (z = 0 occupied everywhere) and a couch seat at z = 2 over x 8..11."""
+    floor = box_voxels((0, 0, 0), (16, 16, 1))
+    seat = box_voxels((8, 4, 2), (12, 12, 3))
+    parts = [floor, seat] + ([extra] if extra is not None else [])
+    return occupancy_of(np.concatenate(parts))
+
+
+def test_a_target_on_the_floor_under_a_couch_is_seen_at_a_grazing_angle():
+    occ = floor_scene()
+    target = (10, 8, 0)  # on the floor, under the seat
+    pose = look_at([0.25, 0.85, 0.28], GRID.center(np.array([target]))[0])
+    strict = visible_mask(WIDE, pose, GRID, occ, surface=False)
+    grazing = visible_mask(WIDE, pose, GRID, occ, surface=True)
+    assert not strict[target], "strictly, the floor voxels on the way hide it"
+    assert grazing[target], "the floor layer's top-surface voxels must not hide what rests on it"
+    # the rule only adds occupied voxels: the free ones are exactly the strict answer
+    free = ~occ.dense(0)
+    assert np.array_equal(grazing & free, strict & free)
+
+
+def test_a_low_obstacle_on_the_floor_still_hides_what_is_behind_it():
+    step = box_voxels((5, 0, 0), (6, 16, 2))  # a 0.2 m high kerb across the floor, before the seat
+    occ = floor_scene(step)
+    target = (10, 8, 0)
+    pose = look_at([0.25, 0.85, 0.28], GRID.center(np.array([target]))[0])
+    assert not visible_mask(WIDE, pose, GRID, occ, surface=True)[target]

@@ -27,6 +27,17 @@ class GridBelief:
             self._log = np.log(prior)
         self._normalise()
 
+    @classmethod
+    def from_log(cls, log_values: np.ndarray) -> GridBelief:
+        """A belief from unnormalised log values (-inf: no mass), normalised once."""
+        log_values = np.asarray(log_values, dtype=float)
+        if log_values.ndim != 2 or np.any(np.isnan(log_values)) or np.any(log_values == np.inf):
+            raise ValueError("2D log prior: expected a 2D array of log values (< inf, not NaN)")
+        belief = cls.__new__(cls)
+        belief._log = log_values.copy()
+        belief._normalise()
+        return belief
+
     @property
     def shape(self) -> tuple[int, int]:
         return self._log.shape

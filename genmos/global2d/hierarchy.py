@@ -38,14 +38,14 @@ from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import ViewSet2D, build_views_2d
-from genmos.local3d.agent import LocalSearchAgent
+from genmos.global2d.views2d import ViewSet2D, build_views_2d, local_box_center
+from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.mos import Find, Stay, Tables
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
 from genmos.local3d.planners import PlanningContext, make_planner
-from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.local3d.prior import region_mask
 from genmos.local3d.views import most_mass_views
 
 GLOBAL_PITCH = np.radians(20.0)
@@ -105,10 +105,21 @@ class HierarchicalSearch:
         map_mask = region_mask(self.map_grid, (lo, hi))
         self.columns = ColumnMap(self.region, self.map_grid, map_mask)
         search = self.region.search.ravel() & self.columns.cells_with_voxels()
-        self.beliefs2d = {
-            t.object_id: GridBelief(search.reshape(self.region.shape).astype(float))
-            for t in self.targets
-        }
+        cell = self.columns.voxel_cell
+        in_search = (cell >= 0) & search[np.maximum(cell, 0)]
+        # One 3D belief per target over the whole area on the coarse map, kept as log values:
+        # the 2D belief is its column marginal, so repeated views of the same voxels lower a
+        # cell only as much as they lower what is really left there (a per-frame "seen fraction"
+        # would compound and clear a cell whose upper half was never seen).
+        self._log3d: dict[str, np.ndarray] = {}
+        self._log_seen: dict[str, np.ndarray] = {}  # the observations' part of it
+        self.beliefs2d: dict[str, GridBelief] = {}
+        for t in self.targets:
+            with np.errstate(divide="ignore"):
+                log_w = np.log(self._map_prior(t, map_mask))
+            self._log3d[t.object_id] = np.where(in_search, log_w, -np.inf)
+            self._log_seen[t.object_id] = np.zeros_like(log_w)
+            self.beliefs2d[t.object_id] = self._marginal(t.object_id)
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
         self.local_agents: dict[tuple[int, int], LocalSearchAgent] = {}
@@ -122,6 +133,8 @@ class HierarchicalSearch:
         self._graph: TopoGraph | None = None
         self._views: ViewSet2D | None = None
         self._tables: Tables | None = None
+        self._fraction_cache: tuple | None = None
+        self._fractions: np.ndarray | None = None
         self._step = 0
         self._global_planning_s = 0.0
         self._global_update_s = 0.0
@@ -132,6 +145,17 @@ class HierarchicalSearch:
         self.local_visits: list[tuple[float, float]] = []
         self._local_exit = False  # end the active local search at the next plan
         self._find_failed = False  # the last global Find found nothing
+
+    def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
+        """Prior weights of one target over the coarse map: its occupancy or support prior, or
+        equal weights (any other prior is a local matter)."""
+        if target.prior in ("occupancy", "support"):
+            return make_prior(target, map_mask, self.map_grid, self.map_occ).dense(0)
+        return map_mask.astype(float)
+
+    def _marginal(self, object_id: str) -> GridBelief:
+        log_cells = self.columns.cell_log_mass(self._log3d[object_id])
+        return GridBelief.from_log(log_cells.reshape(self.region.shape))
 
     # ----------------------------------------------------------------------------- facade
     @property
@@ -223,8 +247,9 @@ class HierarchicalSearch:
     def _stay(self):
         """Start (or resume) a local search around the robot."""
         extent = self.config.local.octree_size * self.config.local.resolution
-        center = self.camera_pose.position[:2]
-        key = tuple(np.round(center / (extent / 4)).astype(int).tolist())
+        lo, hi = self.area
+        center = local_box_center(self.camera_pose.position[:2], extent, lo, hi)
+        key = self._region_key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
         if key in self.local_agents:
             self._activate(key, self.local_agents[key])
@@ -232,12 +257,16 @@ class HierarchicalSearch:
             action = self.active.plan()
             self.last_stats = {"level": "local", **self.active.last_stats}
             return action
-        lo, hi = self.area
         box_lo = np.array([center[0] - extent / 2, center[1] - extent / 2, lo[2]])
         box_hi = np.array(
             [center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)]
         )
         return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
+
+    def _region_key(self, center_xy) -> tuple[int, int]:
+        """Local regions are kept by their box centre, rounded to a quarter of the box."""
+        extent = self.config.local.octree_size * self.config.local.resolution
+        return tuple(np.round(np.asarray(center_xy[:2]) / (extent / 4)).astype(int).tolist())
 
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
@@ -288,8 +317,19 @@ class HierarchicalSearch:
             cam.near,
             self.config.camera_height,
             GLOBAL_PITCH,
-            extent * 0.8,
+            extent,
+            box_extent=extent,
+            area=self.area,
         )
+        # The planner's detection model: from each view, a target in a cell is seen with the
+        # probability that the 3D camera sees its column (the share of the column's voxels in the
+        # view on the coarse 3D map). A 2D fan alone would promise whole columns, under tables
+        # and behind the couch included, and the planner would wander about looking.
+        fractions = self._view_fractions()
+        q = np.ceil(fractions * 255.0).clip(0, 255).astype(np.uint8)
+        self._views.rows = [bytes(r) for r in q]
+        self._views.find_rows = [bytes((r > 0).astype(np.uint8)) for r in q]
+        self._fractions = fractions
         self._tables = Tables(
             self._graph,
             self._views,
@@ -299,7 +339,39 @@ class HierarchicalSearch:
             local_rows=self._views.local_rows,
             stay_cost=self.config.stay_cost,
             local_success=self.config.local_success,
+            turn_in_place=self.config.planner.turn_in_place,
+            fractional_rows=True,
         )
+
+    def _view_voxels(self, pose: Pose) -> np.ndarray:
+        """Flat indices of the in-area map voxels the camera sees from ``pose``."""
+        coords = self.camera.visible_volume(pose, self.map_grid, self.map_occ, surface=True).coords
+        m = self.map_grid.size
+        flat = (coords[:, 0] * m + coords[:, 1]) * m + coords[:, 2]
+        return flat[self.columns.voxel_cell.ravel()[flat] >= 0]
+
+    def _view_fractions(self) -> np.ndarray:
+        """(V, n_cells): per global view, the share of each cell's column *mass* (the unfound
+        targets' 3D beliefs, each normalised) the camera sees. The node views' voxels are found
+        once per graph; the current view's every time."""
+        if self._fraction_cache is None or self._fraction_cache[0] is not self._graph:
+            voxels = [self._view_voxels(pose) for pose in self._views.poses[:-1]]
+            self._fraction_cache = (self._graph, voxels)
+        voxels = [*self._fraction_cache[1], self._view_voxels(self._views.poses[-1])]
+        cell = self.columns.voxel_cell.ravel()
+        w = np.zeros(cell.size)
+        for t in self.targets:
+            if t.object_id not in self._found:
+                log3d = self._log3d[t.object_id].ravel()
+                e = np.exp(log3d - log3d.max())
+                w += e / e.sum()
+        valid = cell >= 0
+        column = np.bincount(cell[valid], weights=w[valid], minlength=self.columns.n_cells)
+        out = np.zeros((len(voxels), self.columns.n_cells))
+        for i, idx in enumerate(voxels):
+            seen = np.bincount(cell[idx], weights=w[idx], minlength=self.columns.n_cells)
+            out[i] = np.divide(seen, column, out=np.zeros_like(seen), where=column > 0)
+        return out.clip(0.0, 1.0)
 
     def _look_views(self) -> list[int]:
         """Per node, the global view that sees the most 2D belief mass of the unfound targets."""
@@ -308,7 +380,7 @@ class HierarchicalSearch:
             for t in self.targets
             if t.object_id not in self._found
         )
-        return most_mass_views(self._views.visible, mass, len(self._graph))
+        return most_mass_views(self._fractions, mass, len(self._graph))
 
     # ----------------------------------------------------------------------------- local search
     def _local_mass(self, agent: LocalSearchAgent) -> float:
@@ -356,12 +428,19 @@ class HierarchicalSearch:
             points = self.points[inside]
         agent = LocalSearchAgent(cfg, points, self.camera_pose)
         columns = ColumnMap(self.region, agent.grid, agent.region)
+        # where each local voxel's centre falls on the coarse map of the area
+        m = agent.grid.size
+        centers = agent.grid.center(np.argwhere(np.ones((m, m, m), dtype=bool)))
+        map_voxel, on_map = self.map_grid.to_voxel(centers)
         for t in unfound:
             p2d = self.beliefs2d[t.object_id].prob.ravel()
-            weights = None
-            if t.prior == "occupancy":
-                prior = region_belief(agent.region, [occupancy_prior(agent.occupancy)])
-                weights = prior.dense(0)
+            # each cell's mass is shared out within its column by the target's own prior on the
+            # local grid (occupancy, support...), times what the area's 3D belief has seen at
+            # each height (so a column seen low but not high hands over its mass high)
+            seen = self._log_seen[t.object_id][tuple(map_voxel[on_map].T)]
+            factor = np.zeros(len(centers))
+            factor[on_map] = np.exp(seen - seen.max())
+            weights = agent.octree_beliefs[t.object_id].dense(0) * factor.reshape(m, m, m)
             values = columns.spread(p2d, weights)
             # A cell cut by the box edge keeps only the share of its mass that lies inside:
             # its inside voxels get the density a whole cell would give them.
@@ -392,11 +471,7 @@ class HierarchicalSearch:
                 None if observation.point_cloud is None else load_points(observation.point_cloud)
             )
             agent = self._create_local(pending.box, points)
-            key = tuple(
-                np.round(self.camera_pose.position[:2] / (pending.box.size[0] / 4))
-                .astype(int)
-                .tolist()
-            )
+            key = self._region_key(pending.box.center[:2])
             self.local_agents[key] = agent
             self._activate(key, agent)
             self._local_steps = 0
@@ -459,23 +534,33 @@ class HierarchicalSearch:
                 agent.update(Observation(observation.camera_pose, list(observation.detections)))
 
     def _fold_into_2d(self, observation: Observation) -> None:
-        """Lower each cell by the fraction of its column seen; raise the detected cells."""
-        volume = self.camera.visible_volume(observation.camera_pose, self.map_grid, self.map_occ)
-        f = self.columns.seen_fraction(volume.coords).reshape(self.region.shape)
-        beta, alpha = self.detector.beta, self.detector.alpha
+        """Lower the seen voxels of the area's 3D belief by beta, raise the columns of the
+        detected cells by alpha; the 2D belief is the new column marginal. A cell is lowered in
+        proportion to the share of its column's mass that was seen free."""
+        volume = self.camera.visible_volume(
+            observation.camera_pose, self.map_grid, self.map_occ, surface=True
+        )
+        seen = np.zeros((self.map_grid.size,) * 3, dtype=bool)
+        seen[tuple(volume.coords.T)] = True
+        cell = np.maximum(self.columns.voxel_cell, 0)
+        log_beta, log_alpha = np.log(self.detector.beta), np.log(self.detector.alpha)
         self._detected = {}
         for t in self.targets:
             if t.object_id in self._found:
                 continue
-            factors = 1.0 - f + f * beta
+            add = np.where(seen, log_beta, 0.0)
             for det in observation.detections:
                 if det.object_id != t.object_id:
                     continue
-                cells = self._box_cells(det)
+                cells = self._box_cells(det).ravel()
                 if cells.any():
-                    factors = np.where(cells, alpha, factors)
+                    add = np.where(cells[cell], log_alpha, add)
                     self._detected[t.object_id] = det
-            self.beliefs2d[t.object_id].update(factors)
+            log3d = self._log3d[t.object_id]
+            finite = np.isfinite(log3d)
+            log3d[finite] += add[finite]
+            self._log_seen[t.object_id] += add
+            self.beliefs2d[t.object_id] = self._marginal(t.object_id)
 
     def _box_cells(self, det) -> np.ndarray:
         centers = self.region.centers().reshape(self.region.shape + (2,))

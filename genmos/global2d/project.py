@@ -64,6 +64,18 @@ class ColumnMap:
             self.voxel_cell[valid], weights=np.asarray(voxel_mass)[valid], minlength=self.n_cells
         )
 
+    def cell_log_mass(self, log_values: np.ndarray) -> np.ndarray:
+        """Log of each cell's summed voxel values (n_cells,), from dense [x, y, z] log values
+        (in-region voxels only; -inf for a cell with none), without overflow."""
+        valid = self.voxel_cell >= 0
+        lv = np.asarray(log_values, dtype=float)[valid]
+        top = lv.max() if lv.size else -np.inf
+        if not np.isfinite(top):
+            return np.full(self.n_cells, -np.inf)
+        mass = np.bincount(self.voxel_cell[valid], weights=np.exp(lv - top), minlength=self.n_cells)
+        with np.errstate(divide="ignore"):
+            return np.log(mass) + top
+
     def cells_with_voxels(self) -> np.ndarray:
         """Bool (n_cells,) of the cells that have at least one in-region voxel here."""
         return self.counts > 0

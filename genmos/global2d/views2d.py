@@ -32,6 +32,7 @@ class ViewSet2D:
     local: np.ndarray  # (K, n_cells) bool
     local_rows: list[bytes]
     shape: tuple[int, int]
+    find_rows: list[bytes] | None = None  # None: Find counts what ``rows`` shows
 
     def flat_index(self, cells: np.ndarray) -> np.ndarray:
         """Flat cell index of (N, 2) cells."""
@@ -49,6 +50,22 @@ def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndar
     return np.all(np.abs(c - np.asarray(center_xy, float)[:2]) <= extent / 2, axis=2)
 
 
+def local_box_center(center_xy, extent: float, area_lo=None, area_hi=None) -> np.ndarray:
+    """Centre (x, y) of the square local box of side ``extent`` that a Stay at ``center_xy``
+    searches: shifted inside the area (``area_lo``..``area_hi``), so that none of the box is
+    wasted beyond the area's walls (centred on the area if the area is smaller than the box)."""
+    c = np.asarray(center_xy, float)[:2].copy()
+    if area_lo is None or area_hi is None:
+        return c
+    lo, hi = np.asarray(area_lo, float)[:2], np.asarray(area_hi, float)[:2]
+    half = extent / 2
+    inner_lo, inner_hi = lo + half, hi - half
+    small = inner_lo > inner_hi
+    c = np.clip(c, np.minimum(inner_lo, inner_hi), np.maximum(inner_lo, inner_hi))
+    c[small] = ((lo + hi) / 2)[small]
+    return c
+
+
 def build_views_2d(
     graph: TopoGraph,
     region: SearchRegion2D,
@@ -59,7 +76,12 @@ def build_views_2d(
     camera_height: float,
     pitch: float,
     local_extent: float,
+    box_extent: float | None = None,
+    area: tuple | None = None,
 ) -> ViewSet2D:
+    """Views (8 headings per node, and the current pose) with their fan rows, and per node the
+    cells a Stay there searches: within ``local_extent`` of the centre of its local box (of side
+    ``box_extent``, shifted inside ``area``, see :func:`local_box_center`)."""
     poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
     for n, p in enumerate(graph.positions):
         for yaw in YAWS:
@@ -87,7 +109,8 @@ def build_views_2d(
         best[n] = n * d + np.argmax(
             dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0
         )
-        local[n] = local_box_cells(region, p, local_extent).ravel()
+        box_c = local_box_center(p, box_extent or local_extent, *(area or (None, None)))
+        local[n] = local_box_cells(region, box_c, local_extent).ravel()
     return ViewSet2D(
         poses,
         np.array(yaws),

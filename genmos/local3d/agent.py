@@ -37,13 +37,14 @@ from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.planners import PlanningContext, make_planner
-from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.local3d.prior import occupancy_prior, region_belief, region_mask, support_prior
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
     ViewSet,
     build_views,
     find_cone,
     most_mass_views,
+    near_current,
     planning_level,
 )
 
@@ -99,6 +100,17 @@ def make_prior(
         ):
             raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
         return region_belief(mask, [occupancy_prior(occupancy, int(level), float(weight))])
+    if kind == "support":
+        weight, above = params.get("weight", 100.0), params.get("above", 1)
+        if not (
+            isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0
+        ):
+            raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
+        if not (isinstance(above, int | np.integer) and 0 <= above <= grid.size):
+            raise ValueError(
+                f"{where}.above: expected an integer number of voxels >= 0, got {above!r}"
+            )
+        return region_belief(mask, [support_prior(occupancy, float(weight), int(above))])
     if kind == "groundtruth":
         if "position" not in params:
             raise ValueError(
@@ -130,7 +142,7 @@ def make_prior(
 
         ctx = PriorContext(target.object_id, grid, mask, occupancy, dict(params))
         return _belief_from_values(np.asarray(plugins[kind].values(ctx), float), mask, target)
-    known = ["uniform", "occupancy", "groundtruth", "values", *sorted(plugins or {})]
+    known = ["uniform", "occupancy", "support", "groundtruth", "values", *sorted(plugins or {})]
     raise ValueError(
         f"targets[{target.object_id}].prior: unknown prior {kind!r}; choose one of {known}"
     )
@@ -410,7 +422,12 @@ class LocalSearchAgent:
             self.config.find_angle_deg,
         )
         return views, Tables(
-            graph, views, self.config.motion, len(self.targets), self._plan_centers
+            graph,
+            views,
+            self.config.motion,
+            len(self.targets),
+            self._plan_centers,
+            turn_in_place=self.config.planner.turn_in_place,
         )
 
     def _refresh_current_view(self) -> None:
@@ -446,4 +463,6 @@ class LocalSearchAgent:
             for t in self.targets
             if t.object_id not in self._found
         )
-        return most_mass_views(self._views.visible, mass, len(self._graph))
+        return most_mass_views(
+            self._views.visible, mass, len(self._graph), exclude=near_current(self._views)
+        )

@@ -59,6 +59,8 @@ class PlannerConfig:
     # On `genmos bench paper --only occupancy-32-pouct` (20 trials): belief 95% / 45.5 s,
     # target 75% / 78.3 s.
     implicit_look: str = "belief"
+    # Moves include one to the robot's own node: a turn in place to its best view there.
+    turn_in_place: bool = True
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,10 @@
 - State: the robot's view (an index into a :class:`~genmos.local3d.views.ViewSet`), the set of
   found targets (a bit mask) and each target's voxel (a flat index at the planning level).
   Targets are static; the robot state is observable.
-- Actions: ``Move(j)`` to a neighbouring view-graph node, followed by the implicit Look that
-  faces the nearest unfound target of the state; ``Find``.
+- Actions: ``Move(j)`` to a neighbouring view-graph node or to the robot's own node (a turn in
+  place), followed by the implicit Look that faces the nearest unfound target of the state;
+  ``Find``. Without the turn in place, looking another way at the same node would take a trip
+  to a neighbour and back, and the robot was seen shuttling between two nodes to do just that.
 - Observation: a bit mask of the targets detected from the new view; a target is detected when
   its voxel is in the view's occlusion-aware visible volume (with an optional miss rate).
 - Reward: Find +1000 if it finds a new target (one in view, within ``find_angle_deg`` of the
@@ -160,12 +162,17 @@ class Tables:
         local_rows: list[bytes] | None = None,
         stay_cost: float = 25.0,
         local_success: float = 1.0,
+        turn_in_place: bool = True,
+        fractional_rows: bool = False,
     ):
         self.n_targets = n_targets
         self.all_found = (1 << n_targets) - 1
         self.rows = views.rows
-        # what Find counts from each view (in view and near its axis); the 2D views have no cone
-        self.find_rows = list(getattr(views, "find_rows", views.rows))
+        # rows hold detection probabilities x 255 (the 2D views: the seen share of a column)
+        self.fractional = fractional_rows
+        # what Find counts from each view (in view and near its axis)
+        find_rows = getattr(views, "find_rows", None)
+        self.find_rows = list(views.rows if find_rows is None else find_rows)
         self.node_of = views.node_of.tolist()
         self.best_view = [row.tolist() for row in views.best_view]
         self.neighbors = graph.neighbors
@@ -179,8 +186,10 @@ class Tables:
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
+        here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
-            tuple(self.moves[j] for j in graph.neighbors[i]) + extra for i in range(len(graph))
+            tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
+            for i in range(len(graph))
         ]
 
     def block(self, nodes: set[int]) -> None:
@@ -195,15 +204,25 @@ class Tables:
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
         self.rows[v] = views.rows[v]
-        self.find_rows[v] = getattr(views, "find_rows", views.rows)[v]
+        find_rows = getattr(views, "find_rows", None)
+        self.find_rows[v] = (views.rows if find_rows is None else find_rows)[v]
         self.node_of[v] = int(views.node_of[v])
         self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
 
-    def detected(self, view: int, targets: tuple[int, ...], rows: list[bytes] | None = None) -> int:
+    def detected(
+        self,
+        view: int,
+        targets: tuple[int, ...],
+        rows: list[bytes] | None = None,
+        rng: random.Random | None = None,
+    ) -> int:
+        """Bit mask of ``targets`` in ``view``; with ``rng``, a row value r < 255 detects with
+        probability r / 255 (fractional rows)."""
         row = (rows or self.rows)[view]
         bits = 0
         for k, t in enumerate(targets):
-            if row[t]:
+            r = row[t]
+            if r and (rng is None or r >= 255 or rng.random() * 255.0 < r):
                 bits |= 1 << k
         return bits
 
@@ -261,7 +280,8 @@ class MosModel(pomdp_py.BlackboxModel):
                 1,
             )
         view = t.look_view(action.node, state)
-        bits = t.detected(view, state.targets) & ~state.found
+        bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
+        bits &= ~state.found
         if bits and self.miss_rate > 0:
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:

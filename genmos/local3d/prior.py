@@ -77,6 +77,28 @@ def occupancy_prior(
     return PriorValues(level, coords, np.full(len(coords), weight * (1 << level) ** 3))
 
 
+def support_mask(occ: np.ndarray, above: int = 1) -> np.ndarray:
+    """Bool [x, y, z]: the top-surface voxels of ``occ`` (occupied, free just above) and the
+    ``above`` voxels over each: where an object resting on a floor, a table top, a seat or a
+    shelf board has its centre at this resolution."""
+    occ = np.asarray(occ, dtype=bool)
+    top = occ.copy()
+    top[:, :, :-1] &= ~occ[:, :, 1:]
+    out = top.copy()
+    for dz in range(1, above + 1):
+        out[:, :, dz:] |= top[:, :, :-dz]
+    return out
+
+
+def support_prior(occupancy: OccupancyOctree, weight: float = 100.0, above: int = 1) -> PriorValues:
+    """The support prior: objects rest on surfaces. Every voxel of :func:`support_mask` gets
+    ``weight`` (ordinary voxels 1), so a search looks at floors, table tops and shelf boards
+    before the air above them; unlike the occupancy prior at level 2, it does not raise the
+    whole bottom 0.4 m of a room because the floor is occupied."""
+    coords = np.argwhere(support_mask(occupancy.dense(0), above))
+    return PriorValues(0, coords, np.full(len(coords), float(weight)))
+
+
 def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> OctreeBelief:
     """An OctreeBelief that is 1 per in-region voxel, 0 outside, with prior values applied.
 

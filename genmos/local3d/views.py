@@ -73,12 +73,28 @@ class ViewSet:
         return (c[:, 0] * s + c[:, 1]) * s + c[:, 2]
 
 
-def most_mass_views(visible: np.ndarray, mass: np.ndarray, n_nodes: int) -> list[int]:
+def most_mass_views(
+    visible: np.ndarray, mass: np.ndarray, n_nodes: int, exclude: np.ndarray | None = None
+) -> list[int]:
     """Per node, the index of its view (nodes own equal consecutive blocks of ``visible``, the
-    last row being the current view) that sees the most of ``mass`` (flat, like a row)."""
+    last row being the current view) that sees the most of ``mass`` (flat, like a row).
+    Views where ``exclude`` (bool, one per node view) is set are chosen only if all are."""
     d = (len(visible) - 1) // n_nodes
-    seen = (visible[: n_nodes * d] @ mass).reshape(n_nodes, d)
+    seen = (visible[: n_nodes * d] @ mass).astype(float)
+    if exclude is not None:
+        seen[np.asarray(exclude[: n_nodes * d], bool)] = -np.inf
+    seen = seen.reshape(n_nodes, d)
     return (np.arange(n_nodes) * d + np.argmax(seen, axis=1)).tolist()
+
+
+def near_current(views, angle_deg: float = 20.0) -> np.ndarray:
+    """Bool per node view: at the current view's node and within ``angle_deg`` of its axis.
+    A turn in place to one of these would look again at what was just seen."""
+    cur = views.current
+    same = (views.node_of[:cur] == views.node_of[cur]) & (
+        views.directions[:cur] @ views.directions[cur] > np.cos(np.radians(angle_deg))
+    )
+    return same
 
 
 def find_cone(

@@ -22,9 +22,12 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
     """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k).
 
     With ``surface``, an occupied target voxel is also seen when the line is blocked only by
-    occupied voxels touching it: a surface seen at a grazing angle (an object resting on a table
-    top shares the table's voxel at coarse resolutions, and the neighbouring table-top voxels would
-    otherwise hide it from every low viewpoint). Free target voxels are never affected.
+    occupied voxels touching it, or by *top-surface* voxels of its own layer (occupied, with free
+    space above): a surface seen at a grazing angle. An object resting on a floor or a table top
+    shares the surface's voxel at coarse resolutions, and the surface voxels on the way would
+    otherwise hide it from every low viewpoint (under a couch, the floor layer blocked every line
+    the camera had). A taller obstacle in that layer still blocks: its voxel has occupied space
+    above. Free target voxels are never affected.
     """
     n0, n1, n2 = occ.shape
     on_surface = surface and 0 <= i < n0 and 0 <= j < n1 and 0 <= k < n2 and occ[i, j, k]
@@ -54,8 +57,11 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
         if x == i and y == j and z == k:
             return True
         if 0 <= x < n0 and 0 <= y < n1 and 0 <= z < n2 and occ[x, y, z]:
-            if on_surface and abs(x - i) <= 1 and abs(y - j) <= 1 and abs(z - k) <= 1:
-                continue
+            if on_surface:
+                if abs(x - i) <= 1 and abs(y - j) <= 1 and abs(z - k) <= 1:
+                    continue
+                if z == k and (z + 1 >= n2 or not occ[x, y, z + 1]):
+                    continue  # a top-surface voxel of the target's own layer
             return False
     return True
 

@@ -35,7 +35,7 @@ from genmos.plugins.manager import PluginError, PluginRegistry
 
 # Priors the local agent computes itself (genmos.local3d.agent.make_prior); the others are
 # handed to it as plugin objects.
-NATIVE_PRIORS = ("uniform", "occupancy", "groundtruth", "values")
+NATIVE_PRIORS = ("uniform", "occupancy", "support", "groundtruth", "values")
 
 
 def agent_spec_from_dict(d: Mapping[str, Any]) -> AgentSpec:
@@ -110,6 +110,7 @@ def planner_config(p: Planner) -> PlannerConfig:
         discount=p.discount,
         planning_time=p.planning_time,
         implicit_look=p.implicit_look,
+        turn_in_place=p.turn_in_place,
     )
 
 

@@ -253,6 +253,10 @@ class Planner(_Section):
         description="the Look after a Move in planning: belief (the view the robot will take) "
         "or target (faces a target of the sampled state, as in the paper)",
     )
+    turn_in_place: bool = Field(
+        _PL.turn_in_place,
+        description="offer a Move to the robot's own node: turn in place to another view",
+    )
 
     @model_validator(mode="after")
     def _time(self):

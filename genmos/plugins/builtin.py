@@ -1,4 +1,4 @@
-"""The built-in priors (uniform, occupancy, groundtruth, from-file) as an ordinary plugin.
+"""The built-in priors (uniform, occupancy, support, groundtruth, from-file) as an ordinary plugin.
 
 Registered through the ``genmos`` entry-point group like any third-party plugin, so they can be
 listed, overridden by name only through a visible conflict, and looked up the same way.
@@ -83,6 +83,30 @@ class OccupancyPrior(Prior):
         occ = np.asarray(context.occupancy.dense(level), dtype=bool)
         fine = occ.repeat(k, 0).repeat(k, 1).repeat(k, 2)
         out[fine] = self.weight
+        return out
+
+
+class SupportPrior(Prior):
+    """Objects rest on surfaces: the top-surface voxels of the map (occupied, free above) and
+    ``above`` (default 1) voxels over them are worth ``weight`` (default 100) ordinary ones
+    (:func:`genmos.local3d.prior.support_mask`)."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        params = dict(params or {})
+        _check_keys("support", params, ("weight", "above"))
+        above = params.get("above", 1)
+        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= 64:
+            raise ValueError(f"prior 'support': above must be an integer in [0, 64], got {above!r}")
+        self.above = above
+        self.weight = _number("support", "weight", params.get("weight", 100.0), low=0.0)
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        from genmos.local3d.prior import support_mask
+
+        out = np.ones(context.region_mask.shape, dtype=np.float64)
+        if context.occupancy is None:
+            return out
+        out[support_mask(context.occupancy.dense(0), self.above)] = self.weight
         return out
 
 
@@ -188,6 +212,7 @@ def genmos_priors():
     return {
         "uniform": UniformPrior,
         "occupancy": OccupancyPrior,
+        "support": SupportPrior,
         "groundtruth": GroundTruthPrior,
         "from-file": FilePrior,
     }
