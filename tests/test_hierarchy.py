@@ -317,7 +317,9 @@ def test_the_same_view_twice_lowers_a_cell_only_as_far_as_what_is_left_of_its_co
     assert np.allclose(hs.beliefs2d["cat"].prob, want, rtol=1e-9, atol=1e-15)
     compounding = p0 * ((1 - f) + f * beta) ** 3
     partial = (f > 0.2) & (f < 0.8)
-    assert partial.any() and not np.allclose(want[partial], (compounding / compounding.sum())[partial])
+    assert partial.any() and not np.allclose(
+        want[partial], (compounding / compounding.sum())[partial]
+    )
 
 
 def test_a_support_prior_puts_the_2d_prior_where_the_surfaces_are(world):

@@ -321,5 +321,7 @@ def test_fractional_rows_detect_with_probability_value_over_255(scene):
     hits = sum(t.detected(0, (3,), rows, rng) for _ in range(n))
     p = 64 / 255
     assert abs(hits / n - p) < 4 * np.sqrt(p * (1 - p) / n)
-    assert all(t.detected(0, (5, 7), rows, rng) == 0b01 for _ in range(100))  # 255: always, 0: never
+    assert all(
+        t.detected(0, (5, 7), rows, rng) == 0b01 for _ in range(100)
+    )  # 255: always, 0: never
     assert t.detected(0, (3, 7), rows) == 0b01  # no rng: any value > 0 is a detection
