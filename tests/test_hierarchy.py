@@ -29,6 +29,9 @@ def world():
 
 
 def make_search(world, **changes) -> HierarchicalSearch:
+    """The benchmark's configuration, with a uniform prior unless ``targets`` says otherwise
+    (the exact checks below count voxels, so equal weights keep them readable)."""
+    changes.setdefault("targets", (TargetSpec("cat", (0.1,) * 3),))
     return HierarchicalSearch(replace(config(SEED), **changes), world.points, START)
 
 
@@ -272,7 +275,7 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
 
 
 def test_end_to_end_seeded_search_finds_the_target():
-    result = run_trial(7)  # a lobby trial that needs a local search
+    result = run_trial(1)  # a lobby trial that needs a local search (under the table)
     assert result["success"], result
     assert result["total_s"] <= 180.0
     assert result["local_searches"] >= 1

@@ -246,3 +246,24 @@ def test_coincident_nodes_stay_connected():
     graph = connect(np.array([[0.5, 0.5, 1.0], [0.5, 0.5, 1.0], [1.5, 0.5, 1.0]]), (1, 2))
     assert graph.is_connected()
     assert graph.path_length[0, 1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_visible_scoring_puts_the_best_node_where_it_sees_over_the_shelf(occupancy):
+    """All the mass on the shelf top (1.6 m): a node scored by what it has in line of sight must
+    be above the top board; scored by mass around it, a low node beside the shelf ranks as high."""
+    mask = region_mask(GRID)
+    top = occupancy.occupied_voxels()
+    top = top[top[:, 2] == top[:, 2].max()] + [0, 0, 1]  # the voxels just above the shelf's top
+    assert GRID.center(top)[:, 2].min() > 1.6
+    belief = region_belief(mask)
+    belief.set_values(0, top, 1e7)
+    cfg = ViewGraphConfig(inflation=0.1, height_range=(0.3, 2.2), score_radius=1.5)
+    graph = sample_view_graph(GRID, occupancy, [belief], ROBOT, cfg, np.random.default_rng(3))
+    assert graph.positions[1][2] > 1.6
+    near = ViewGraphConfig(inflation=0.1, height_range=(0.3, 2.2), score_by="near")
+    rng = np.random.default_rng(3)
+    low = sample_view_graph(GRID, occupancy, [belief], ROBOT, near, rng)
+    assert np.any(low.positions[1:, 2] < 1.6)  # the paper's rule keeps low nodes near the top
+    with pytest.raises(ValueError, match="score_by"):
+        bad = ViewGraphConfig(score_by="closest")
+        sample_view_graph(GRID, occupancy, [belief], ROBOT, bad, np.random.default_rng(0))

@@ -187,3 +187,30 @@ def test_a_turn_in_place_never_looks_again_where_the_camera_looks(fine):
     looks = most_mass_views(views.visible, mass, 3, exclude=near)
     assert not near[looks[here]]
     assert most_mass_views(views.visible, mass, 3)[here] != looks[here]
+
+
+def test_with_the_find_cone_the_look_is_one_that_can_find_a_detected_target(fine):
+    """Once the belief sits on one voxel, every view that sees it sees the same mass: the look
+    must be one that has it within its Find cone, or Find would fail from it forever."""
+    grid, occ, base = fine
+    views = build_views(
+        views_graph(base), CAMERA, grid, occ, base.poses[-1], base.level, find_angle_deg=10.0
+    )
+    node = 0
+    block = slice(node * D, (node + 1) * D)
+    seen_by = views.visible[block].sum(axis=0)
+    centred_by = views.find_visible[block].sum(axis=0)
+    candidates = np.flatnonzero((seen_by >= 2) & (centred_by >= 1) & (centred_by < seen_by))
+    n_nodes = len(views_graph(base))
+    tried = 0
+    for voxel in candidates:
+        mass = np.zeros(views.visible.shape[1])
+        mass[voxel] = 1.0
+        plain = most_mass_views(views.visible, mass, n_nodes)[node]
+        if views.find_visible[plain, voxel]:
+            continue  # the plain choice happens to be centred: not the case under test
+        tried += 1
+        looks = most_mass_views(views.visible, mass, n_nodes, centred=views.find_visible)[node]
+        assert views.visible[plain, voxel]  # without the cone: a view that sees it, off-axis
+        assert views.find_visible[looks, voxel]  # with it: one whose Find would count it
+    assert tried, "some voxel's plain look must be off-axis for the test to mean anything"

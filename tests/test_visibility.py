@@ -378,3 +378,38 @@ def test_a_low_obstacle_on_the_floor_still_hides_what_is_behind_it():
     target = (10, 8, 0)
     pose = look_at([0.25, 0.85, 0.28], GRID.center(np.array([target]))[0])
     assert not visible_mask(WIDE, pose, GRID, occ, surface=True)[target]
+
+
+def test_a_board_still_hides_what_rests_on_it_from_below():
+    board = box_voxels((4, 4, 10), (12, 12, 11))  # a shelf board at z = 10, nothing above it
+    occ = occupancy_of(board)
+    target = (8, 8, 10)  # resting on the board, sharing its voxel
+    below = look_at([0.35, 0.85, 0.55], GRID.center(np.array([target]))[0])
+    level = look_at([0.15, 0.85, 1.08], GRID.center(np.array([target]))[0])  # in the board's layer
+    assert not visible_mask(WIDE, below, GRID, occ, surface=True)[target]
+    assert visible_mask(WIDE, level, GRID, occ, surface=True)[target]
+
+
+# --------------------------------------------------------------------------- visible mass
+def test_visible_mass_sums_the_mass_in_line_of_sight_and_range():
+    from genmos.local3d.visibility import lines_clear, visible_mass
+
+    rng = np.random.default_rng(9)
+    occ = occupancy_of(np.concatenate([box_voxels((7, 0, 0), (8, 12, 16)), floor_voxels()]))
+    dense = np.ascontiguousarray(occ.dense(0))
+    mass = rng.random(16**3) * (rng.random(16**3) < 0.3)
+    points = np.array([[0.25, 0.45, 0.55], [1.35, 1.45, 0.35], [0.75, 1.5, 1.2]])
+    got = visible_mass(dense, GRID.lo, GRID.resolution, points, mass, 0.1, 0.9, True)
+    coords = all_voxels(16)
+    centers = GRID.center(coords)
+    for p, g in zip(points, got):
+        d = np.linalg.norm(centers - p, axis=1)
+        in_range = (d >= 0.1) & (d <= 0.9)
+        clear = lines_clear(dense, GRID.lo, GRID.resolution, p, coords, True)
+        want = mass[in_range & clear].sum()
+        assert g == pytest.approx(want, rel=1e-12)
+    assert got[0] != got[1]  # the wall splits what the two sides see
+
+
+def floor_voxels() -> np.ndarray:
+    return box_voxels((0, 0, 0), (16, 16, 1))

@@ -3,7 +3,8 @@
 The lobby is the simulation's lobby layout (:func:`genmos.sim.scenarios.lobby`: walls, a couch,
 two tables, a tall chair, a shelf) given as box point clouds, floor included; no pybullet here.
 One target, a 0.1 m cube, is put at one of 10 plausible spots (the scenario's 8 plus two),
-chosen by the trial's seed. The camera is Spot's hand camera (53 deg, aspect 0.7, 0.2-1.5 m,
+chosen by the trial's seed; the search's prior is the support prior (the cat rests on a surface,
+:func:`genmos.local3d.prior.support_prior`), uniform over where it may rest. The camera is Spot's hand camera (53 deg, aspect 0.7, 0.2-1.5 m,
 local views at 0.3-1.2 m). The detector is truthful (centre in frustum and in line of sight on a
 0.05 m map of the true boxes) and misses 5% of the time. Budget: 180 s of total system time
 (planning + belief updates + simulated motion at 1.0 m/s and 0.87 rad/s).
@@ -104,8 +105,9 @@ def config(seed: int) -> HierarchicalConfig:
         view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
         planner=PlannerConfig(num_sims=200, max_depth=8, exploration_const=1000.0),
     )
+    # the support prior: the cat rests on something (a floor, a seat, a table top, a board)
     return HierarchicalConfig(
-        targets=(TargetSpec("cat", (SIDE,) * 3),), area_box=AREA, local=local, seed=seed
+        targets=(TargetSpec("cat", (SIDE,) * 3, "support"),), area_box=AREA, local=local, seed=seed
     )
 
 

@@ -42,6 +42,9 @@ class HierarchicalConfig:
         stay_cost: the planner's estimate (s) of what a local search costs.
         local_success: the planner's estimate of the chance a local search finds a target
             that is in its region.
+        seconds_per_step: the global planner discounts by time: an action counts as its
+            duration over this many seconds steps (a Stay, ``stay_cost`` seconds, many of them),
+            and ``planner.max_depth`` counts these steps. None: every action is one step.
     """
 
     targets: tuple[TargetSpec, ...]
@@ -54,16 +57,21 @@ class HierarchicalConfig:
     camera_height: float = 1.0
     map_resolution: float = 0.1
     graph: GraphConfig2D = field(default_factory=GraphConfig2D)
-    # the paper's target look here: with "belief" looks the global level found 30% of 20 lobby
-    # trials, against 55%
+    # Chosen on `genmos bench hier` (20 trials, support prior): with the time discount below,
+    # 1000 simulations over 30 steps (150 s) and the belief look found the target in 65% of
+    # trials; a discount of 0.8 per 5 s step (the future matters less, so the planner stops
+    # putting off a Stay for one more glance) in 75%.
     planner: PlannerConfig = field(
-        default_factory=lambda: PlannerConfig(num_sims=300, max_depth=10, implicit_look="target")
+        default_factory=lambda: PlannerConfig(
+            num_sims=1000, max_depth=30, discount=0.8, implicit_look="belief"
+        )
     )
     local: LocalSearchConfig = field(default_factory=lambda: LocalSearchConfig(targets=()))
     local_mass_threshold: float = 0.2
-    local_max_steps: int = 20
-    stay_cost: float = 10.0
-    local_success: float = 0.8
+    local_max_steps: int = 15
+    stay_cost: float = 30.0
+    local_success: float = 0.6
+    seconds_per_step: float | None = 5.0
     seed: int = 0
-    # local_mass_threshold / local_max_steps / stay_cost: chosen on `genmos bench hier` (20 trials):
-    # (0.2, 20, 10) found the target in 55% of trials, the first guess (0.3, 12, 25) in 25%.
+    # stay_cost / local_success: what a 15-step local search takes and clears of its box in the
+    # lobby (about 30-45 s, 50-60% of the box's mass).

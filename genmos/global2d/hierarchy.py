@@ -341,6 +341,7 @@ class HierarchicalSearch:
             local_success=self.config.local_success,
             turn_in_place=self.config.planner.turn_in_place,
             fractional_rows=True,
+            seconds_per_step=self.config.seconds_per_step,
         )
 
     def _view_voxels(self, pose: Pose) -> np.ndarray:

@@ -453,6 +453,7 @@ class LocalSearchAgent:
             self._plan_centers,
             self.config.find_angle_deg,
         )[0]
+        self._views.find_visible[v] = row & cone
         self._views.find_rows[v] = bytes((row & cone).astype(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
@@ -464,5 +465,9 @@ class LocalSearchAgent:
             if t.object_id not in self._found
         )
         return most_mass_views(
-            self._views.visible, mass, len(self._graph), exclude=near_current(self._views)
+            self._views.visible,
+            mass,
+            len(self._graph),
+            exclude=near_current(self._views),
+            centred=self._views.find_visible,
         )

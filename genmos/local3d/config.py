@@ -41,6 +41,10 @@ class ViewGraphConfig:
     inflation: float = 0.1
     score_level: int = 2  # octree level used to score the belief around a position
     score_radius: float = 1.5  # metres around a position that count as "around" it
+    # "visible": a candidate scores the mass it has in line of sight within score_radius (a
+    # camera there could see it by turning); "near": all mass within score_radius (the paper's
+    # rule, which ranks a low node beside a shelf as high as one that sees over its top)
+    score_by: str = "visible"
 
 
 @dataclass(frozen=True)

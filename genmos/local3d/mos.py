@@ -90,15 +90,19 @@ STAY = Stay()
 
 
 class MosState(pomdp_py.State):
-    """(view, found bit mask, target voxels). Hashable, compared by value."""
+    """(view, found bit mask, target voxels, seen bit mask). Hashable, compared by value.
 
-    __slots__ = ("view", "found", "targets")
+    ``seen`` holds the targets detected on arriving at this view: with fractional rows
+    (detection is a draw) Find counts those, not every target the view could have shown.
+    """
 
-    def __init__(self, view: int, found: int, targets: tuple[int, ...]):
-        self.view, self.found, self.targets = view, found, targets
+    __slots__ = ("view", "found", "targets", "seen")
+
+    def __init__(self, view: int, found: int, targets: tuple[int, ...], seen: int = 0):
+        self.view, self.found, self.targets, self.seen = view, found, targets, seen
 
     def __hash__(self):
-        return hash((self.view, self.found, self.targets))
+        return hash((self.view, self.found, self.targets, self.seen))
 
     def __eq__(self, other):
         return (
@@ -106,10 +110,14 @@ class MosState(pomdp_py.State):
             and self.view == other.view
             and self.found == other.found
             and self.targets == other.targets
+            and self.seen == other.seen
         )
 
     def __repr__(self):
-        return f"MosState(view={self.view}, found={self.found:b}, targets={self.targets})"
+        return (
+            f"MosState(view={self.view}, found={self.found:b}, targets={self.targets}, "
+            f"seen={self.seen:b})"
+        )
 
 
 class MosObservation(pomdp_py.Observation):
@@ -164,6 +172,7 @@ class Tables:
         local_success: float = 1.0,
         turn_in_place: bool = True,
         fractional_rows: bool = False,
+        seconds_per_step: float | None = None,
     ):
         self.n_targets = n_targets
         self.all_found = (1 << n_targets) - 1
@@ -185,12 +194,23 @@ class Tables:
         self.blocked: set[int] = set()
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
+        # With seconds_per_step, an action counts as (its duration / seconds_per_step) steps for
+        # the discount and the depth (a semi-Markov model): a Stay that runs a whole local search
+        # is then discounted like the many steps it takes, not like one glance.
+        self.seconds_per_step = seconds_per_step
+        self.stay_steps = self.steps_for(stay_cost)
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
             tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
             for i in range(len(graph))
         ]
+
+    def steps_for(self, seconds: float) -> int:
+        """How many steps an action of ``seconds`` counts for (1 without seconds_per_step)."""
+        if not self.seconds_per_step:
+            return 1
+        return max(1, round(seconds / self.seconds_per_step))
 
     def block(self, nodes: set[int]) -> None:
         """Take Moves to ``nodes`` out of every node's actions (the robot could not reach them)."""
@@ -244,7 +264,8 @@ class Tables:
 class MosModel(pomdp_py.BlackboxModel):
     """Transition, observation and reward of 3D-MOS in one call: (s', o, r, steps) ~ G(s, a).
 
-    pomdp-py's POUCT unpacks a step count too; it is always 1 here (no options).
+    pomdp-py's POUCT unpacks a step count too: 1, or with ``Tables.seconds_per_step`` the
+    action's duration in steps (POUCT discounts by ``discount ** steps``).
     """
 
     def __init__(self, tables: Tables, miss_rate: float = 0.0, rng: random.Random | None = None):
@@ -258,6 +279,8 @@ class MosModel(pomdp_py.BlackboxModel):
             return state, _OBS[0], 0.0, 1
         if isinstance(action, Find):
             seen = t.detected(state.view, state.targets, t.find_rows) & ~state.found
+            if t.fractional:
+                seen &= state.seen  # only what the arrival here really detected
             if seen:
                 return (
                     MosState(state.view, state.found | seen, state.targets),
@@ -277,7 +300,7 @@ class MosModel(pomdp_py.BlackboxModel):
                 MosState(state.view, state.found | hits, state.targets),
                 observation(hits),
                 reward,
-                1,
+                t.stay_steps,
             )
         view = t.look_view(action.node, state)
         bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
@@ -286,11 +309,12 @@ class MosModel(pomdp_py.BlackboxModel):
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:
                     bits &= ~(1 << k)
+        cost = t.view_cost[state.view][view]
         return (
-            MosState(view, state.found, state.targets),
+            MosState(view, state.found, state.targets, bits if t.fractional else 0),
             observation(bits),
-            -t.view_cost[state.view][view],
-            1,
+            -cost,
+            t.steps_for(cost) if t.seconds_per_step else 1,
         )
 
 
@@ -307,10 +331,14 @@ class MosPolicy(pomdp_py.RolloutPolicy):
     def rollout(self, state: MosState, history=None):
         t = self.t
         unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
-        row = t.find_rows[state.view]
-        for tg in unfound:
-            if row[tg]:
+        if t.fractional:
+            if state.seen & ~state.found:
                 return FIND
+        else:
+            row = t.find_rows[state.view]
+            for tg in unfound:
+                if row[tg]:
+                    return FIND
         node = t.node_of[state.view]
         if t.local_rows is not None:
             local = t.local_rows[node]
@@ -334,15 +362,15 @@ class JointBelief(pomdp_py.GenerativeDistribution):
     Samples are drawn in one batch per planning call (exact, independent) and handed out in turn.
     """
 
-    def __init__(self, view: int, found: int, target_samples: np.ndarray):
-        self.view, self.found = view, found
+    def __init__(self, view: int, found: int, target_samples: np.ndarray, seen: int = 0):
+        self.view, self.found, self.seen = view, found, seen
         self._targets = [tuple(row) for row in np.asarray(target_samples).tolist()]
         self._i = 0
 
     def random(self):
         targets = self._targets[self._i % len(self._targets)]
         self._i += 1
-        return MosState(self.view, self.found, targets)
+        return MosState(self.view, self.found, targets, self.seen)
 
     def mpe(self):
         return self.random()

@@ -56,7 +56,12 @@ class POUCTPlanner:
         py_rng = random.Random(seed)
         policy = MosPolicy(ctx.tables, py_rng)
         agent = pomdp_py.Agent(
-            JointBelief(ctx.current_view, ctx.found, targets),
+            JointBelief(
+                ctx.current_view,
+                ctx.found,
+                targets,
+                seen=ctx.detected if ctx.tables.fractional else 0,
+            ),
             policy,
             blackbox_model=MosModel(ctx.tables, rng=py_rng),
         )

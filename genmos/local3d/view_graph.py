@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import shortest_path
 from genmos.local3d.config import ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.visibility import visible_mass
 
 
 @dataclass
@@ -128,7 +129,24 @@ def sample_view_graph(
     level = max(level, grid.depth - 4)  # keep the coarse grid at most 16^3 cells
     mass = belief_mass_grid(beliefs, level).ravel()
     centers = grid.center(np.argwhere(np.ones((grid.side(level),) * 3, bool)), level)
-    scores = _mass_near(cand, centers, mass, config.score_radius) if len(cand) else np.zeros(0)
+    if not len(cand):
+        scores = np.zeros(0)
+    elif config.score_by == "visible":
+        scores = visible_mass(
+            np.ascontiguousarray(occupancy.dense(level)),
+            grid.lo,
+            grid.voxel_size(level),
+            np.ascontiguousarray(cand),
+            np.ascontiguousarray(mass, dtype=np.float64),
+            0.0,
+            config.score_radius,
+        )
+    elif config.score_by == "near":
+        scores = _mass_near(cand, centers, mass, config.score_radius)
+    else:
+        raise ValueError(
+            f"view_graph.score_by: expected 'visible' or 'near', got {config.score_by!r}"
+        )
 
     chosen = [np.asarray(robot_position, dtype=float)]
     order = np.argsort(-scores, kind="stable")

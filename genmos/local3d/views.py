@@ -61,6 +61,7 @@ class ViewSet:
     level: int
     grid: VoxelGrid
     find_rows: list[bytes] | None = None  # visible and within the Find cone of the view axis
+    find_visible: np.ndarray | None = None  # the same as a bool (V, n_voxels) array
 
     @property
     def current(self) -> int:
@@ -74,13 +75,22 @@ class ViewSet:
 
 
 def most_mass_views(
-    visible: np.ndarray, mass: np.ndarray, n_nodes: int, exclude: np.ndarray | None = None
+    visible: np.ndarray,
+    mass: np.ndarray,
+    n_nodes: int,
+    exclude: np.ndarray | None = None,
+    centred: np.ndarray | None = None,
 ) -> list[int]:
     """Per node, the index of its view (nodes own equal consecutive blocks of ``visible``, the
     last row being the current view) that sees the most of ``mass`` (flat, like a row).
+    With ``centred`` (like ``visible``: what each view holds within its Find cone), the mass
+    seen near the axis counts twice: of the views that see a detected target, the one that can
+    Find it wins (all see the same mass once the belief sits on the target).
     Views where ``exclude`` (bool, one per node view) is set are chosen only if all are."""
     d = (len(visible) - 1) // n_nodes
     seen = (visible[: n_nodes * d] @ mass).astype(float)
+    if centred is not None:
+        seen += centred[: n_nodes * d] @ mass
     if exclude is not None:
         seen[np.asarray(exclude[: n_nodes * d], bool)] = -np.inf
     seen = seen.reshape(n_nodes, d)
@@ -154,5 +164,8 @@ def build_views(
         best[n] = n * d + np.argmax(score, axis=0)
     rows = [bytes(row) for row in table]
     cone = find_cone(dirs, np.array([p.position for p in poses]), centers, find_angle_deg)
-    find_rows = [bytes((row & c).astype(np.uint8)) for row, c in zip(visible, cone)]
-    return ViewSet(poses, np.array(node_of), dirs, visible, rows, best, level, grid, find_rows)
+    find_visible = visible & cone
+    find_rows = [bytes(row.astype(np.uint8)) for row in find_visible]
+    return ViewSet(
+        poses, np.array(node_of), dirs, visible, rows, best, level, grid, find_rows, find_visible
+    )

@@ -21,16 +21,21 @@ from numba import njit, prange
 def _clear(occ, c0, c1, c2, i, j, k, surface):
     """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k).
 
-    With ``surface``, an occupied target voxel is also seen when the line is blocked only by
-    occupied voxels touching it, or by *top-surface* voxels of its own layer (occupied, with free
-    space above): a surface seen at a grazing angle. An object resting on a floor or a table top
-    shares the surface's voxel at coarse resolutions, and the surface voxels on the way would
-    otherwise hide it from every low viewpoint (under a couch, the floor layer blocked every line
-    the camera had). A taller obstacle in that layer still blocks: its voxel has occupied space
-    above. Free target voxels are never affected.
+    With ``surface``, an occupied target voxel seen from a camera at or above its layer is also
+    seen when the line is blocked only by occupied voxels touching it, or by *top-surface* voxels
+    of its own layer (occupied, with free space above): a surface seen at a grazing angle. An
+    object resting on a floor or a table top shares the surface's voxel at coarse resolutions,
+    and the surface voxels on the way would otherwise hide it from every low viewpoint (under a
+    couch, the floor layer blocked every line the camera had). A taller obstacle in that layer
+    still blocks (its voxel has occupied space above), and a shelf board still hides what rests
+    on it from a camera below it. Free target voxels are never affected.
     """
     n0, n1, n2 = occ.shape
-    on_surface = surface and 0 <= i < n0 and 0 <= j < n1 and 0 <= k < n2 and occ[i, j, k]
+    # the exemptions hold for a camera at or above the target's layer: a board or a table top
+    # hides what rests on it from below
+    on_surface = (
+        surface and c2 >= k and 0 <= i < n0 and 0 <= j < n1 and 0 <= k < n2 and occ[i, j, k]
+    )
     x, y, z = int(np.floor(c0)), int(np.floor(c1)), int(np.floor(c2))
     d0, d1, d2 = i + 0.5 - c0, j + 0.5 - c1, k + 0.5 - c2
     s0 = 1 if d0 > 0 else -1
@@ -61,7 +66,7 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
                 if abs(x - i) <= 1 and abs(y - j) <= 1 and abs(z - k) <= 1:
                     continue
                 if z == k and (z + 1 >= n2 or not occ[x, y, z + 1]):
-                    continue  # a top-surface voxel of the target's own layer
+                    continue  # a top-surface voxel of the target's own layer, seen from above
             return False
     return True
 
@@ -143,4 +148,35 @@ def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, surface=False):
                         continue
                     if _clear(occ, c0, c1, c2, i, j, k, surface):
                         out[v, (i * n1 + j) * n2 + k] = 1
+    return out
+
+
+@njit(cache=True, parallel=True)
+def visible_mass(occ, lo, vs, points, mass, near, far, surface=True):
+    """For each point (P, 3, world), the sum of ``mass`` (flat C order over ``occ``) over the
+    voxels whose centre lies between ``near`` and ``far`` of it with a clear line of sight: what
+    a camera there could see by turning, whatever its heading. Parallel over points."""
+    n0, n1, n2 = occ.shape
+    out = np.zeros(points.shape[0])
+    near2, far2 = near * near, far * far
+    for p in prange(points.shape[0]):
+        c0 = (points[p, 0] - lo[0]) / vs
+        c1 = (points[p, 1] - lo[1]) / vs
+        c2 = (points[p, 2] - lo[2]) / vs
+        total = 0.0
+        for i in range(n0):
+            dx = lo[0] + (i + 0.5) * vs - points[p, 0]
+            for j in range(n1):
+                dy = lo[1] + (j + 0.5) * vs - points[p, 1]
+                for k in range(n2):
+                    m = mass[(i * n1 + j) * n2 + k]
+                    if m <= 0.0:
+                        continue
+                    dz = lo[2] + (k + 0.5) * vs - points[p, 2]
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 < near2 or d2 > far2:
+                        continue
+                    if _clear(occ, c0, c1, c2, i, j, k, surface):
+                        total += m
+        out[p] = total
     return out

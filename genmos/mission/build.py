@@ -98,6 +98,7 @@ def view_graph_config(v: ViewGraph) -> ViewGraphConfig:
         inflation=v.inflation,
         score_level=v.score_level,
         score_radius=v.score_radius,
+        score_by=v.score_by,
     )
 
 
@@ -203,6 +204,7 @@ def hierarchical_config(
         local_max_steps=h.local_max_steps,
         stay_cost=h.stay_cost,
         local_success=h.local_success,
+        seconds_per_step=h.seconds_per_step,
         seed=local.seed,
     )
 

@@ -235,6 +235,11 @@ class ViewGraph(_Section):
     score_radius: float = Field(
         _VG.score_radius, gt=0, description="radius around a position that scores it (m)"
     )
+    score_by: Literal["visible", "near"] = Field(
+        _VG.score_by,
+        description="visible: score a candidate by the belief in line of sight within "
+        "score_radius; near: by all belief within it (the paper)",
+    )
 
 
 class Planner(_Section):
@@ -300,9 +305,10 @@ class Hierarchical(_Section):
     )
     local_resolution: float = Field(0.1, gt=0, description="side of a local 3D voxel (m)")
     planner: Planner = Field(
-        # the paper's target look: with "belief" looks the global level found 30% of 20
-        # lobby trials, against 55%
-        default_factory=lambda: Planner(num_sims=300, max_depth=10, implicit_look="target"),
+        # as HierarchicalConfig: time-discounted, belief looks (see its comment)
+        default_factory=lambda: Planner(
+            num_sims=1000, max_depth=30, discount=0.8, implicit_look="belief"
+        ),
         description="the global 2D planner",
     )
     graph: Graph2D = Field(
@@ -331,15 +337,21 @@ class Hierarchical(_Section):
         le=1,
         description="a local search ends when its region keeps less than this share of its mass",
     )
-    local_max_steps: int = Field(20, ge=1, description="... or after this many local steps")
+    local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
     stay_cost: float = Field(
-        10.0, ge=0, description="the planner's estimate of a local search's cost (s)"
+        30.0, ge=0, description="the planner's estimate of a local search's cost (s)"
     )
     local_success: float = Field(
-        0.8,
+        0.6,
         gt=0,
         le=1,
         description="the planner's estimate of a local search finding a target in its region",
+    )
+    seconds_per_step: float | None = Field(
+        5.0,
+        gt=0,
+        description="the global planner discounts by time: an action counts as its duration "
+        "over this many seconds steps (null: every action one step)",
     )
 
     _pow2 = field_validator("local_octree_size")(lambda n: _check_pow2(n))
