@@ -321,3 +321,34 @@ def test_local_box_larger_than_the_area_is_centred_on_it():
 
     assert np.allclose(local_box_center((0.2, 1.9), 3.2, (0, 0), (2.0, 2.0)), (1.0, 1.0))
     assert np.allclose(local_box_center((0.2, 1.9), 3.2), (0.2, 1.9))  # no area: unchanged
+
+
+def test_views_2d_at_two_pitches_are_pitch_major_blocks_per_node():
+    occ = room_with_wall()
+    region = occupancy_region(occ, (0.45, 0.45), radius=0.25)
+    g = sample_topo_graph(
+        region,
+        uniform_mass(region),
+        (0.45, 0.45),
+        GraphConfig2D(num_nodes=4),
+        np.random.default_rng(2),
+    )
+    pose = yaw_pitch_pose([0.45, 0.45, 1.0], 0.0, np.radians(20))
+    pitches = (np.radians(20), np.radians(50))
+    views = build_views_2d(g, region, pose, 50.0, 2.0, 0.2, 1.0, pitches, local_extent=1.5)
+    k, d = len(g), 2 * DIRECTIONS_PER_NODE
+    assert len(views.poses) == k * d + 1
+    for v in range(k * d):
+        n, tilt, yaw = (
+            v // d,
+            pitches[(v % d) // DIRECTIONS_PER_NODE],
+            YAWS[v % DIRECTIONS_PER_NODE],
+        )
+        axis = views.poses[v].rotation[:, 2]
+        assert views.node_of[v] == n
+        assert np.degrees(np.arcsin(-axis[2])) == pytest.approx(np.degrees(tilt))
+        assert np.arctan2(axis[1], axis[0]) == pytest.approx(np.arctan2(np.sin(yaw), np.cos(yaw)))
+    assert np.all(
+        (views.best_view >= (np.arange(k) * d)[:, None])
+        & (views.best_view < (np.arange(1, k + 1) * d)[:, None])
+    )

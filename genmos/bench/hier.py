@@ -199,6 +199,6 @@ def main(args) -> int:
     console.print(t)
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({k: v for k, v in result.items() if k != "per_trial"}, f, indent=2)
+            json.dump(result, f, indent=2)  # the keys, and per_trial for each trial
         console.print(f"wrote {args.json}")
     return 0

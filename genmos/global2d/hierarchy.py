@@ -48,7 +48,8 @@ from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import region_mask
 from genmos.local3d.views import most_mass_views
 
-GLOBAL_PITCH = np.radians(20.0)
+# global views look 20 deg down (furniture tops) and 50 deg down (the floor near the robot)
+GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
 
 
 def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float) -> VoxelGrid:
@@ -316,7 +317,7 @@ class HierarchicalSearch:
             cam.far,
             cam.near,
             self.config.camera_height,
-            GLOBAL_PITCH,
+            GLOBAL_PITCHES,
             extent,
             box_extent=extent,
             area=self.area,

@@ -74,22 +74,25 @@ def build_views_2d(
     far: float,
     near: float,
     camera_height: float,
-    pitch: float,
+    pitch: float | tuple[float, ...],
     local_extent: float,
     box_extent: float | None = None,
     area: tuple | None = None,
 ) -> ViewSet2D:
-    """Views (8 headings per node, and the current pose) with their fan rows, and per node the
-    cells a Stay there searches: within ``local_extent`` of the centre of its local box (of side
+    """Views (8 headings per node at each ``pitch``, pitch-major, and the current pose) with
+    their fan rows, and per node the cells a Stay there searches: within ``local_extent`` of the centre of its local box (of side
     ``box_extent``, shifted inside ``area``, see :func:`local_box_center`)."""
+    pitches = tuple(float(x) for x in np.atleast_1d(pitch))
     poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
     for n, p in enumerate(graph.positions):
-        for yaw in YAWS:
-            poses.append(yaw_pitch_pose([p[0], p[1], camera_height], yaw, pitch))
-            yaws.append(yaw)
-            node_of.append(n)
-            dirs.append([np.cos(yaw), np.sin(yaw)])
-            rows_v.append(fan_visible(region, p, yaw, fov_deg, far, near).ravel())
+        fans = [fan_visible(region, p, yaw, fov_deg, far, near).ravel() for yaw in YAWS]
+        for tilt in pitches:
+            for yaw, fan in zip(YAWS, fans):
+                poses.append(yaw_pitch_pose([p[0], p[1], camera_height], yaw, tilt))
+                yaws.append(yaw)
+                node_of.append(n)
+                dirs.append([np.cos(yaw), np.sin(yaw)])
+                rows_v.append(fan)
     fwd = current_pose.rotation[:, 2]
     yaw_now = float(np.arctan2(fwd[1], fwd[0]))
     poses.append(current_pose)
@@ -100,7 +103,7 @@ def build_views_2d(
     visible = np.array(rows_v)
     centers = region.centers()
     dirs = np.array(dirs)
-    d = DIRECTIONS_PER_NODE
+    d = DIRECTIONS_PER_NODE * len(pitches)
     best = np.zeros((len(graph), centers.shape[0]), dtype=np.int32)
     local = np.zeros((len(graph), centers.shape[0]), dtype=bool)
     for n, p in enumerate(graph.positions):
