@@ -352,3 +352,30 @@ def test_views_2d_at_two_pitches_are_pitch_major_blocks_per_node():
         (views.best_view >= (np.arange(k) * d)[:, None])
         & (views.best_view < (np.arange(1, k + 1) * d)[:, None])
     )
+
+
+def lobby_region() -> SearchRegion2D:
+    """An empty 5 m x 5 m area of 0.25 m cells."""
+    return SearchRegion2D.from_occupancy_grid(
+        np.zeros((20, 20), bool), (0.0, 0.0), 0.25, (2.5, 2.5)
+    )
+
+
+def test_best_box_holds_the_robot_and_the_most_mass():
+    from genmos.global2d.views2d import best_box_center
+
+    region = lobby_region()
+    centers = region.centers()
+    ne = np.all(centers > 4.0, axis=1).astype(float)  # all the mass in the north-east corner
+    c = best_box_center((2.8, 2.8), 3.2, region, ne, (0, 0), (5, 5), margin=0.3)
+    held = np.all(np.abs(centers - c) <= 1.6, axis=1)
+    assert np.all(held[ne > 0])  # pushed towards the corner until it holds all the mass...
+    assert c[0] > 3.0 and c[1] > 3.0  # ...(centred on the robot it would miss some)
+    assert not np.all(np.all(np.abs(centers - [2.8, 2.8]) <= 1.6, axis=1)[ne > 0])
+    assert np.all(np.abs(np.array([2.8, 2.8]) - c) <= 1.3 + 1e-9)
+    sw = np.all(centers < 1.0, axis=1).astype(float)  # out of reach from the far corner:
+    c = best_box_center((4.5, 4.5), 3.2, region, sw, (0, 0), (5, 5), margin=0.3)
+    assert np.all(np.abs(np.array([4.5, 4.5]) - c) <= 1.3 + 1e-9)  # still a box around the robot
+    flat = np.ones(len(centers))  # boxes inside the area hold about the same: a near one wins
+    c = best_box_center((2.5, 2.5), 3.2, region, flat, (0, 0), (5, 5))
+    assert np.linalg.norm(c - [2.5, 2.5]) <= 0.1

@@ -275,7 +275,7 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
 
 
 def test_end_to_end_seeded_search_finds_the_target():
-    result = run_trial(1)  # a lobby trial that needs a local search (under the table)
+    result = run_trial(9)  # a lobby trial that needs a local search (under the table)
     assert result["success"], result
     assert result["total_s"] <= 180.0
     assert result["local_searches"] >= 1

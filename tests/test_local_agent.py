@@ -378,3 +378,23 @@ def test_find_counts_only_detections_near_the_view_axis():
         assert isinstance(find, FindAction)
         agent.update(Observation(START, [cup_detection(where)], action_id=find.action_id))
         assert ("cup" in agent.found()) is expect
+
+
+def test_a_find_that_found_nothing_is_not_repeated_before_a_move():
+    """Planning judges the Find cone on voxel centres, reality on the object: at the cone's edge
+    they can disagree, and the planner must not Find from the same pose for ever."""
+    off_axis = START.transform(np.array([[0.8, 0.0, 1.0]]))[0]  # 38.7 deg off the axis
+    agent = LocalSearchAgent(config(find_angle_deg=30.0, seed=1), POINTS, START)
+    agent.update(Observation(START, [cup_detection(off_axis)]))
+    agent._find_failed = False
+    agent._pending = FindAction("0-find")  # as if the planner had chosen Find here
+    agent.update(Observation(START, [cup_detection(off_axis)], action_id="0-find"))
+    assert "cup" not in agent.found() and agent._find_failed
+    for _ in range(3):
+        action = agent.plan()
+        assert not isinstance(action, FindAction), "Find again from where it just failed"
+        if isinstance(action, MoveAction):
+            break
+        agent.update(Observation(START, [cup_detection(off_axis)], action_id=action.action_id))
+    agent.update(Observation(action.viewpoint, [], action_id=action.action_id))
+    assert not agent._find_failed  # after a move, Find is offered again

@@ -38,7 +38,7 @@ from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import ViewSet2D, build_views_2d, local_box_center
+from genmos.global2d.views2d import ViewSet2D, best_box_center, build_views_2d
 from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.mos import Find, Stay, Tables
@@ -48,6 +48,8 @@ from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import region_mask
 from genmos.local3d.views import most_mass_views
 
+BOX_MARGIN = 0.3  # a local box holds the robot at least this far (m) from its edges
+REUSE_SHARE = 0.9  # a kept local region is resumed if it holds this share of the best box's mass
 # global views look 20 deg down (furniture tops) and 50 deg down (the floor near the robot)
 GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
 
@@ -249,7 +251,7 @@ class HierarchicalSearch:
         """Start (or resume) a local search around the robot."""
         extent = self.config.local.octree_size * self.config.local.resolution
         lo, hi = self.area
-        center = local_box_center(self.camera_pose.position[:2], extent, lo, hi)
+        center = self._box_center(self.camera_pose.position[:2])
         key = self._region_key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
         if key in self.local_agents:
@@ -263,6 +265,30 @@ class HierarchicalSearch:
             [center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)]
         )
         return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
+
+    def _box_center(self, robot_xy) -> np.ndarray:
+        """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
+        most unfound 2D mass (:func:`best_box_center`), or a kept region holding the robot
+        whose mass is within REUSE_SHARE of that (its 3D belief knows more than the 2D one)."""
+        extent = self.config.local.octree_size * self.config.local.resolution
+        unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
+        mass = sum(self.beliefs2d[o].prob for o in unfound) if unfound else self.region.search
+        mass = np.asarray(mass, float).ravel()
+        fresh = best_box_center(robot_xy, extent, self.region, mass, *self.area, BOX_MARGIN)
+        centers = self.region.centers()
+
+        def held(c) -> float:
+            return float(mass[np.all(np.abs(centers - c) <= extent / 2, axis=1)].sum())
+
+        best, best_mass = fresh, held(fresh)
+        reach = extent / 2 - BOX_MARGIN
+        for agent in self.local_agents.values():
+            c = (agent.grid.lo + agent.grid.extent / 2)[:2]
+            if agent.done or np.any(np.abs(np.asarray(robot_xy)[:2] - c) > reach):
+                continue
+            if held(c) >= REUSE_SHARE * best_mass:
+                best, best_mass = c, held(c) / REUSE_SHARE
+        return best
 
     def _region_key(self, center_xy) -> tuple[int, int]:
         """Local regions are kept by their box centre, rounded to a quarter of the box."""
@@ -321,6 +347,7 @@ class HierarchicalSearch:
             extent,
             box_extent=extent,
             area=self.area,
+            box_centers=np.array([self._box_center(p) for p in self._graph.positions]),
         )
         # The planner's detection model: from each view, a target in a cell is seen with the
         # probability that the 3D camera sees its column (the share of the column's voxels in the

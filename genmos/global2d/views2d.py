@@ -66,6 +66,34 @@ def local_box_center(center_xy, extent: float, area_lo=None, area_hi=None) -> np
     return c
 
 
+def best_box_center(
+    robot_xy,
+    extent: float,
+    region: SearchRegion2D,
+    mass: np.ndarray,
+    area_lo=None,
+    area_hi=None,
+    margin: float = 0.3,
+) -> np.ndarray:
+    """Centre (x, y) of the local box a Stay at ``robot_xy`` searches: of the boxes of side
+    ``extent`` inside the area that hold the robot (at least ``margin`` from their edges), the
+    one with the most 2D ``mass`` (ties: the one centred nearest the robot). A box centred on
+    the robot would waste half of itself beyond a wall, or miss the corner next to it."""
+    robot = np.asarray(robot_xy, float)[:2]
+    reach = max(extent / 2 - margin, 0.0)
+    step = region.cell_size
+    offsets = np.arange(-reach, reach + 1e-9, step)
+    offsets = np.unique(np.concatenate([offsets, -offsets, [0.0]]))
+    cand = robot + np.stack(np.meshgrid(offsets, offsets, indexing="ij"), -1).reshape(-1, 2)
+    cand = np.array([local_box_center(c, extent, area_lo, area_hi) for c in cand])
+    centers = region.centers()
+    inside = np.all(np.abs(centers[None, :, :] - cand[:, None, :]) <= extent / 2, axis=2)
+    held = inside.astype(float) @ np.asarray(mass, float).ravel()
+    dist = np.linalg.norm(cand - robot, axis=1)
+    best = np.lexsort((dist, -np.round(held, 12)))[0]
+    return cand[best]
+
+
 def build_views_2d(
     graph: TopoGraph,
     region: SearchRegion2D,
@@ -78,10 +106,12 @@ def build_views_2d(
     local_extent: float,
     box_extent: float | None = None,
     area: tuple | None = None,
+    box_centers: np.ndarray | None = None,
 ) -> ViewSet2D:
     """Views (8 headings per node at each ``pitch``, pitch-major, and the current pose) with
     their fan rows, and per node the cells a Stay there searches: within ``local_extent`` of the centre of its local box (of side
-    ``box_extent``, shifted inside ``area``, see :func:`local_box_center`)."""
+    ``box_extent``, shifted inside ``area``, see :func:`local_box_center`; or given per node
+    in ``box_centers``)."""
     pitches = tuple(float(x) for x in np.atleast_1d(pitch))
     poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
     for n, p in enumerate(graph.positions):
@@ -112,7 +142,10 @@ def build_views_2d(
         best[n] = n * d + np.argmax(
             dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0
         )
-        box_c = local_box_center(p, box_extent or local_extent, *(area or (None, None)))
+        if box_centers is not None:
+            box_c = box_centers[n]
+        else:
+            box_c = local_box_center(p, box_extent or local_extent, *(area or (None, None)))
         local[n] = local_box_cells(region, box_c, local_extent).ravel()
     return ViewSet2D(
         poses,

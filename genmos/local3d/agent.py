@@ -225,6 +225,7 @@ class LocalSearchAgent:
         self._refused: list[np.ndarray] = []  # viewpoints the robot failed to reach
         self._blocked_nodes: set[int] = set()  # their nodes in the current graph
         self._pending_node = -1
+        self._find_failed = False  # the last Find found nothing: not again before a move
         self._step = 0
         self.planning_s = 0.0
         self.update_s = 0.0
@@ -319,6 +320,7 @@ class LocalSearchAgent:
             and observation.action_id is not None
         ):
             axis = pose.rotation[:, 2]
+            before = len(self._found)
             for oid, det in self._detected.items():
                 if det.box is not None:
                     position = det.box.center
@@ -332,6 +334,9 @@ class LocalSearchAgent:
                     oid, tuple(float(v) for v in position), self.elapsed_s
                 )
             self._detected.clear()  # what was just found is no longer a reason to Find
+            self._find_failed = len(self._found) == before
+        elif isinstance(self._pending, MoveAction) and observation.action_finished:
+            self._find_failed = False
         if (
             isinstance(self._pending, MoveAction)
             and observation.action_finished
@@ -378,6 +383,7 @@ class LocalSearchAgent:
                 self._blocked_nodes = set()
             else:
                 self._tables.block(self._blocked_nodes)
+        self._tables.no_find_view = self._views.current if self._find_failed else -1
         looks = self._look_views()
         return PlanningContext(
             self._tables,

@@ -191,6 +191,10 @@ class Tables:
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
         self.node_dist = [row.tolist() for row in d]
         self.belief_looks: list[int] | None = None  # see look_view
+        # a view from which Find is not offered: the robot's, after a Find there found nothing
+        # (the planning cone judges voxel centres, the real one the object: at the cone's edge
+        # they can disagree, and the planner would Find forever)
+        self.no_find_view = -1
         self.blocked: set[int] = set()
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
@@ -326,12 +330,18 @@ class MosPolicy(pomdp_py.RolloutPolicy):
         self.rng = rng or random.Random(0)
 
     def get_all_actions(self, state=None, history=None):
-        return self.t.actions[self.t.node_of[state.view]]
+        t = self.t
+        actions = t.actions[t.node_of[state.view]]
+        if state.view == t.no_find_view:
+            return tuple(a for a in actions if not isinstance(a, Find))
+        return actions
 
     def rollout(self, state: MosState, history=None):
         t = self.t
         unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
-        if t.fractional:
+        if state.view == t.no_find_view:
+            pass
+        elif t.fractional:
             if state.seen & ~state.found:
                 return FIND
         else:
