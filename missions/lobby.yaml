@@ -16,7 +16,7 @@ detector:
   plugin: sim
   params: {objects: [cat], min_pixels: 30}
 targets:
-  - {id: cat, size: [0.2, 0.2, 0.15], prior: occupancy}
+  - {id: cat, size: [0.2, 0.2, 0.15], prior: support}  # it rests on something
 area:
   bounds: {min: [0.0, 0.0, 0.0], max: [5.0, 5.0, 1.5]}
   point_cloud: robot

@@ -11,8 +11,18 @@ so a return visit reuses the belief built there. The loop is the same as for a l
             in-region voxels of its column), and it plans until its region's mass drops below
             a fraction of what it was, its targets are found, or its step budget ends.
 
-Every camera frame, wherever it comes from, also lowers the 2D belief by projection: a cell by
-the fraction of its column that the 3D field of view saw free (judged on the coarse 3D map).
+Under the 2D belief lies one 3D belief per target over the whole area on the coarse map (0.1 m
+voxels: the prior, times beta for every time a voxel was seen). The 2D belief is its column
+marginal, so every camera frame, wherever it comes from, lowers a cell by the share of its
+column's mass that was seen free, and seeing the same voxels again lowers only them again.
+A hand-over shares each cell's mass out within its column by the local prior times what that
+3D belief has seen at each height.
+
+The global planner's model is the 3D-MOS one in 2D, with three changes that made it work in
+the lobby (`genmos bench hier`): a view detects a target in a cell with the probability that it
+sees the cell's column mass (not a 2D fan that promises whole columns); time is discounted by
+seconds (a Stay runs a whole local search); and a Stay's box is, of the boxes that hold the
+robot, the one with the most mass.
 """
 
 from __future__ import annotations

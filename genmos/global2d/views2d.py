@@ -1,4 +1,4 @@
-"""ViewSet2D: the global views (8 headings per graph node) and the cells each one sees.
+"""ViewSet2D: the global views (8 headings per graph node, at one or more tilts) and what each sees.
 
 The 2D twin of :mod:`genmos.local3d.views`, with the same attributes, so the same planning
 tables (:class:`genmos.local3d.mos.Tables`) serve both levels. It also holds, per node, the
