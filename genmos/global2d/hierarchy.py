@@ -406,10 +406,13 @@ class HierarchicalSearch:
                 w += e / e.sum()
         valid = cell >= 0
         column = np.bincount(cell[valid], weights=w[valid], minlength=self.columns.n_cells)
-        out = np.zeros((len(voxels), self.columns.n_cells))
-        for i, idx in enumerate(voxels):
-            seen = np.bincount(cell[idx], weights=w[idx], minlength=self.columns.n_cells)
-            out[i] = np.divide(seen, column, out=np.zeros_like(seen), where=column > 0)
+        # one weighted bincount over (view, cell) pairs for all views at once
+        n = self.columns.n_cells
+        idx = np.concatenate(voxels)
+        view = np.repeat(np.arange(len(voxels)), [len(v) for v in voxels])
+        seen = np.bincount(view * n + cell[idx], weights=w[idx], minlength=len(voxels) * n)
+        seen = seen.reshape(len(voxels), n)
+        out = np.divide(seen, column, out=np.zeros_like(seen), where=column[None, :] > 0)
         return out.clip(0.0, 1.0)
 
     def _look_views(self) -> list[int]:
