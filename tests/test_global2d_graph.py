@@ -199,18 +199,24 @@ def test_a_robot_off_the_floor_starts_at_the_nearest_reachable_cell():
     )
 
 
-def test_views_2d_rows_best_views_and_local_cells():
-    """ViewSet2D: 8 headings per node plus the camera's view, each row the fan seen from there,
-    best views that see a cell when one at that node can, and the local box cells per node."""
+def wall_room_graph(num_nodes: int, seed: int):
+    """The room with a wall, its region (robot at (0.45, 0.45)) and a uniform-belief graph."""
     occ = room_with_wall()
     region = occupancy_region(occ, (0.45, 0.45), radius=0.25)
     g = sample_topo_graph(
         region,
         uniform_mass(region),
         (0.45, 0.45),
-        GraphConfig2D(num_nodes=6),
-        np.random.default_rng(1),
+        GraphConfig2D(num_nodes=num_nodes),
+        np.random.default_rng(seed),
     )
+    return occ, region, g
+
+
+def test_views_2d_rows_best_views_and_local_cells():
+    """ViewSet2D: 8 headings per node plus the camera's view, each row the fan seen from there,
+    best views that see a cell when one at that node can, and the local box cells per node."""
+    occ, region, g = wall_room_graph(num_nodes=6, seed=1)
     pose = yaw_pitch_pose([0.45, 0.45, 1.0], np.radians(30), np.radians(20))
     views = build_views_2d(g, region, pose, 50.0, 2.0, 0.2, 1.0, np.radians(20), local_extent=1.5)
     k, d = len(g), DIRECTIONS_PER_NODE
@@ -324,15 +330,7 @@ def test_local_box_larger_than_the_area_is_centred_on_it():
 
 
 def test_views_2d_at_two_pitches_are_pitch_major_blocks_per_node():
-    occ = room_with_wall()
-    region = occupancy_region(occ, (0.45, 0.45), radius=0.25)
-    g = sample_topo_graph(
-        region,
-        uniform_mass(region),
-        (0.45, 0.45),
-        GraphConfig2D(num_nodes=4),
-        np.random.default_rng(2),
-    )
+    occ, region, g = wall_room_graph(num_nodes=4, seed=2)
     pose = yaw_pitch_pose([0.45, 0.45, 1.0], 0.0, np.radians(20))
     pitches = (np.radians(20), np.radians(50))
     views = build_views_2d(g, region, pose, 50.0, 2.0, 0.2, 1.0, pitches, local_extent=1.5)

@@ -276,14 +276,19 @@ class HierarchicalSearch:
         )
         return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
 
-    def _box_center(self, robot_xy) -> np.ndarray:
-        """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
-        most unfound 2D mass (:func:`best_box_center`), or a kept region holding the robot
-        whose mass is within REUSE_SHARE of that (its 3D belief knows more than the 2D one)."""
-        extent = self.config.local.octree_size * self.config.local.resolution
+    def _unfound_mass(self) -> np.ndarray:
+        """Flat 2D mass of the unfound targets (the search cells when all are found)."""
         unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
         mass = sum(self.beliefs2d[o].prob for o in unfound) if unfound else self.region.search
-        mass = np.asarray(mass, float).ravel()
+        return np.asarray(mass, float).ravel()
+
+    def _box_center(self, robot_xy, mass: np.ndarray | None = None) -> np.ndarray:
+        """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
+        most unfound 2D ``mass`` (default: now; :func:`best_box_center`), or a kept region
+        holding the robot whose mass is within REUSE_SHARE of that (its 3D belief knows more
+        than the 2D one)."""
+        extent = self.config.local.octree_size * self.config.local.resolution
+        mass = self._unfound_mass() if mass is None else mass
         fresh = best_box_center(robot_xy, extent, self.region, mass, *self.area, BOX_MARGIN)
         centers = self.region.centers()
 
@@ -296,8 +301,9 @@ class HierarchicalSearch:
             c = (agent.grid.lo + agent.grid.extent / 2)[:2]
             if agent.done or np.any(np.abs(np.asarray(robot_xy)[:2] - c) > reach):
                 continue
-            if held(c) >= REUSE_SHARE * best_mass:
-                best, best_mass = c, held(c) / REUSE_SHARE
+            kept = held(c)
+            if kept >= REUSE_SHARE * best_mass:
+                best, best_mass = c, kept / REUSE_SHARE
         return best
 
     def _region_key(self, center_xy) -> tuple[int, int]:
@@ -345,6 +351,7 @@ class HierarchicalSearch:
         cam = self.camera
         hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
         extent = self.config.local.octree_size * self.config.local.resolution
+        mass = self._unfound_mass()  # once for every node's Stay box
         self._views = build_views_2d(
             self._graph,
             self.region,
@@ -357,7 +364,7 @@ class HierarchicalSearch:
             extent,
             box_extent=extent,
             area=self.area,
-            box_centers=np.array([self._box_center(p) for p in self._graph.positions]),
+            box_centers=np.array([self._box_center(p, mass) for p in self._graph.positions]),
         )
         # The planner's detection model: from each view, a target in a cell is seen with the
         # probability that the 3D camera sees its column (the share of the column's voxels in the

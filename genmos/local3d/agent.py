@@ -459,8 +459,9 @@ class LocalSearchAgent:
             self._plan_centers,
             self.config.find_angle_deg,
         )[0]
-        self._views.find_visible[v] = row & cone
-        self._views.find_rows[v] = bytes((row & cone).astype(np.uint8))
+        centred = row & cone
+        self._views.find_visible[v] = centred
+        self._views.find_rows[v] = bytes(centred.astype(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
     def _look_views(self) -> list[int]:
