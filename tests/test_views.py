@@ -21,6 +21,7 @@ from genmos.local3d.views import (
     PITCHES,
     YAWS,
     ViewSet,
+    best_view_per_node,
     build_views,
     most_mass_views,
     near_current,
@@ -214,3 +215,17 @@ def test_with_the_find_cone_the_look_is_one_that_can_find_a_detected_target(fine
         assert views.visible[plain, voxel]  # without the cone: a view that sees it, off-axis
         assert views.find_visible[looks, voxel]  # with it: one whose Find would count it
     assert tried, "some voxel's plain look must be off-axis for the test to mean anything"
+
+
+def test_the_cached_look_matrix_scores_views_as_most_mass_views_does(fine):
+    """The agent scores looks through the sparse ``look_matrix``; it must pick the same views
+    as the dense rule (seen mass plus Find-cone mass), with the same exclusions."""
+    _, _, views = fine
+    rng = np.random.default_rng(5)
+    mass = rng.random(views.visible.shape[1])
+    near = near_current(views)
+    dense = most_mass_views(views.visible, mass, 3, exclude=near, centred=views.find_visible)
+    assert best_view_per_node(views.look_matrix @ mass, 3, exclude=near) == dense
+    expected = views.visible[:-1] @ mass + views.find_visible[:-1] @ mass
+    assert np.allclose(views.look_matrix @ mass, expected, rtol=1e-5)
+    assert np.array_equal(views.seen_by_nodes, views.visible[:-1].any(axis=0))

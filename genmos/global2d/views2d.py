@@ -8,6 +8,7 @@ cells a local 3D search from there would cover (``local_rows``): what Stay can f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -42,6 +43,11 @@ class ViewSet2D:
     @property
     def current(self) -> int:
         return len(self.poses) - 1
+
+    @cached_property
+    def seen_by_nodes(self) -> np.ndarray:
+        """Bool over the cells: seen by some node view (the current view left out)."""
+        return self.visible[:-1].any(axis=0)
 
 
 def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndarray:

@@ -41,9 +41,9 @@ from genmos.local3d.prior import occupancy_prior, region_belief, region_mask, su
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
     ViewSet,
+    best_view_per_node,
     build_views,
     find_cone,
-    most_mass_views,
     near_current,
     planning_level,
 )
@@ -363,13 +363,13 @@ class LocalSearchAgent:
         else:
             self._refresh_current_view()
             mass = sum(b.dense(self.level).ravel() for b in unfound) / len(unfound)
-            covered = float(mass[self._views.visible[:-1].any(axis=0)].sum())
+            covered = float(mass[self._views.seen_by_nodes].sum())
             if covered < self.config.view_graph.resample_threshold:
                 # A fresh graph replaces this one only if its views cover more of the belief:
                 # swapping graphs every step would make the robot wander between them.
                 graph = self._sample_graph(unfound)
                 views, tables = self._build_views(graph)
-                if float(mass[views.visible[:-1].any(axis=0)].sum()) > covered:
+                if float(mass[views.seen_by_nodes].sum()) > covered:
                     self._graph, self._views, self._tables = graph, views, tables
                     self._blocked_nodes = set()
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
@@ -471,10 +471,6 @@ class LocalSearchAgent:
             for t in self.targets
             if t.object_id not in self._found
         )
-        return most_mass_views(
-            self._views.visible,
-            mass,
-            len(self._graph),
-            exclude=near_current(self._views),
-            centred=self._views.find_visible,
+        return best_view_per_node(
+            self._views.look_matrix @ mass, len(self._graph), exclude=near_current(self._views)
         )

@@ -123,7 +123,7 @@ class GreedyPlanner:
         if ctx.detected:
             return FIND
         level = getattr(ctx.views, "level", 0)  # 2D views have one level
-        seen_by_graph = ctx.views.visible[:-1].any(axis=0)
+        seen_by_graph = ctx.views.seen_by_nodes
         best, best_p = None, -1.0
         for k, belief in enumerate(ctx.beliefs):
             if not ctx.found >> k & 1:

@@ -11,8 +11,10 @@ The table is rebuilt only when the graph is resampled or the map changes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+import scipy.sparse
 
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
@@ -67,6 +69,23 @@ class ViewSet:
     def current(self) -> int:
         return len(self.poses) - 1
 
+    # The node views' rows never change after the build (only the current view's row is
+    # refreshed), so what is derived from them is computed once per ViewSet.
+    @cached_property
+    def seen_by_nodes(self) -> np.ndarray:
+        """Bool over the voxels: seen by some node view (the current view left out)."""
+        return self.visible[:-1].any(axis=0)
+
+    @cached_property
+    def look_matrix(self) -> scipy.sparse.csr_matrix:
+        """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in
+        its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` scores. Sparse,
+        because converting the bool table to floats on every call cost more than the planning."""
+        w = self.visible[:-1].astype(np.float32)
+        if self.find_visible is not None:
+            w += self.find_visible[:-1]
+        return scipy.sparse.csr_matrix(w)
+
     def flat_index(self, ground_coords: np.ndarray) -> np.ndarray:
         """Flat planning-level voxel index of ground voxels (N, 3)."""
         c = np.asarray(ground_coords, dtype=np.int64).reshape(-1, 3) >> self.level
@@ -91,6 +110,16 @@ def most_mass_views(
     seen = (visible[: n_nodes * d] @ mass).astype(float)
     if centred is not None:
         seen += centred[: n_nodes * d] @ mass
+    return best_view_per_node(seen, n_nodes, exclude)
+
+
+def best_view_per_node(
+    seen: np.ndarray, n_nodes: int, exclude: np.ndarray | None = None
+) -> list[int]:
+    """Per node, the index of its view with the highest score ``seen`` (one per node view, nodes
+    owning equal consecutive blocks); views where ``exclude`` is set only if all of a node's are."""
+    seen = np.array(seen, dtype=float)
+    d = len(seen) // n_nodes
     if exclude is not None:
         seen[np.asarray(exclude[: n_nodes * d], bool)] = -np.inf
     seen = seen.reshape(n_nodes, d)
@@ -110,10 +139,21 @@ def near_current(views, angle_deg: float = 20.0) -> np.ndarray:
 def find_cone(
     directions: np.ndarray, positions: np.ndarray, centers: np.ndarray, angle_deg: float
 ) -> np.ndarray:
-    """Bool (V, n): voxel centres within ``angle_deg`` of each view's axis (views at ``positions``)."""
-    u = centers[None, :, :] - positions[:, None, :]
-    u /= np.maximum(np.linalg.norm(u, axis=2, keepdims=True), 1e-9)
-    return np.einsum("vc,vnc->vn", directions, u) >= np.cos(np.radians(angle_deg))
+    """Bool (V, n): voxel centres within ``angle_deg`` of each view's axis (views at ``positions``).
+
+    Written as matrix products (axis . (c - p) >= cos * |c - p|) so that no (V, n, 3) array is
+    made: with 481 views over 32^3 voxels that array alone was 380 MB. A centre at a view's own
+    position is never in its cone."""
+    directions = np.asarray(directions, float)
+    positions = np.asarray(positions, float)
+    proj = directions @ centers.T - np.einsum("vc,vc->v", directions, positions)[:, None]
+    d2 = (
+        np.einsum("nc,nc->n", centers, centers)[None, :]
+        - 2.0 * positions @ centers.T
+        + np.einsum("vc,vc->v", positions, positions)[:, None]
+    )
+    dist = np.sqrt(np.maximum(d2, 0.0))
+    return (proj >= np.cos(np.radians(angle_deg)) * dist) & (dist > 1e-9)
 
 
 def build_views(
