@@ -14,7 +14,9 @@ from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.mos import FIND, MosModel, MosState
 from genmos.local3d.observation import Detection
+from genmos.local3d.views import DIRECTIONS_PER_NODE as D
 from genmos.scene import boxes_points, table
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
@@ -398,3 +400,21 @@ def test_a_find_that_found_nothing_is_not_repeated_before_a_move():
         agent.update(Observation(START, [cup_detection(off_axis)], action_id=action.action_id))
     agent.update(Observation(action.viewpoint, [], action_id=action.action_id))
     assert not agent._find_failed  # after a move, Find is offered again
+
+
+@pytest.mark.parametrize("seconds", [None, 2.0, 0.5])
+def test_the_planner_discounts_moves_by_their_duration(seconds):
+    """With planner.seconds_per_step, a Move counts as its seconds / seconds_per_step steps in
+    POUCT's discount (one step without it); Find stays one step."""
+    cfg = config(planner=PlannerConfig(kind="pouct", num_sims=20, seconds_per_step=seconds))
+    agent = LocalSearchAgent(cfg, POINTS, START)
+    agent.plan()
+    tables = agent._tables
+    model = MosModel(tables)
+    state = MosState(agent._views.current, 0, (0,))
+    far = max(range(len(tables.moves)), key=lambda j: tables.view_cost[state.view][j * D])
+    _, _, reward, steps = model.sample(state, tables.moves[far])
+    cost = -reward
+    assert steps == (1 if seconds is None else max(1, round(cost / seconds)))
+    assert seconds is None or steps > 1, "the farthest move must take more than one step"
+    assert model.sample(state, FIND)[3] == 1

@@ -222,3 +222,36 @@ def test_box_voxels_match_brute_force_overlap():
 def test_detector_model_is_validated(alpha, beta):
     with pytest.raises(ValueError, match="alpha and beta"):
         DetectorModel(alpha=alpha, beta=beta)
+
+
+def test_grazing_voxels_are_labelled_free_with_beta_to_the_grazing_power():
+    """A voxel seen only at a grazing angle gets beta ** grazing, the others beta, a detection's
+    box alpha (brute force over the dense grid)."""
+    occ = OccupancyOctree(GRID)
+    occ.add_voxels(np.argwhere(np.ones((16, 16, 1), bool)))  # a floor layer
+    pose = look_at([0.25, 0.85, 0.28], [1.05, 0.85, 0.05])
+    vol = CAMERA.visible_volume(pose, GRID, occ, surface=True)
+    grazing = np.zeros((16,) * 3, bool)
+    grazing[tuple(vol.coords[vol.grazing].T)] = True
+    seen = visible_dense(vol, 16)
+    assert grazing.sum() > 10 and (seen & ~grazing).sum() > 10
+    box = Box3D([0.45, 0.85, 0.05], [0.1, 0.1, 0.1])
+    labelled = brute_box_mask(box) & seen
+    assert labelled.any()
+    model = DetectorModel(alpha=1e8, beta=0.1, grazing=0.5)
+    beliefs = fresh_beliefs()
+    before = {k: log_values(b) for k, b in beliefs.items()}
+    update_beliefs(beliefs, vol, [Detection("book", box)], model)
+    for oid, belief in beliefs.items():
+        expected = before[oid].copy()
+        alpha = labelled if oid == "book" else np.zeros_like(seen)
+        expected[seen & ~grazing & ~alpha] += np.log(0.1)
+        expected[grazing & ~alpha] += 0.5 * np.log(0.1)
+        expected[alpha] += np.log(1e8)
+        assert_log_equal(log_values(belief), expected)
+
+
+@pytest.mark.parametrize("grazing", [-0.1, 1.5, float("nan")])
+def test_grazing_outside_0_1_is_a_clear_error(grazing):
+    with pytest.raises(ValueError, match="grazing"):
+        DetectorModel(grazing=grazing)

@@ -180,6 +180,25 @@ def test_greedy_ignores_a_peak_no_view_can_see(scene):
     assert GreedyPlanner().plan(scene.context(beliefs)) == Move(greedy_expectation(scene, peak))
 
 
+def test_greedy_breaks_a_tie_of_equal_peaks_by_nearness_to_the_robot(scene):
+    """Two voxels of exactly equal belief: greedy heads for the one nearer the robot's node,
+    although the farther one comes first in memory order (which argmax alone would take)."""
+    here = scene.tables.node_of[scene.views.current]
+    seen = np.flatnonzero(scene.views.visible[:-1].any(axis=0))
+    dist = np.asarray(scene.tables.node_dist[here])[seen]
+    near = int(seen[np.argmin(dist)])
+    before = seen < near
+    assert before.any(), "some visible voxel must precede the nearest one in memory"
+    far = int(seen[before][np.argmax(dist[before])])
+    assert greedy_expectation(scene, near) != greedy_expectation(scene, far)
+    belief = region_belief(scene.mask)
+    coords = np.array(np.unravel_index([far, near], (16,) * 3)).T
+    belief.set_values(0, coords, np.full(2, 1e4))
+    ctx = scene.context([belief, belief])
+    assert GreedyPlanner().plan(ctx) == Move(greedy_expectation(scene, near))
+    assert scene.views.visible[ctx.stats["look_view"], near]
+
+
 def test_greedy_and_random_find_upon_detection(scene):
     beliefs = [region_belief(scene.mask), region_belief(scene.mask)]
     for planner in (GreedyPlanner(), RandomPlanner()):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from genmos.geometry import look_at
+from genmos.local3d import morton
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
@@ -413,3 +414,20 @@ def test_visible_mass_sums_the_mass_in_line_of_sight_and_range():
 
 def floor_voxels() -> np.ndarray:
     return box_voxels((0, 0, 0), (16, 16, 1))
+
+
+def test_voxels_seen_only_through_the_surface_rule_are_marked_grazing():
+    occ = floor_scene()
+    target = (10, 8, 0)
+    pose = look_at([0.25, 0.85, 0.28], GRID.center(np.array([target]))[0])
+    strict = visible_mask(WIDE, pose, GRID, occ, surface=False)
+    vol = WIDE.visible_volume(pose, GRID, occ, surface=True)
+    marked = np.zeros((16,) * 3, bool)
+    marked[tuple(vol.coords[vol.grazing].T)] = True
+    seen = np.zeros((16,) * 3, bool)
+    seen[tuple(vol.coords.T)] = True
+    # grazing is exactly what the surface rule adds to the strict answer
+    assert marked[target] and np.array_equal(marked, seen & ~strict)
+    codes = np.sort(morton.encode_xyz(np.argwhere(marked)))
+    assert np.array_equal(vol.grazing_codes, codes)
+    assert WIDE.visible_volume(pose, GRID, occ).grazing is None  # no rule, no grazing voxels

@@ -434,6 +434,7 @@ class LocalSearchAgent:
             len(self.targets),
             self._plan_centers,
             turn_in_place=self.config.planner.turn_in_place,
+            seconds_per_step=self.config.planner.seconds_per_step,
         )
 
     def _refresh_current_view(self) -> None:

@@ -154,7 +154,9 @@ class FrustumCamera:
             bool(occlusion),
             bool(surface),
         )
-        return VisibleVolume(level, np.argwhere(mask) + blo, grid)
+        coords = np.argwhere(mask)
+        grazing = mask[tuple(coords.T)] == 2 if surface else None
+        return VisibleVolume(level, coords + blo, grid, grazing)
 
 
 @dataclass(frozen=True)
@@ -164,6 +166,8 @@ class VisibleVolume:
     level: int
     coords: np.ndarray
     grid: VoxelGrid
+    # per voxel: seen only at a grazing angle, through the surface exemption (None: none are)
+    grazing: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.coords)
@@ -196,3 +200,10 @@ class VisibleVolume:
 
     def centers(self) -> np.ndarray:
         return self.grid.center(self.coords, self.level)
+
+    @property
+    def grazing_codes(self) -> np.ndarray:
+        """Sorted Morton codes of the voxels seen only at a grazing angle."""
+        if self.grazing is None or not self.grazing.any():
+            return np.zeros(0, dtype=np.uint64)
+        return np.sort(morton.encode_xyz(self.coords[self.grazing]))

@@ -3,7 +3,8 @@
 The paper's observation model: within the visible volume V every voxel is labelled with an
 object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). For target i,
 ``Val(v) *= alpha`` where v is labelled i and ``Val(v) *= beta`` where v is labelled FREE;
-UNKNOWN voxels keep their value. A detection with a 3D box labels the voxels overlapping the box
+UNKNOWN voxels keep their value; a voxel seen only at a grazing angle gets
+``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels overlapping the box
 (seen or hidden by the object's own surface); a label-only detection labels all of V; no
 detection leaves all of V FREE for that target. One visible volume serves every target.
 """
@@ -37,6 +38,13 @@ class DetectorModel:
 
     alpha: float = 1e7
     beta: float = 0.1
+    # A voxel seen only at a grazing angle (an object on a surface seen past the surface's
+    # edge, see genmos.local3d.visibility._clear) is labelled FREE with ``beta ** grazing``:
+    # 1 trusts it like any other, 0 ignores it. The map's voxels are coarser than the detector:
+    # at such angles the voxel's centre is in sight while the object in it may be hidden.
+    # Measured: 0.5 fixed one occupancy-32 trial yet slowed the search on the whole bench
+    # (44.3 s against 39.7 s) and cut `bench hier` to 65% from 85%: 1 stays the default.
+    grazing: float = 1.0
 
     def __post_init__(self):
         if not (
@@ -45,6 +53,8 @@ class DetectorModel:
             raise ValueError(
                 f"detector alpha and beta must be finite and > 0, got {self.alpha}, {self.beta}"
             )
+        if not (np.isfinite(self.grazing) and 0.0 <= self.grazing <= 1.0):
+            raise ValueError(f"detector grazing must be in [0, 1], got {self.grazing}")
 
 
 @dataclass
@@ -73,6 +83,7 @@ def update_beliefs(
     """Update every target's belief from one frame's visible volume and detections."""
     report = UpdateReport(visible=len(volume))
     per_target: dict[str, list[np.ndarray]] = {oid: [] for oid in beliefs}
+    grazing = volume.grazing_codes
     for det in detections:
         if det.object_id not in beliefs:
             report.ignored.append(
@@ -97,6 +108,8 @@ def update_beliefs(
         if codes.size == 0:
             continue
         factors = np.full(codes.size, model.beta)
+        if grazing.size and model.grazing != 1.0:
+            factors[np.searchsorted(codes, grazing)] = model.beta**model.grazing
         factors[np.searchsorted(codes, labelled)] = model.alpha
         belief.update_codes(volume.level, codes, factors)
     return report

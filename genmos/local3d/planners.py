@@ -113,8 +113,13 @@ class GreedyPlanner:
 
     The peak is taken among the locations some view of the graph can see, "closest" among the
     nodes with a view that sees it (occlusion included), and the camera looks at the peak: a
-    peak no view can see would never drop, and the baseline would stay stuck on it.
+    peak no view can see would never drop, and the baseline would stay stuck on it. Locations
+    of equal belief (a prior is flat over many voxels) are tied: the one nearest the robot's
+    node wins, not the first in memory order, which sent the robot across the room and back.
     """
+
+    #: beliefs within this relative margin of the peak count as tied
+    TIE_RTOL = 1e-9
 
     def __init__(self, config: PlannerConfig | None = None):
         self.config = config
@@ -124,14 +129,19 @@ class GreedyPlanner:
             return FIND
         level = getattr(ctx.views, "level", 0)  # 2D views have one level
         seen_by_graph = ctx.views.seen_by_nodes
-        best, best_p = None, -1.0
-        for k, belief in enumerate(ctx.beliefs):
-            if not ctx.found >> k & 1:
-                dense = belief.dense(level).ravel()
-                observable = np.where(seen_by_graph, dense, 0.0) if seen_by_graph.any() else dense
-                flat = int(np.argmax(observable))
-                if observable[flat] > best_p:
-                    best, best_p = flat, observable[flat]
+        unfound = [b for k, b in enumerate(ctx.beliefs) if not ctx.found >> k & 1]
+        observable = np.max(
+            [
+                np.where(seen_by_graph, b.dense(level).ravel(), 0.0)
+                if seen_by_graph.any()
+                else b.dense(level).ravel()
+                for b in unfound
+            ],
+            axis=0,
+        )
+        tied = np.flatnonzero(observable >= observable.max() * (1.0 - self.TIE_RTOL))
+        here = np.asarray(ctx.tables.node_dist[ctx.tables.node_of[ctx.current_view]])
+        best = int(tied[np.argmin(here[tied])])
         n_nodes = len(ctx.graph)
         d = len(ctx.views.visible[:-1]) // n_nodes
         sees = ctx.views.visible[: n_nodes * d, best].reshape(n_nodes, d).any(axis=1)

@@ -86,7 +86,8 @@ def _in_frustum(r, px, py, pz, tan_h, tan_v, near, far):
 def frustum_mask(
     occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False
 ):
-    """uint8 mask over the box [blo, bhi) of voxels in the frustum (and in line of sight).
+    """uint8 mask over the box [blo, bhi) of voxels in the frustum (and in line of sight):
+    1 seen, 2 seen only through the ``surface`` exemption of :func:`_clear` (a grazing view).
 
     Args:
         occ: bool occupancy at the chosen level, indexed [x, y, z].
@@ -111,8 +112,12 @@ def frustum_mask(
                 pz = lo[2] + (k + 0.5) * vs - cam[2]
                 if not _in_frustum(rot_wc, px, py, pz, tan_h, tan_v, near, far):
                     continue
-                if not occlusion or _clear(occ, c0, c1, c2, i, j, k, surface):
+                if not occlusion or _clear(occ, c0, c1, c2, i, j, k, False):
                     out[a, b, c] = 1
+                elif (
+                    surface and c2 >= k and occ[i, j, k] and _clear(occ, c0, c1, c2, i, j, k, True)
+                ):
+                    out[a, b, c] = 2  # seen only at a grazing angle (the surface exemption)
     return out
 
 

@@ -112,6 +112,7 @@ def planner_config(p: Planner) -> PlannerConfig:
         planning_time=p.planning_time,
         implicit_look=p.implicit_look,
         turn_in_place=p.turn_in_place,
+        seconds_per_step=p.seconds_per_step,
     )
 
 
@@ -149,7 +150,11 @@ def local_config(
         origin=None if origin is None else tuple(origin),
         occupancy_fill_height=s.occupancy_fill_height,
         camera=frustum(spec, camera),
-        detector=DetectorModel(alpha=s.detector_model.alpha, beta=s.detector_model.beta),
+        detector=DetectorModel(
+            alpha=s.detector_model.alpha,
+            beta=s.detector_model.beta,
+            grazing=s.detector_model.grazing,
+        ),
         view_graph=view_graph_config(s.view_graph),
         planner=planner_config(s.planner),
         motion=MotionModel(speed=s.motion.speed, turn_speed=math.radians(s.motion.turn_speed)),

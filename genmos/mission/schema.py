@@ -208,6 +208,12 @@ class DetectorQuality(_Section):
         _DM.alpha, gt=0, description="belief factor for voxels labelled the object"
     )
     beta: float = Field(_DM.beta, gt=0, description="belief factor for voxels seen free")
+    grazing: float = Field(
+        _DM.grazing,
+        ge=0,
+        le=1,
+        description="a voxel seen only at a grazing angle is labelled free with beta ** grazing",
+    )
 
 
 class ViewGraph(_Section):
@@ -261,6 +267,12 @@ class Planner(_Section):
     turn_in_place: bool = Field(
         _PL.turn_in_place,
         description="offer a Move to the robot's own node: turn in place to another view",
+    )
+    seconds_per_step: float | None = Field(
+        _PL.seconds_per_step,
+        gt=0,
+        description="discount by time: an action counts as its seconds / seconds_per_step "
+        "steps (null: every action is one step)",
     )
 
     @model_validator(mode="after")
