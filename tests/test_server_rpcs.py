@@ -520,3 +520,20 @@ def test_stop_ends_streams_quickly():
     assert not t.is_alive() and time.monotonic() - t0 < 2.5
     assert got[-1].kind == "reset" and "stopping" in got[-1].message
     c.close()
+
+
+def test_planner_config_takes_every_option_with_its_type():
+    from genmos.server.agents import planner_from_dict
+
+    cfg = planner_from_dict(
+        {"turn_in_place": False, "implicit_look": "target", "seconds_per_step": None}
+    )
+    assert (cfg.turn_in_place, cfg.implicit_look, cfg.seconds_per_step) == (False, "target", None)
+    assert planner_from_dict({"seconds_per_step": 3}).seconds_per_step == 3.0
+    for bad, words in (
+        ({"seconds_per_step": 0}, "seconds_per_step"),
+        ({"turn_in_place": 1}, "turn_in_place"),
+        ({"implicit_look": "peak"}, "implicit_look"),
+    ):
+        with pytest.raises(ValueError, match=words):
+            planner_from_dict(bad)

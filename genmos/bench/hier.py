@@ -103,7 +103,7 @@ def config(seed: int) -> HierarchicalConfig:
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
         view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
-        # 1000 simulations: with 200 the local search took 85% of the trials (20, seeds 0-19)
+        # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
     )
     # the support prior: the cat rests on something (a floor, a seat, a table top, a board)

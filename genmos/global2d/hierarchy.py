@@ -316,7 +316,7 @@ class HierarchicalSearch:
         mass = sum(self.beliefs2d[t.object_id].prob for t in unfound)
         stale = self._graph is None
         if not stale:
-            covered = self._views.visible[:-1].any(axis=0) | self._views.local.any(axis=0)
+            covered = self._views.seen_by_nodes | self._views.local.any(axis=0)
             stale = (
                 float(mass.ravel()[covered].sum() / len(unfound))
                 < self.config.graph.resample_threshold

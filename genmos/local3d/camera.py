@@ -113,7 +113,8 @@ class FrustumCamera:
             level: resolution level of the returned voxels (0 = ground).
             occlusion: set False to ignore occupancy (the reference's planning model did).
             surface: also see occupied voxels hidden only by occupied voxels touching them (a
-                surface at a grazing angle; see :func:`genmos.local3d.visibility._clear`).
+                surface at a grazing angle; see :func:`genmos.local3d.visibility._clear`);
+                the result's ``grazing`` then marks the voxels seen only that way.
         """
         if not 0 <= level <= grid.depth:
             raise ValueError(
@@ -205,5 +206,5 @@ class VisibleVolume:
     def grazing_codes(self) -> np.ndarray:
         """Sorted Morton codes of the voxels seen only at a grazing angle."""
         if self.grazing is None or not self.grazing.any():
-            return np.zeros(0, dtype=np.uint64)
+            return np.zeros(0, dtype=np.int64)
         return np.sort(morton.encode_xyz(self.coords[self.grazing]))

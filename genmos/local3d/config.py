@@ -67,7 +67,7 @@ class PlannerConfig:
     turn_in_place: bool = True
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
-    # weighs what it costs; a turn in place stays one step. On `genmos bench paper --only
+    # weighs what it costs; a short turn in place stays one step. On `genmos bench paper --only
     # occupancy-32-pouct` (20 trials): 2.0 -> 95% / 39.7 s, None -> 95% / 55.4 s (same
     # machine load). The 3D planner's; the global 2D level has HierarchicalConfig's own.
     seconds_per_step: float | None = 2.0

@@ -4,9 +4,9 @@ The paper's observation model: within the visible volume V every voxel is labell
 object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). For target i,
 ``Val(v) *= alpha`` where v is labelled i and ``Val(v) *= beta`` where v is labelled FREE;
 UNKNOWN voxels keep their value; a voxel seen only at a grazing angle gets
-``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels overlapping the box
-(seen or hidden by the object's own surface); a label-only detection labels all of V; no
-detection leaves all of V FREE for that target. One visible volume serves every target.
+``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels
+overlapping the box (seen or hidden by the object's own surface); a label-only detection labels
+all of V; no detection leaves all of V FREE for that target. One visible volume serves every target.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ class DetectorModel:
     # 1 trusts it like any other, 0 ignores it. The map's voxels are coarser than the detector:
     # at such angles the voxel's centre is in sight while the object in it may be hidden.
     # Measured: 0.5 fixed one occupancy-32 trial yet slowed the search on the whole bench
-    # (44.3 s against 39.7 s) and cut `bench hier` to 65% from 85%: 1 stays the default.
+    # (44.3 s against 39.7 s) and cut `bench hier` to 65% from 85% (200 local simulations):
+    # 1 stays the default. The local 3D search's option; the 2D fold-back uses plain beta.
     grazing: float = 1.0
 
     def __post_init__(self):

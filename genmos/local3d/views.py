@@ -79,7 +79,8 @@ class ViewSet:
     @cached_property
     def look_matrix(self) -> scipy.sparse.csr_matrix:
         """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in
-        its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` scores. Sparse,
+        its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` (the dense reference)
+        scores. Sparse,
         because converting the bool table to floats on every call cost more than the planning."""
         w = self.visible[:-1].astype(np.float32)
         if self.find_visible is not None:
@@ -143,9 +144,10 @@ def find_cone(
 
     Written as matrix products (axis . (c - p) >= cos * |c - p|) so that no (V, n, 3) array is
     made: with 481 views over 32^3 voxels that array alone was 380 MB. A centre at a view's own
-    position is never in its cone."""
+    position is not in its cone."""
     directions = np.asarray(directions, float)
     positions = np.asarray(positions, float)
+    centers = np.asarray(centers, float)
     proj = directions @ centers.T - np.einsum("vc,vc->v", directions, positions)[:, None]
     d2 = (
         np.einsum("nc,nc->n", centers, centers)[None, :]

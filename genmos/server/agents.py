@@ -82,6 +82,16 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
         elif key in ("num_sims", "max_depth"):
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"planner.{key}: expected an integer >= 1, got {value!r}")
+        elif key == "turn_in_place":
+            if not isinstance(value, bool):
+                raise ValueError(f"planner.turn_in_place: expected true or false, got {value!r}")
+        elif key == "implicit_look":
+            if value not in ("belief", "target"):
+                raise ValueError(
+                    f"planner.implicit_look: expected 'belief' or 'target', got {value!r}"
+                )
+        elif key == "seconds_per_step" and value is None:
+            pass  # every action one step
         else:
             if (
                 not isinstance(value, int | float)
@@ -91,6 +101,10 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
                 raise ValueError(f"planner.{key}: expected a number, got {value!r}")
             if key == "discount" and not 0 < value <= 1:
                 raise ValueError(f"planner.discount: expected a number in (0, 1], got {value}")
+            if key == "seconds_per_step" and value <= 0:
+                raise ValueError(
+                    f"planner.seconds_per_step: expected a number > 0 or null, got {value}"
+                )
             value = float(value)
         values[key] = value
     return PlannerConfig(**values)
