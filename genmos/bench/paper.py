@@ -64,9 +64,11 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
             num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6
         ),
         # 2000 simulations (the reference used 200): our simulations are ~30x cheaper, and
-        # more of them steady the choice between similar nodes.
+        # more of them steady the choice between similar nodes. Depth 12 (the reference: 8):
+        # with time discounting a step is 2 s, and 8 of them did not reach the far side of
+        # the room (occupancy-32, 20 trials: depth 8 95% / 39.3 s, depth 12 100% / 40.4 s).
         planner=PlannerConfig(
-            kind=setting.planner, num_sims=2000, max_depth=8, exploration_const=1000.0
+            kind=setting.planner, num_sims=2000, max_depth=12, exploration_const=1000.0
         ),
         seed=seed,
     )
