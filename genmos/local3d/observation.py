@@ -6,7 +6,8 @@ object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). Fo
 UNKNOWN voxels keep their value; a voxel seen only at a grazing angle gets
 ``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels
 overlapping the box (seen or hidden by the object's own surface); a label-only detection labels
-all of V; no detection leaves all of V FREE for that target. One visible volume serves every target.
+all of V; no detection leaves all of V FREE for that target. One visible volume serves every
+target.
 """
 
 from __future__ import annotations

@@ -128,17 +128,10 @@ class GreedyPlanner:
         if ctx.detected:
             return FIND
         level = getattr(ctx.views, "level", 0)  # 2D views have one level
-        seen_by_graph = ctx.views.seen_by_nodes
         unfound = [b for k, b in enumerate(ctx.beliefs) if not ctx.found >> k & 1]
-        observable = np.max(
-            [
-                np.where(seen_by_graph, b.dense(level).ravel(), 0.0)
-                if seen_by_graph.any()
-                else b.dense(level).ravel()
-                for b in unfound
-            ],
-            axis=0,
-        )
+        observable = np.max([b.dense(level).ravel() for b in unfound], axis=0)
+        if ctx.views.seen_by_nodes.any():
+            observable = np.where(ctx.views.seen_by_nodes, observable, 0.0)
         tied = np.flatnonzero(observable >= observable.max() * (1.0 - self.TIE_RTOL))
         here = np.asarray(ctx.tables.node_dist[ctx.tables.node_of[ctx.current_view]])
         best = int(tied[np.argmin(here[tied])])

@@ -79,9 +79,9 @@ class ViewSet:
     @cached_property
     def look_matrix(self) -> scipy.sparse.csr_matrix:
         """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in
-        its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` (the dense reference)
-        scores. Sparse,
-        because converting the bool table to floats on every call cost more than the planning."""
+        its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` (the dense
+        reference) scores. Sparse and cached, because converting the bool table to floats on
+        every call cost more than the planning."""
         w = self.visible[:-1].astype(np.float32)
         if self.find_visible is not None:
             w += self.find_visible[:-1]
