@@ -11,7 +11,7 @@ The table is rebuilt only when the graph is resampled or the map changes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import scipy.sparse
@@ -81,11 +81,16 @@ class ViewSet:
         """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in
         its Find cone; ``look_matrix @ mass`` is what :func:`most_mass_views` (the dense
         reference) scores. Sparse and cached, because converting the bool table to floats on
-        every call cost more than the planning."""
-        w = self.visible[:-1].astype(np.float32)
+        every call cost more than the planning. Built straight from the visible entries: a
+        dense float copy of the table (481 views x 32^3) took longer than the rest."""
+        vis = self.visible[:-1]
+        rows, cols = np.nonzero(vis)
+        data = np.ones(len(cols), dtype=np.float32)
         if self.find_visible is not None:
-            w += self.find_visible[:-1]
-        return scipy.sparse.csr_matrix(w)
+            data += self.find_visible[:-1][rows, cols]
+        indptr = np.zeros(len(vis) + 1, dtype=np.int64)
+        np.cumsum(vis.sum(axis=1), out=indptr[1:])
+        return scipy.sparse.csr_matrix((data, cols, indptr), shape=vis.shape)
 
     def flat_index(self, ground_coords: np.ndarray) -> np.ndarray:
         """Flat planning-level voxel index of ground voxels (N, 3)."""
@@ -158,6 +163,20 @@ def find_cone(
     return (proj >= np.cos(np.radians(angle_deg)) * dist) & (dist > 1e-9)
 
 
+@lru_cache(maxsize=1)
+def node_orientations() -> tuple[np.ndarray, np.ndarray]:
+    """Quaternions (D, 4) and unit directions (D, 3) of the views at a node, in view order
+    (every tilt, every heading). The same at every node: computed once, not 40 times a node."""
+    quats, dirs = [], []
+    for pitch in PITCHES:
+        for yaw in YAWS:
+            quats.append(yaw_pitch_pose((0.0, 0.0, 0.0), yaw, pitch).quaternion)
+            dirs.append(view_direction(yaw, pitch))
+    quats, dirs = np.array(quats), np.array(dirs)
+    quats.flags.writeable = dirs.flags.writeable = False
+    return quats, dirs
+
+
 def build_views(
     graph: ViewGraph,
     camera: FrustumCamera,
@@ -170,16 +189,12 @@ def build_views(
     """Compute every view's visible volume at ``level`` (occlusion-aware)."""
     side = grid.side(level)
     occ = occupancy.dense(level)
-    poses, node_of, dirs = [], [], []
-    for n, p in enumerate(graph.positions):
-        for pitch in PITCHES:
-            for yaw in YAWS:
-                poses.append(yaw_pitch_pose(p, yaw, pitch))
-                node_of.append(n)
-                dirs.append(view_direction(yaw, pitch))
+    quats, node_dirs = node_orientations()
+    d = DIRECTIONS_PER_NODE
+    poses = [Pose(p, q) for p in graph.positions for q in quats]
     poses.append(current_pose)
-    node_of.append(graph.nearest(current_pose.position))
-    dirs.append(current_pose.rotation[:, 2])
+    node_of = np.append(np.repeat(np.arange(len(graph)), d), graph.nearest(current_pose.position))
+    dirs = np.vstack([np.tile(node_dirs, (len(graph), 1)), current_pose.rotation[:, 2]])
     cams = np.array([p.position for p in poses])
     rots = np.ascontiguousarray(np.array([p.rotation.T for p in poses]))
     table = view_table(
@@ -196,18 +211,22 @@ def build_views(
     )
     visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
-    dirs = np.array(dirs)
-    d = DIRECTIONS_PER_NODE
     best = np.zeros((len(graph), side**3), dtype=np.int32)
+    cone = np.zeros_like(visible)
+    cos_find = np.cos(np.radians(find_angle_deg))
     for n, p in enumerate(graph.positions):
+        # One cosine table per node serves both the best view (the most aligned that sees
+        # the voxel) and the Find cone; find_cone over all views at once made (V, n) float
+        # arrays and was most of the build time.
+        block = slice(n * d, (n + 1) * d)
         u = centers - p
-        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
-        score = dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d]
-        best[n] = n * d + np.argmax(score, axis=0)
+        dist = np.linalg.norm(u, axis=1)
+        u /= np.maximum(dist, 1e-9)[:, None]
+        cos = dirs[block] @ u.T
+        best[n] = n * d + np.argmax(cos + 2.0 * visible[block], axis=0)
+        cone[block] = (cos >= cos_find) & (dist > 1e-9)
+    cone[-1] = find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0]
     rows = [bytes(row) for row in table]
-    cone = find_cone(dirs, np.array([p.position for p in poses]), centers, find_angle_deg)
     find_visible = visible & cone
-    find_rows = [bytes(row.astype(np.uint8)) for row in find_visible]
-    return ViewSet(
-        poses, np.array(node_of), dirs, visible, rows, best, level, grid, find_rows, find_visible
-    )
+    find_rows = [bytes(row) for row in find_visible.view(np.uint8)]
+    return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
