@@ -196,6 +196,9 @@ class Tables:
         # they can disagree, and the planner would Find forever)
         self.no_find_view = -1
         self.blocked: set[int] = set()
+        # the rollout's Moves toward the unfound targets, by (node, *targets): the rollout
+        # asked for the same few thousand sampled states over and over
+        self.closer_moves: dict[tuple, list] = {}
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
         # With seconds_per_step, an action counts as (its duration / seconds_per_step) steps for
@@ -203,12 +206,19 @@ class Tables:
         # is then discounted like the many steps it takes, not like one glance.
         self.seconds_per_step = seconds_per_step
         self.stay_steps = self.steps_for(stay_cost)
+        # steps_for of every view_cost, looked up rather than computed in each simulation
+        self.view_steps = (
+            [self._steps_row(row) for row in self.view_cost] if seconds_per_step else None
+        )
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
             tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
             for i in range(len(graph))
         ]
+
+    def _steps_row(self, costs: list[float]) -> list[int]:
+        return [self.steps_for(c) for c in costs]
 
     def steps_for(self, seconds: float) -> int:
         """How many steps an action of ``seconds`` counts for (1 without seconds_per_step)."""
@@ -224,6 +234,7 @@ class Tables:
             for acts in self.actions
         ]
         self.neighbors = [tuple(j for j in ns if j not in self.blocked) for ns in self.neighbors]
+        self.closer_moves.clear()
 
     def refresh_view(self, v: int, graph: ViewGraph, views: ViewSet, motion: MotionModel) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
@@ -232,6 +243,8 @@ class Tables:
         self.find_rows[v] = (views.rows if find_rows is None else find_rows)[v]
         self.node_of[v] = int(views.node_of[v])
         self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
+        if self.view_steps is not None:
+            self.view_steps[v] = self._steps_row(self.view_cost[v])
 
     def detected(
         self,
@@ -313,12 +326,11 @@ class MosModel(pomdp_py.BlackboxModel):
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:
                     bits &= ~(1 << k)
-        cost = t.view_cost[state.view][view]
         return (
             MosState(view, state.found, state.targets, bits if t.fractional else 0),
             observation(bits),
-            -cost,
-            t.steps_for(cost) if t.seconds_per_step else 1,
+            -t.view_cost[state.view][view],
+            1 if t.view_steps is None else t.view_steps[state.view][view],
         )
 
 
@@ -355,14 +367,18 @@ class MosPolicy(pomdp_py.RolloutPolicy):
             for tg in unfound:
                 if local[tg]:
                     return STAY
-        here = t.node_dist[node]
-        closer = [
-            t.moves[j]
-            for j in t.neighbors[node]
-            if any(t.node_dist[j][tg] < here[tg] for tg in unfound)
-        ]
-        if not closer:
-            closer = [t.moves[j] for j in t.neighbors[node]] or [FIND]
+        key = (node, *unfound)
+        closer = t.closer_moves.get(key)
+        if closer is None:
+            here = t.node_dist[node]
+            closer = [
+                t.moves[j]
+                for j in t.neighbors[node]
+                if any(t.node_dist[j][tg] < here[tg] for tg in unfound)
+            ]
+            if not closer:
+                closer = [t.moves[j] for j in t.neighbors[node]] or [FIND]
+            t.closer_moves[key] = closer
         return closer[int(self.rng.random() * len(closer))]
 
 
