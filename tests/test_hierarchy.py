@@ -248,6 +248,16 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
     agent = hs.active
     assert isinstance(agent, LocalSearchAgent)
     step(hs, world, hs.plan())  # one local step
+    # Mark the local belief with a detection only the local agent hears (an unsolicited frame,
+    # not through the hierarchy): no fresh spread of the 2D belief can hold this peak. (Without
+    # a mark, the 2D fold-back of the same frames can spread back into the same 3D belief.)
+    seen = agent.camera.visible_volume(hs.camera_pose, agent.grid, agent.occupancy).coords
+    seen = seen[agent.region[tuple(seen.T)]]
+    mark = agent.grid.center(seen[len(seen) // 2][None], 0)[0]
+    agent.update(Observation(hs.camera_pose, [Detection("cat", Box3D(mark, (0.05,) * 3))]))
+    peak = agent.beliefs()["cat"].peak_position
+    assert np.linalg.norm(np.subtract(peak, mark)) < 0.1
+    objects = dict(agent.octree_beliefs)
     kept = {oid: b.dense(0) for oid, b in agent.octree_beliefs.items()}
     away = hs.plan()  # the step budget is spent: back to the global planner, which moves away
     assert hs.active is None and isinstance(away, MoveAction) and away.action_id.startswith("g")
@@ -269,9 +279,12 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
     # fresh spread of the 2D belief
     fresh = hs._create_local(request.box, points_in(world, request.box))
     for oid, dense in kept.items():
+        assert agent.octree_beliefs[oid] is objects[oid]
         now = agent.octree_beliefs[oid].dense(0)
         assert not np.allclose(now, fresh.octree_beliefs[oid].dense(0))
         assert np.allclose(now.sum(), dense.sum())
+    assert agent.beliefs()["cat"].peak_position == peak  # the mark is still there
+    assert np.linalg.norm(np.subtract(fresh.beliefs()["cat"].peak_position, mark)) > 0.1
 
 
 def test_end_to_end_seeded_search_finds_the_target():
