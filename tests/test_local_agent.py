@@ -342,14 +342,17 @@ def test_moves_go_to_graph_nodes():
 
 # ----------------------------------------------------------------------------- end to end
 def search(cfg: LocalSearchConfig, max_steps: int = 40) -> tuple[LocalSearchAgent, list[str]]:
+    """Run a search with the truthful detector; the agent keeps ``stats``: each plan's stats."""
     pose = START
     agent = LocalSearchAgent(cfg, POINTS, pose)
     agent.update(Observation(pose, detect(agent, pose)))
     trace = []
+    agent.stats = []
     for _ in range(max_steps):
         if agent.done:
             break
         action = agent.plan()
+        agent.stats.append(agent.last_stats)
         if isinstance(action, MoveAction):
             pose = action.viewpoint
         trace.append(action.action_id)
@@ -364,7 +367,8 @@ def test_seeded_pouct_search_finds_both_targets():
     assert agent.done, f"not found after {len(trace)} steps: {trace}"
     for oid, f in agent.found().items():
         assert np.linalg.norm(np.asarray(f.position) - TARGETS[oid]) < 0.05
-    assert agent.last_stats["num_sims"] == 100
+    planned = [st for st in agent.stats if "num_sims" in st]
+    assert planned and all(st["num_sims"] == 100 for st in planned)
     # the same seed plays the same search
     again, trace2 = search(config(targets=("cup", "book"), seed=3))
     assert trace2 == trace and again.path_length == pytest.approx(agent.path_length)
@@ -418,3 +422,33 @@ def test_the_planner_discounts_moves_by_their_duration(seconds):
     assert steps == (1 if seconds is None else max(1, round(cost / seconds)))
     assert seconds is None or steps > 1, "the farthest move must take more than one step"
     assert model.sample(state, FIND)[3] == 1
+
+
+class NeverConsulted:
+    def plan(self, ctx):
+        raise AssertionError("the planner was consulted")
+
+
+def test_a_sure_find_is_taken_without_planning():
+    """A detection (with its box) within the Find cone makes Find certain to count it: the agent
+    takes Find without asking the planner; off the axis, the planner decides."""
+    on_axis = START.position + 1.0 * START.rotation[:, 2]
+    agent = LocalSearchAgent(config(find_angle_deg=30.0), POINTS, START)
+    agent.planner = NeverConsulted()
+    agent.update(Observation(START, [cup_detection(on_axis)]))
+    find = agent.plan()
+    assert isinstance(find, FindAction) and agent.last_stats == {"sure_find": True}
+    agent.update(Observation(START, [cup_detection(on_axis)], action_id=find.action_id))
+    assert "cup" in agent.found()
+
+    off_axis = START.transform(np.array([[0.8, 0.0, 1.0]]))[0]  # 38.7 deg off the axis
+    agent = LocalSearchAgent(config(find_angle_deg=30.0), POINTS, START)
+    agent.update(Observation(START, [cup_detection(off_axis)]))
+    agent.planner = NeverConsulted()
+    with pytest.raises(AssertionError, match="consulted"):
+        agent.plan()
+    label_only = LocalSearchAgent(config(find_angle_deg=30.0), POINTS, START)
+    label_only.update(Observation(START, [Detection("cup")]))
+    label_only.planner = NeverConsulted()
+    with pytest.raises(AssertionError, match="consulted"):
+        label_only.plan()  # without a box, where it is is a belief, not a certainty

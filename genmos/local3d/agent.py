@@ -32,7 +32,7 @@ from genmos.agent import (
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig, TargetSpec
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.mos import Find, Tables
+from genmos.local3d.mos import FIND, Find, Tables
 from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
@@ -277,9 +277,15 @@ class LocalSearchAgent:
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
         t0 = time.perf_counter()
-        ctx = self._context()
-        choice = self.planner.plan(ctx)
-        self.last_stats = dict(ctx.stats)
+        if self._find_is_sure():
+            # The last frame holds a target Find would count: nothing to weigh. (POUCT's
+            # rollout sees the sampled target, so it rates "turn once more, then Find" above
+            # a Find whose cone misses part of the belief, and could turn back and forth.)
+            choice, self.last_stats = FIND, {"sure_find": True}
+        else:
+            ctx = self._context()
+            choice = self.planner.plan(ctx)
+            self.last_stats = dict(ctx.stats)
         self._step += 1
         if isinstance(choice, Find):
             action: MoveAction | FindAction = FindAction(f"{self._step}-find")
@@ -319,14 +325,11 @@ class LocalSearchAgent:
             and observation.action_finished
             and observation.action_id is not None
         ):
-            axis = pose.rotation[:, 2]
             before = len(self._found)
             for oid, det in self._detected.items():
                 if det.box is not None:
                     position = det.box.center
-                    to = position - pose.position
-                    cos = float(np.dot(to, axis) / max(np.linalg.norm(to), 1e-9))
-                    if cos < np.cos(np.radians(self.config.find_angle_deg)):
+                    if not self._in_find_cone(position):
                         continue  # seen, but too far off the view axis for Find to count it
                 else:  # label only: where the belief puts it
                     position = self.grid.center(self.octree_beliefs[oid].mode(0)[0][None], 0)[0]
@@ -349,6 +352,20 @@ class LocalSearchAgent:
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         return report
+
+    def _in_find_cone(self, position: np.ndarray) -> bool:
+        """Whether a detection at ``position`` is near enough the view axis for Find to count."""
+        to = np.asarray(position) - self.camera_pose.position
+        cos = float(np.dot(to, self.camera_pose.rotation[:, 2]) / max(np.linalg.norm(to), 1e-9))
+        return cos >= np.cos(np.radians(self.config.find_angle_deg))
+
+    def _find_is_sure(self) -> bool:
+        """Whether Find now would count a target: the last frame detected an unfound target,
+        with its box, within the Find cone (and no Find has failed here since)."""
+        return not self._find_failed and any(
+            det.box is not None and self._in_find_cone(det.box.center)
+            for det in self._detected.values()
+        )
 
     # ----------------------------------------------------------------------------- planning
     def _context(self) -> PlanningContext:
