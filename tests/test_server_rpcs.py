@@ -348,7 +348,7 @@ def test_bad_planner_config(client, robot):
     for cfg, words in (
         ({"kind": "astar"}, ["planner.kind", "pouct"]),
         ({"num_sims": 0}, ["planner.num_sims"]),
-        ({"depth": 3}, ["unknown keys", "depth"]),
+        ({"depth": 3}, ["planner.depth", "unknown key", "max_depth"]),
         ("[1, 2]", ["expected a YAML mapping"]),
     ):
         with pytest.raises(GenMOSError) as e:
@@ -523,7 +523,16 @@ def test_stop_ends_streams_quickly():
 
 
 def test_planner_config_takes_every_option_with_its_type():
+    """CreatePlanner checks its mapping with the mission schema's planner section."""
+    from genmos.mission.build import agent_spec_from_dict, planner_config
     from genmos.server.agents import planner_from_dict
+
+    section = {"kind": "greedy", "num_sims": 50, "max_depth": 4, "seconds_per_step": 1.5}
+    from_mission = agent_spec_from_dict(
+        {"targets": [{"id": "cup"}], "search": {"planner": section}}
+    )
+    assert planner_from_dict(section) == planner_config(from_mission.search.planner)
+    assert planner_from_dict({"planner": section}) == planner_from_dict(section)
 
     cfg = planner_from_dict(
         {"turn_in_place": False, "implicit_look": "target", "seconds_per_step": None}
@@ -532,7 +541,7 @@ def test_planner_config_takes_every_option_with_its_type():
     assert planner_from_dict({"seconds_per_step": 3}).seconds_per_step == 3.0
     for bad, words in (
         ({"seconds_per_step": 0}, "seconds_per_step"),
-        ({"turn_in_place": 1}, "turn_in_place"),
+        ({"turn_in_place": "sometimes"}, "turn_in_place"),
         ({"implicit_look": "peak"}, "implicit_look"),
     ):
         with pytest.raises(ValueError, match=words):

@@ -21,7 +21,6 @@ from genmos.geometry import Box3D, Pose
 from genmos.local3d.config import PlannerConfig
 
 MAX_CONFIG_BYTES = 1 << 20
-PLANNER_KINDS = ("pouct", "random", "greedy")
 
 
 class AgentBuilder(Protocol):
@@ -65,49 +64,18 @@ def load_yaml_mapping(data: bytes, field: str = "config") -> dict[str, Any]:
 
 
 def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
-    """A planner mapping (optionally under a ``planner:`` key) -> PlannerConfig, checked."""
+    """A planner mapping (optionally under a ``planner:`` key) -> PlannerConfig, checked by the
+    mission schema's planner section: CreatePlanner takes what a mission's ``search.planner``
+    takes, with the same messages (prefixed ``planner.``)."""
+    from genmos.mission.build import planner_config
+    from genmos.mission.schema import MissionError, Planner, parse
+
     if set(d) == {"planner"} and isinstance(d["planner"], dict):
         d = d["planner"]
-    known = {f.name: f for f in dataclasses.fields(PlannerConfig)}
-    unknown = sorted(set(d) - set(known))
-    if unknown:
-        raise ValueError(f"planner: unknown keys {unknown} (known: {sorted(known)})")
-    values: dict[str, Any] = {}
-    for key, value in d.items():
-        if key == "kind":
-            if value not in PLANNER_KINDS:
-                raise ValueError(
-                    f"planner.kind: expected one of {list(PLANNER_KINDS)}, got {value!r}"
-                )
-        elif key in ("num_sims", "max_depth"):
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"planner.{key}: expected an integer >= 1, got {value!r}")
-        elif key == "turn_in_place":
-            if not isinstance(value, bool):
-                raise ValueError(f"planner.turn_in_place: expected true or false, got {value!r}")
-        elif key == "implicit_look":
-            if value not in ("belief", "target"):
-                raise ValueError(
-                    f"planner.implicit_look: expected 'belief' or 'target', got {value!r}"
-                )
-        elif key == "seconds_per_step" and value is None:
-            pass  # every action one step
-        else:
-            if (
-                not isinstance(value, int | float)
-                or isinstance(value, bool)
-                or not np.isfinite(value)
-            ):
-                raise ValueError(f"planner.{key}: expected a number, got {value!r}")
-            if key == "discount" and not 0 < value <= 1:
-                raise ValueError(f"planner.discount: expected a number in (0, 1], got {value}")
-            if key == "seconds_per_step" and value <= 0:
-                raise ValueError(
-                    f"planner.seconds_per_step: expected a number > 0 or null, got {value}"
-                )
-            value = float(value)
-        values[key] = value
-    return PlannerConfig(**values)
+    try:
+        return planner_config(parse(dict(d), Planner))
+    except MissionError as exc:
+        raise ValueError("; ".join(f"planner.{e}" for e in exc.errors)) from None
 
 
 class EchoBuilder:
