@@ -371,6 +371,8 @@ class LocalSearchAgent:
     def _context(self) -> PlanningContext:
         beliefs = [self.octree_beliefs[t.object_id] for t in self.targets]
         unfound = [b for t, b in zip(self.targets, beliefs) if t.object_id not in self._found]
+        # the unfound targets' belief mass per planning voxel: for coverage and for the looks
+        mass = sum(b.dense(self.level).ravel() for b in unfound)
         if self._graph is None or self._views_version != self.occupancy.version:
             graph = self._graph if self._graph is not None else self._sample_graph(unfound)
             if graph is not self._graph:
@@ -379,14 +381,13 @@ class LocalSearchAgent:
             self._views_version = self.occupancy.version
         else:
             self._refresh_current_view()
-            mass = sum(b.dense(self.level).ravel() for b in unfound) / len(unfound)
-            covered = float(mass[self._views.seen_by_nodes].sum())
+            covered = float(mass[self._views.seen_by_nodes].sum()) / len(unfound)
             if covered < self.config.view_graph.resample_threshold:
                 # A fresh graph replaces this one only if its views cover more of the belief:
                 # swapping graphs every step would make the robot wander between them.
                 graph = self._sample_graph(unfound)
                 views, tables = self._build_views(graph)
-                if float(mass[views.seen_by_nodes].sum()) > covered:
+                if float(mass[views.seen_by_nodes].sum()) / len(unfound) > covered:
                     self._graph, self._views, self._tables = graph, views, tables
                     self._blocked_nodes = set()
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
@@ -401,7 +402,7 @@ class LocalSearchAgent:
             else:
                 self._tables.block(self._blocked_nodes)
         self._tables.no_find_view = self._views.current if self._find_failed else -1
-        looks = self._look_views()
+        looks = self._look_views(mass)
         return PlanningContext(
             self._tables,
             self._graph,
@@ -482,13 +483,8 @@ class LocalSearchAgent:
         self._views.find_rows[v] = bytes(centred.astype(np.uint8))
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
-    def _look_views(self) -> list[int]:
-        """Per node, the view that sees the most belief mass of the unfound targets."""
-        mass = sum(
-            self.octree_beliefs[t.object_id].dense(self.level).ravel()
-            for t in self.targets
-            if t.object_id not in self._found
-        )
+    def _look_views(self, mass: np.ndarray) -> list[int]:
+        """Per node, the view that sees the most of ``mass`` (the unfound targets' belief)."""
         return best_view_per_node(
             self._views.look_matrix @ mass, len(self._graph), exclude=near_current(self._views)
         )
