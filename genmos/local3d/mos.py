@@ -146,13 +146,12 @@ def observation(bits: int) -> MosObservation:
 
 
 def _view_cost(graph: ViewGraph, views: ViewSet, motion: MotionModel, rows) -> np.ndarray:
-    """Cost of going from views ``rows`` to every view: look + travel time + turn time.
-
-    The turn is the angle between the view axes, which underrates a heading change with the
-    camera tilted (the simulated robots charge the full rotation angle: 180 deg, not 120, to
-    turn about at 30 deg down). Charging the rotation angle here was measured and did not
-    help: occupancy-32, 40 trials, 31.5 s against 33.7 s; bench hier, 40 trials, 80% against
-    87.5%."""
+    """Cost of going from views ``rows`` to every view: look + travel time + turn time, the
+    turn being the angle between the two view axes."""
+    # The axis angle underrates a heading change with the camera tilted (the simulated robots
+    # charge the rotation angle: 180 deg, not 120, to turn about at 30 deg down). Charging the
+    # rotation angle was measured (40 trials each) and did not help: occupancy-32 31.5 s
+    # against 33.7 s, bench hier 80% against 87.5%.
     cos = np.clip(views.directions[rows] @ views.directions.T, -1.0, 1.0)
     travel = graph.path_length[views.node_of[rows]][..., views.node_of] / motion.speed
     return LOOK_COST + travel + np.arccos(cos) / motion.turn_speed
@@ -213,9 +212,7 @@ class Tables:
         self.seconds_per_step = seconds_per_step
         self.stay_steps = self.steps_for(stay_cost)
         # steps_for of every view_cost, looked up rather than computed in each simulation
-        self.view_steps = (
-            [self._steps_row(row) for row in self.view_cost] if seconds_per_step else None
-        )
+        self.view_steps = self._steps_rows(self.view_cost) if seconds_per_step else None
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
@@ -223,8 +220,10 @@ class Tables:
             for i in range(len(graph))
         ]
 
-    def _steps_row(self, costs: list[float]) -> list[int]:
-        return [self.steps_for(c) for c in costs]
+    def _steps_rows(self, costs: list) -> list:
+        """``steps_for`` of every cost, at once (np.rint rounds half to even, as round does)."""
+        steps = np.maximum(1, np.rint(np.asarray(costs) / self.seconds_per_step))
+        return steps.astype(int).tolist()
 
     def steps_for(self, seconds: float) -> int:
         """How many steps an action of ``seconds`` counts for (1 without seconds_per_step)."""
@@ -250,7 +249,7 @@ class Tables:
         self.node_of[v] = int(views.node_of[v])
         self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
         if self.view_steps is not None:
-            self.view_steps[v] = self._steps_row(self.view_cost[v])
+            self.view_steps[v] = self._steps_rows(self.view_cost[v])
 
     def detected(
         self,

@@ -54,6 +54,7 @@ class POUCTPlanner:
         )
         seed = int(ctx.rng.integers(2**31))
         py_rng = random.Random(seed)
+        ctx.tables.closer_moves.clear()  # the rollout's memo serves one plan's samples
         policy = MosPolicy(ctx.tables, py_rng)
         agent = pomdp_py.Agent(
             JointBelief(

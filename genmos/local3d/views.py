@@ -11,7 +11,7 @@ The table is rebuilt only when the graph is resampled or the map changes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cache, cached_property
 
 import numpy as np
 import scipy.sparse
@@ -163,7 +163,7 @@ def find_cone(
     return (proj >= np.cos(np.radians(angle_deg)) * dist) & (dist > 1e-9)
 
 
-@lru_cache(maxsize=1)
+@cache
 def node_orientations() -> tuple[np.ndarray, np.ndarray]:
     """Quaternions (D, 4) and unit directions (D, 3) of the views at a node, in view order
     (every tilt, every heading). The same at every node: computed once, not 40 times a node."""
