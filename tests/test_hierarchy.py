@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
+from genmos.agent import FindAction, FoundObject, MoveAction, Observation, RegionRequest
 from genmos.bench.hier import CAMERA, config, make_lobby, run_trial
 from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.hierarchy import HierarchicalSearch
@@ -285,6 +285,41 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
         assert np.allclose(now.sum(), dense.sum())
     assert agent.beliefs()["cat"].peak_position == peak  # the mark is still there
     assert np.linalg.norm(np.subtract(fresh.beliefs()["cat"].peak_position, mark)) > 0.1
+
+
+def test_a_resumed_local_search_skips_targets_found_since(world):
+    """A kept local agent learns, when resumed, what was found while it waited: it neither
+    searches for it nor Finds it (its last frame may still hold that target)."""
+    two = (TargetSpec("cat", (0.1,) * 3), TargetSpec("dog", (0.1,) * 3))
+    hs = make_search(world, targets=two, local_max_steps=1)
+    hs.planner = ScriptedPlanner([STAY, STAY])
+    hs.update(Observation(START, world.detect(START)))
+    request = hs.plan()
+    answer(hs, world, request)
+    agent = hs.active
+    assert set(agent.octree_beliefs) == {"cat", "dog"}
+    ahead = START.position + 0.8 * START.rotation[:, 2]
+    step(hs, world, hs.plan())
+    hs.active = None  # the local search ended; meanwhile the dog was found elsewhere
+    hs._found["dog"] = FoundObject("dog", tuple(ahead), hs.elapsed_s)
+    agent._detected["dog"] = Detection("dog", Box3D(ahead, (0.1,) * 3))  # still in its frame
+    agent.camera_pose = START
+    resumed = hs.plan()
+    assert hs.active is agent and "dog" in agent.found() and not agent.done
+    assert not isinstance(resumed, FindAction), "Find for a target found elsewhere"
+
+
+def test_unsolicited_frames_reach_the_active_local_search(world):
+    hs = make_search(world)
+    hs.planner = ScriptedPlanner([STAY])
+    hs.update(Observation(START, world.detect(START)))
+    answer(hs, world, hs.plan())
+    agent = hs.active
+    step(hs, world, hs.plan())  # a local step, reported
+    before = len(agent.history)
+    frame = yaw_pitch_pose(START.position, np.radians(150), np.radians(30))
+    hs.update(Observation(frame, world.detect(frame)))  # no action id: a frame between actions
+    assert len(agent.history) == before + 1 and agent.camera_pose == frame
 
 
 def test_end_to_end_seeded_search_finds_the_target():

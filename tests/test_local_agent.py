@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from genmos.agent import FindAction, MoveAction, Observation
+from genmos.agent import FindAction, FoundObject, MoveAction, Observation
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
@@ -341,36 +341,37 @@ def test_moves_go_to_graph_nodes():
 
 
 # ----------------------------------------------------------------------------- end to end
-def search(cfg: LocalSearchConfig, max_steps: int = 40) -> tuple[LocalSearchAgent, list[str]]:
-    """Run a search with the truthful detector; the agent keeps ``stats``: each plan's stats."""
+def search(
+    cfg: LocalSearchConfig, max_steps: int = 40
+) -> tuple[LocalSearchAgent, list[str], list[dict]]:
+    """Run a search with the truthful detector: the agent, the action ids, each plan's stats."""
     pose = START
     agent = LocalSearchAgent(cfg, POINTS, pose)
     agent.update(Observation(pose, detect(agent, pose)))
-    trace = []
-    agent.stats = []
+    trace, stats = [], []
     for _ in range(max_steps):
         if agent.done:
             break
         action = agent.plan()
-        agent.stats.append(agent.last_stats)
+        stats.append(agent.last_stats)
         if isinstance(action, MoveAction):
             pose = action.viewpoint
         trace.append(action.action_id)
         agent.update(
             Observation(pose, detect(agent, pose), action_id=action.action_id, elapsed_s=1.0)
         )
-    return agent, trace
+    return agent, trace, stats
 
 
 def test_seeded_pouct_search_finds_both_targets():
-    agent, trace = search(config(targets=("cup", "book"), seed=3))
+    agent, trace, stats = search(config(targets=("cup", "book"), seed=3))
     assert agent.done, f"not found after {len(trace)} steps: {trace}"
     for oid, f in agent.found().items():
         assert np.linalg.norm(np.asarray(f.position) - TARGETS[oid]) < 0.05
-    planned = [st for st in agent.stats if "num_sims" in st]
+    planned = [st for st in stats if "num_sims" in st]
     assert planned and all(st["num_sims"] == 100 for st in planned)
     # the same seed plays the same search
-    again, trace2 = search(config(targets=("cup", "book"), seed=3))
+    again, trace2, _ = search(config(targets=("cup", "book"), seed=3))
     assert trace2 == trace and again.path_length == pytest.approx(agent.path_length)
 
 
@@ -452,3 +453,34 @@ def test_a_sure_find_is_taken_without_planning():
     label_only.planner = NeverConsulted()
     with pytest.raises(AssertionError, match="consulted"):
         label_only.plan()  # without a box, where it is is a belief, not a certainty
+
+
+def test_no_sure_find_again_after_a_find_that_found_nothing():
+    """The detector can report a target in the cone that Find then does not count (a
+    detector's box is not the truth): after such a Find the planner decides, until a move."""
+    on_axis = START.position + 1.0 * START.rotation[:, 2]
+    agent = LocalSearchAgent(config(find_angle_deg=30.0), POINTS, START)
+    agent.update(Observation(START, [cup_detection(on_axis)]))
+    find = agent.plan()
+    assert isinstance(find, FindAction) and agent.last_stats == {"sure_find": True}
+    agent.update(Observation(START, [], action_id=find.action_id))  # it was not there after all
+    assert "cup" not in agent.found() and agent._find_failed
+    agent.update(Observation(START, [cup_detection(on_axis)]))  # an unsolicited frame sees it
+    agent.planner = NeverConsulted()
+    with pytest.raises(AssertionError, match="consulted"):
+        agent.plan()
+
+
+def test_a_target_marked_found_elsewhere_is_neither_searched_nor_found():
+    on_axis = START.position + 1.0 * START.rotation[:, 2]
+    agent = LocalSearchAgent(config(targets=("cup", "book"), find_angle_deg=30.0), POINTS, START)
+    agent.update(Observation(START, [cup_detection(on_axis)]))
+    agent.mark_found(FoundObject("cup", tuple(on_axis), 3.0))
+    assert agent.found()["cup"].time_s == 3.0 and not agent.done
+    agent.planner = NeverConsulted()
+    with pytest.raises(AssertionError, match="consulted"):
+        agent.plan()  # the cup in view is no reason to Find any more
+    agent.mark_found(FoundObject("book", (1.2, 1.6, 0.15), 4.0))
+    assert agent.done
+    with pytest.raises(KeyError, match="not a target.*cup"):
+        agent.mark_found(FoundObject("mug", (0.0, 0.0, 0.0), 5.0))

@@ -264,8 +264,14 @@ class HierarchicalSearch:
         center = self._box_center(self.camera_pose.position[:2])
         key = self._region_key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
-        if key in self.local_agents:
-            self._activate(key, self.local_agents[key])
+        kept = self.local_agents.get(key)
+        if kept is not None:
+            # Targets found since it last ran are not searched (nor Found) again. It holds every
+            # target unfound when it was made, so one is left while the search goes on.
+            for oid, f in self._found.items():
+                if oid in kept.octree_beliefs and oid not in kept.found():
+                    kept.mark_found(f)
+            self._activate(key, kept)
             self._local_steps = 1
             action = self.active.plan()
             self.last_stats = {"level": "local", **self.active.last_stats}
@@ -533,11 +539,8 @@ class HierarchicalSearch:
         self.history.append((observation.action_id or "frame", pose))
         report = UpdateReport()
         local_t = 0.0
-        if (
-            self.active is not None
-            and pending is not None
-            and not pending.action_id.startswith("g")
-        ):
+        if self.active is not None and (pending is None or not pending.action_id.startswith("g")):
+            # the active local search hears its own actions' frames and unsolicited ones
             l0 = time.perf_counter()
             report = self.active.update(observation)
             local_t = time.perf_counter() - l0

@@ -8,9 +8,11 @@ and its views (resampled when the belief mass they cover drops), and a planner. 
     ...the robot executes it...
     agent.update(Observation(camera_pose, detections, action_id=action.action_id))
 
-After a FindAction, every unfound target detected in the following observation is declared
-found at its detection's centre. Time is accounted as the paper does: planning and belief-update
-wall time plus the robot time reported in ``Observation.elapsed_s``.
+After a FindAction, every unfound target detected in the following observation within
+``find_angle_deg`` of the view axis is declared found at its detection's centre. When the last
+frame already holds such a detection, ``plan`` returns Find without asking the planner (its
+``last_stats`` is then ``{"sure_find": True}``). Time is accounted as the paper does: planning
+and belief-update wall time plus the robot time reported in ``Observation.elapsed_s``.
 """
 
 from __future__ import annotations
@@ -246,6 +248,17 @@ class LocalSearchAgent:
 
     def found(self) -> dict[str, FoundObject]:
         return dict(self._found)
+
+    def mark_found(self, found: FoundObject) -> None:
+        """Record a target found elsewhere (another local search, the global level): it is no
+        longer searched for here, nor a reason to Find."""
+        if found.object_id not in self.octree_beliefs:
+            raise KeyError(
+                f"object_id {found.object_id!r} is not a target; "
+                f"targets are {list(self.octree_beliefs)}"
+            )
+        self._found.setdefault(found.object_id, found)
+        self._detected.pop(found.object_id, None)
 
     def beliefs(self) -> dict[str, BeliefSummary]:
         """Belief peak of every target."""
