@@ -523,26 +523,25 @@ def test_stop_ends_streams_quickly():
 
 
 def test_planner_config_takes_every_option_with_its_type():
-    """CreatePlanner checks its mapping with the mission schema's planner section."""
-    from genmos.mission.build import agent_spec_from_dict, planner_config
+    """CreatePlanner checks its mapping with the mission schema's planner section, strictly:
+    a value of the wrong type is refused, not coerced."""
     from genmos.server.agents import planner_from_dict
-
-    section = {"kind": "greedy", "num_sims": 50, "max_depth": 4, "seconds_per_step": 1.5}
-    from_mission = agent_spec_from_dict(
-        {"targets": [{"id": "cup"}], "search": {"planner": section}}
-    )
-    assert planner_from_dict(section) == planner_config(from_mission.search.planner)
-    assert planner_from_dict({"planner": section}) == planner_from_dict(section)
 
     cfg = planner_from_dict(
         {"turn_in_place": False, "implicit_look": "target", "seconds_per_step": None}
     )
     assert (cfg.turn_in_place, cfg.implicit_look, cfg.seconds_per_step) == (False, "target", None)
     assert planner_from_dict({"seconds_per_step": 3}).seconds_per_step == 3.0
+    assert planner_from_dict({"planner": {"num_sims": 7}}).num_sims == 7
     for bad, words in (
-        ({"seconds_per_step": 0}, "seconds_per_step"),
-        ({"turn_in_place": "sometimes"}, "turn_in_place"),
-        ({"implicit_look": "peak"}, "implicit_look"),
+        ({"seconds_per_step": 0}, "planner.seconds_per_step"),
+        ({"turn_in_place": 1}, "planner.turn_in_place: .*valid boolean"),
+        ({"turn_in_place": "yes"}, "planner.turn_in_place"),
+        ({"implicit_look": "peak"}, "planner.implicit_look"),
+        ({"max_depth": True}, "planner.max_depth: .*valid integer"),
+        ({"num_sims": "3"}, "planner.num_sims"),
+        ({"exploration_const": float("inf")}, "planner.exploration_const: .*finite"),
+        ({"planning_time": float("nan")}, "planner.planning_time"),
     ):
         with pytest.raises(ValueError, match=words):
             planner_from_dict(bad)

@@ -249,6 +249,10 @@ class ViewGraph(_Section):
 
 
 class Planner(_Section):
+    # strict: a planner setting typed wrong (num_sims: true, turn_in_place: "yes") is refused,
+    # not coerced; CreatePlanner checks its mappings with this section too
+    model_config = ConfigDict(strict=True, allow_inf_nan=False)
+
     kind: Literal["pouct", "random", "greedy"] = Field(
         _PL.kind, description="pouct | random | greedy"
     )

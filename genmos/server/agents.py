@@ -67,9 +67,13 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
     """A planner mapping (optionally under a ``planner:`` key) -> PlannerConfig, checked by the
     mission schema's planner section: CreatePlanner takes what a mission's ``search.planner``
     takes, with the same messages (prefixed ``planner.``)."""
-    from genmos.mission.build import planner_config
-    from genmos.mission.schema import MissionError, Planner, parse
-
+    try:
+        from genmos.mission.build import planner_config
+        from genmos.mission.schema import MissionError, Planner, parse
+    except ModuleNotFoundError as exc:
+        raise ValueError(
+            f"planner: this server cannot parse planner configs ({exc.name} is not available)"
+        ) from None
     if set(d) == {"planner"} and isinstance(d["planner"], dict):
         d = d["planner"]
     try:
