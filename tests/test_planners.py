@@ -240,3 +240,25 @@ def test_make_planner_by_name():
 
 def test_find_is_a_singleton_value():
     assert Find() == FIND and isinstance(FIND, Find)
+
+
+def test_random_looks_toward_a_target_sampled_from_the_belief(scene):
+    """The paper's implicit Look: the view at the chosen node facing a target of a sampled
+    state. With the belief on one voxel, every look faces that voxel (sees it if any view of
+    the node can); with a spread belief, the looks vary."""
+    target = in_current_view(scene)
+    ctx = scene.context([scene.belief_at(target, mass=1 - 1e-12)], seed=4)
+    planner = RandomPlanner()
+    for _ in range(30):
+        move = planner.plan(ctx)
+        look = ctx.stats["look_view"]
+        assert scene.views.node_of[look] == move.node
+        assert look == scene.views.best_view[move.node, target]
+        if scene.seen_from(move.node)[target]:
+            assert scene.views.visible[look, target]
+    ctx = scene.context([region_belief(scene.mask)], seed=4)
+    looks = set()
+    for _ in range(60):
+        planner.plan(ctx)
+        looks.add(ctx.stats["look_view"])
+    assert len(looks) > 10

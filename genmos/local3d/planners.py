@@ -5,7 +5,8 @@ Each planner has one method, ``plan(context) -> Move | Find``, over a :class:`Pl
 by name. All randomness comes from the generators they are given.
 
 - POUCT with the heuristic rollout of :mod:`genmos.local3d.mos`.
-- Random: Find upon detection, else Move to a uniformly chosen view-graph node.
+- Random: Find upon detection, else Move to a uniformly chosen view-graph node, looking toward
+  a target sampled from the belief.
 - Greedy: Find upon detection, else Move to the node closest to the highest-belief location of
   the unfound target whose belief peak is highest.
 """
@@ -97,7 +98,13 @@ class POUCTPlanner:
 
 
 class RandomPlanner:
-    """Find upon detection; otherwise Move to a uniformly chosen node."""
+    """Find upon detection; otherwise Move to a uniformly chosen node.
+
+    The Look after the Move is the paper's implicit one: facing an unfound target of a state,
+    here sampled from the belief (Random has no tree to sample it in). It does not borrow the
+    most-belief look the other planners take, which would make it a greedy choice of look at
+    a random node (occupancy-32, 20 trials: 100% / 43 s with that look, 85% / 66 s with this).
+    """
 
     def __init__(self, config: PlannerConfig | None = None):
         self.config = config
@@ -106,7 +113,14 @@ class RandomPlanner:
         if ctx.detected:
             return FIND
         nodes = [j for j in range(len(ctx.graph)) if j not in ctx.tables.blocked]
-        return ctx.tables.moves[nodes[int(ctx.rng.integers(len(nodes)))]] if nodes else FIND
+        if not nodes:
+            return FIND
+        node = nodes[int(ctx.rng.integers(len(nodes)))]
+        unfound = [b for k, b in enumerate(ctx.beliefs) if not ctx.found >> k & 1]
+        target = unfound[int(ctx.rng.integers(len(unfound)))].sample(ctx.rng, 1)
+        voxel = int(ctx.views.flat_index(target)[0])  # a voxel, or a cell of the 2D views
+        ctx.stats["look_view"] = int(ctx.views.best_view[node, voxel])
+        return ctx.tables.moves[node]
 
 
 class GreedyPlanner:
