@@ -103,8 +103,10 @@ class RandomPlanner:
     The Look after the Move is the paper's implicit one: facing an unfound target of a state,
     here sampled from the belief (Random has no tree to sample it in). It does not borrow the
     most-belief look the other planners take, which would make it a greedy choice of look at
-    a random node (occupancy-32, 20 trials: 100% / 43 s with that look, 85% / 66 s with this).
+    a random node.
     """
+
+    # (occupancy-32, 20 trials: 100% / 43 s with the most-belief look, 85% / 66 s with this)
 
     def __init__(self, config: PlannerConfig | None = None):
         self.config = config
