@@ -48,7 +48,7 @@ from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import ViewSet2D, best_box_center, build_views_2d
+from genmos.global2d.views2d import ViewSet2D, best_box_center, build_views_2d, local_box_cells
 from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.mos import Find, Stay, Tables
@@ -296,10 +296,9 @@ class HierarchicalSearch:
         extent = self.config.local.octree_size * self.config.local.resolution
         mass = self._unfound_mass() if mass is None else mass
         fresh = best_box_center(robot_xy, extent, self.region, mass, *self.area, BOX_MARGIN)
-        centers = self.region.centers()
 
         def held(c) -> float:
-            return float(mass[np.all(np.abs(centers - c) <= extent / 2, axis=1)].sum())
+            return float(mass[local_box_cells(self.region, c, extent).ravel()].sum())
 
         best, best_mass = fresh, held(fresh)
         reach = extent / 2 - BOX_MARGIN
