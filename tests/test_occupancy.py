@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.occupancy import OccupancyOctree, PointCloudError, load_points
+from genmos.local3d.occupancy import OccupancyOctree, PointCloudError, dilate_ball, load_points
 
 GRID = VoxelGrid((-0.4, 0.2, 0.0), 0.1, 16)
 
@@ -200,3 +202,37 @@ def test_bad_min_points_is_a_clear_error(bad):
     with pytest.raises(ValueError, match="min_points"):
         occ.add_points(interior_points(GRID, 10, 0), min_points=bad)
     assert occ.count() == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    r=st.integers(0, 5),
+    shape=st.tuples(st.integers(1, 12), st.integers(1, 12), st.integers(1, 12)),
+)
+def test_dilate_ball_matches_brute_force(seed, r, shape):
+    rng = np.random.default_rng(seed)
+    occ = rng.random(shape) < 0.03
+    got = dilate_ball(occ, r)
+    cells = np.argwhere(np.ones(shape, bool))
+    occupied = np.argwhere(occ)
+    if len(occupied):
+        d = np.linalg.norm(cells[:, None, :] - occupied[None, :, :], axis=2).min(axis=1)
+        want = (d <= r + 1e-9).reshape(shape)
+    else:
+        want = np.zeros(shape, bool)
+    assert np.array_equal(got, want)
+
+
+def test_inflated_is_cached_until_the_map_changes():
+    occ = OccupancyOctree(GRID)
+    occ.add_voxels(np.array([[8, 8, 8]]))
+    first = occ.inflated(0.3)
+    assert occ.inflated(0.3) is first  # same map: no recomputation
+    assert int(first.sum()) == int(dilate_ball(occ.dense(0), 3).sum())
+    occ.add_voxels(np.array([[1, 1, 1]]))
+    second = occ.inflated(0.3)
+    assert second is not first and second[1, 1, 1] and second[1, 1, 4]
+    assert not second[1, 1, 5]
+    with pytest.raises(ValueError, match="inflation radius"):
+        occ.inflated(float("nan"))

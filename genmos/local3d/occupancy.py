@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.octree import LinearOctree
@@ -54,6 +55,21 @@ def load_points(cloud) -> np.ndarray:
     return points[np.all(np.isfinite(points), axis=1)]
 
 
+def dilate_ball(occ: np.ndarray, r: int) -> np.ndarray:
+    """``occ`` dilated by a ball of ``r`` voxels: True where an occupied voxel centre lies within
+    distance ``r`` (in voxels).
+
+    Small balls are applied as a structuring element; from radius 3 on, a Euclidean distance
+    transform does the same at a cost that does not grow with the radius.
+    """
+    if r <= 0 or not occ.any():
+        return occ.copy()
+    if r <= 2:
+        ball = np.linalg.norm(np.mgrid[-r : r + 1, -r : r + 1, -r : r + 1], axis=0) <= r + 1e-9
+        return ndimage.binary_dilation(occ, structure=ball)
+    return ndimage.distance_transform_edt(~occ) <= r + 1e-9
+
+
 class OccupancyOctree:
     """Occupied ground voxels of ``grid``; :meth:`add_points` updates it incrementally."""
 
@@ -61,6 +77,7 @@ class OccupancyOctree:
         self.grid = grid
         self.tree = LinearOctree(grid.size, -np.inf)
         self._dense: dict[int, np.ndarray] = {}
+        self._inflated: dict[int, np.ndarray] = {}
         self.version = 0  # bumped on every change, so callers can cache what they derive
 
     def add_points(self, cloud, *, min_points: int = 1) -> int:
@@ -88,8 +105,7 @@ class OccupancyOctree:
         if new.size:
             self.tree.assign_log(0, new, 0.0)
             self.tree.prune()
-            self._dense.clear()
-            self.version += 1
+            self._changed()
         return int(new.size)
 
     def add_voxels(self, coords: np.ndarray, level: int = 0) -> None:
@@ -98,8 +114,27 @@ class OccupancyOctree:
         if len(coords):
             self.tree.assign_log(level, self.tree.node_codes(level, coords), 0.0)
             self.tree.prune()
-            self._dense.clear()
-            self.version += 1
+            self._changed()
+
+    def _changed(self) -> None:
+        self._dense.clear()
+        self._inflated.clear()
+        self.version += 1
+
+    def inflated(self, radius: float) -> np.ndarray:
+        """Ground voxels [x, y, z] within ``radius`` m of an occupied one (cached per change).
+
+        The radius is rounded up to whole voxels; a voxel counts when the distance between the
+        voxel centres is at most that many voxels. The result is read-only.
+        """
+        if not (np.isfinite(radius) and radius >= 0):
+            raise ValueError(f"inflation radius: expected a finite value >= 0 m, got {radius!r}")
+        r = int(np.ceil(radius / self.grid.resolution))
+        if r not in self._inflated:
+            grid = dilate_ball(self.dense(0), r)
+            grid.flags.writeable = False
+            self._inflated[r] = grid
+        return self._inflated[r]
 
     def is_occupied(self, coords: np.ndarray, level: int = 0) -> np.ndarray:
         """Whether each node (N, 3) at ``level`` contains an occupied ground voxel."""

@@ -18,7 +18,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_dilation
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
@@ -51,13 +50,12 @@ class ViewGraph:
 
 
 def free_space(grid: VoxelGrid, occupancy: OccupancyOctree, inflation: float) -> np.ndarray:
-    """Ground voxels [x, y, z] that are not within ``inflation`` metres of an obstacle."""
-    occ = occupancy.dense(0)
-    r = int(np.ceil(inflation / grid.resolution))
-    if r > 0 and occ.any():
-        ball = np.linalg.norm(np.mgrid[-r : r + 1, -r : r + 1, -r : r + 1], axis=0) <= r + 1e-9
-        occ = binary_dilation(occ, structure=ball)
-    return ~occ
+    """Ground voxels [x, y, z] that are not within ``inflation`` metres of an obstacle.
+
+    The inflated obstacles are cached by ``occupancy`` until its map changes, so resampling the
+    graph over an unchanged map does not recompute them.
+    """
+    return ~occupancy.inflated(inflation)
 
 
 def belief_mass_grid(beliefs, level: int) -> np.ndarray:
