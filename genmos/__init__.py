@@ -8,4 +8,12 @@ The package is laid out by architecture:
 - ``genmos.plugins``: hook specifications and discovery of robot drivers, detectors and priors.
 """
 
+import os as _os
+
+# The compiled line-of-sight kernels run on numba's OpenMP pool. By default its idle threads spin
+# on their core, and beside another busy process (a robot's ROS stack) every short kernel call
+# then waits for a thread that has no core: let idle threads sleep unless the user chose.
+# libgomp reads this once, when it is loaded, which happens after genmos is imported.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 __version__ = "0.1.0"

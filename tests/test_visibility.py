@@ -431,3 +431,33 @@ def test_voxels_seen_only_through_the_surface_rule_are_marked_grazing():
     codes = np.sort(morton.encode_xyz(np.argwhere(marked)))
     assert np.array_equal(vol.grazing_codes, codes)
     assert WIDE.visible_volume(pose, GRID, occ).grazing is None  # no rule, no grazing voxels
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_serial_and_parallel_masks_are_identical(seed):
+    from genmos.local3d import visibility
+
+    rng = np.random.default_rng(300 + seed)
+    occ = _scene(seed)
+    for surface in (False, True):
+        eye = rng.uniform([0.05, 0.05, 0.1], [0.9, 1.55, 1.5])
+        pose = look_at(eye, rng.uniform([0.9, 0.2, 0.1], [1.5, 1.4, 1.0]))
+        args = (
+            occ,
+            GRID.lo,
+            GRID.voxel_size(0),
+            pose.position,
+            np.ascontiguousarray(pose.rotation.T),
+            WIDE.tan_h,
+            WIDE.tan_v,
+            WIDE.near,
+            WIDE.far,
+            np.array([0, 0, 0]),
+            np.array([16, 16, 16]),
+            True,
+            surface,
+        )
+        serial = visibility._frustum_mask_serial(*args)
+        parallel = visibility._frustum_mask_parallel(*args)
+        assert serial.any() and np.array_equal(serial, parallel)
+        assert np.array_equal(visibility.frustum_mask(*args), serial)

@@ -9,6 +9,8 @@ update, so the update includes splitting the untouched octree.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import time
 from statistics import median
 
@@ -46,6 +48,86 @@ def _timed(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return median(times) * 1e3
+
+
+def _moving_poses(n: int, seed: int) -> list:
+    """A camera walking and turning around the room: ``n`` poses from one seeded path."""
+    rng = np.random.default_rng(seed)
+    eyes = rng.uniform([0.3, 0.3, 0.6], [2.9, 2.9, 1.5], (n, 3))
+    targets = rng.uniform([0.2, 0.2, 0.0], [3.0, 3.0, 1.2], (n, 3))
+    return [
+        look_at(e, t) for e, t in zip(eyes, targets, strict=True) if np.linalg.norm(e - t) > 0.3
+    ]
+
+
+def steady_update_ms(size: int, updates: int = 100, repeats: int = 5, seed: int = 0) -> dict:
+    """One belief update after ``updates`` earlier ones from a moving camera, against a fresh one.
+
+    A belief that has been updated from many poses holds many more leaves than a fresh one; this
+    measures what an update costs then, and how large the belief has grown.
+    """
+    camera = FrustumCamera(60, 1.0, 0.2, 2.0)
+    grid = VoxelGrid((0.0, 0.0, 0.0), 3.2 / size, size)
+    occ = OccupancyOctree(grid)
+    occ.add_points(scene_points())
+    prior = region_belief(region_mask(grid), [occupancy_prior(occ)])
+    model = DetectorModel(alpha=1e7, beta=0.1)
+    poses = _moving_poses(updates + repeats + 4, seed)
+    beliefs = {"book": prior.copy(), "cup": prior.copy()}
+    for pose in poses[:updates]:
+        update_beliefs(beliefs, camera.visible_volume(pose, grid, occ), [], model)
+    steady, fresh = [], []
+    for pose in poses[updates : updates + repeats]:
+        for store, bs in ((steady, beliefs), (fresh, {"book": prior.copy(), "cup": prior.copy()})):
+            t0 = time.perf_counter()
+            update_beliefs(bs, camera.visible_volume(pose, grid, occ), [], model)
+            store.append(time.perf_counter() - t0)
+    return {
+        "steady_ms": median(steady) * 1e3,
+        "fresh_ms": median(fresh) * 1e3,
+        "belief_mb": beliefs["book"].nbytes / 2**20,
+        "dense_mb": size**3 * 8 / 2**20,
+    }
+
+
+def busy_neighbour_visible_ms(sizes=(16, 32, 64), repeats: int = 25) -> dict:
+    """Median visible-volume time per octree size, idle and beside a process spinning one core.
+
+    The neighbour is started and stopped here (a Python busy loop), as a robot's own software
+    would keep a core busy beside genmos.
+    """
+    camera = FrustumCamera(60, 1.0, 0.2, 2.0)
+    points = scene_points()
+    setups = []
+    for m in sizes:
+        grid = VoxelGrid((0.0, 0.0, 0.0), 3.2 / m, m)
+        occ = OccupancyOctree(grid)
+        occ.add_points(points)
+        occ.dense(0)
+        camera.visible_volume(_camera_poses(1)[0], grid, occ)  # compile / warm up
+        setups.append((m, grid, occ))
+    poses = _camera_poses(repeats)
+
+    def measure() -> dict:
+        out = {}
+        for m, grid, occ in setups:
+            times = []
+            for pose in poses:
+                t0 = time.perf_counter()
+                camera.visible_volume(pose, grid, occ)
+                times.append(time.perf_counter() - t0)
+            out[str(m)] = median(times) * 1e3
+        return out
+
+    idle = measure()
+    neighbour = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)
+        busy = measure()
+    finally:
+        neighbour.kill()
+        neighbour.wait()
+    return {"idle": idle, "busy": busy}
 
 
 def run(repeats: int = 7) -> dict:
@@ -93,6 +175,8 @@ def run(repeats: int = 7) -> dict:
         _timed(lambda: [belief.sample_one(rng) for _ in range(k)], 5) / k * 1e3
     )
     result["untouched_256_mb"] = OctreeBelief(256).nbytes / 2**20
+    result["steady_update"] = {str(m): steady_update_ms(m) for m in SIZES}
+    result["busy_neighbour_visible_ms"] = busy_neighbour_visible_ms()
     return result
 
 
@@ -114,7 +198,42 @@ def print_table(result: dict, console) -> None:
         *[f"{result['visible_volume_ms'][str(m)]:.1f}" for m in SIZES],
         "",
     )
+    t.add_row(
+        "update after 100 updates, ms",
+        *[f"{result['steady_update'][str(m)]['steady_ms']:.1f}" for m in SIZES],
+        "<= 1.2x fresh",
+    )
+    t.add_row(
+        "  the same on a fresh belief, ms",
+        *[f"{result['steady_update'][str(m)]['fresh_ms']:.1f}" for m in SIZES],
+        "",
+    )
+    t.add_row(
+        "belief after 100 updates, MB (dense float64)",
+        *[
+            f"{result['steady_update'][str(m)]['belief_mb']:.2f} "
+            f"({result['steady_update'][str(m)]['dense_mb']:.2f})"
+            for m in SIZES
+        ],
+        "<= dense",
+    )
     console.print(t)
+    b = Table(title="visible volume beside a busy process (medians, ms)")
+    b.add_column("octree")
+    b.add_column("idle", justify="right")
+    b.add_column("busy neighbour", justify="right")
+    b.add_column("ratio", justify="right")
+    b.add_column("target", justify="right")
+    busy = result["busy_neighbour_visible_ms"]
+    for m, idle_ms in busy["idle"].items():
+        b.add_row(
+            f"{m}^3",
+            f"{idle_ms:.2f}",
+            f"{busy['busy'][m]:.2f}",
+            f"{busy['busy'][m] / idle_ms:.2f}x",
+            "<= 2x",
+        )
+    console.print(b)
     s = Table()
     s.add_column("measure")
     s.add_column("value", justify="right")

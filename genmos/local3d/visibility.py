@@ -82,7 +82,12 @@ def _in_frustum(r, px, py, pz, tan_h, tan_v, near, far):
     return abs(r[1, 0] * px + r[1, 1] * py + r[1, 2] * pz) <= zc * tan_v
 
 
-@njit(cache=True, parallel=True)
+# A frustum box of fewer voxels than this is walked on one thread: waking the thread pool costs
+# more than it saves there, and a pool thread that shares its core with another busy process
+# makes every small call wait for it.
+SERIAL_BELOW = 32_768
+
+
 def frustum_mask(
     occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface=False
 ):
@@ -97,27 +102,56 @@ def frustum_mask(
         blo, bhi: the box of voxels to test (the frustum's bounding box, clipped to the grid).
         occlusion: if False, only the frustum test is made.
         surface: see :func:`_clear`.
+
+    Boxes of fewer than :data:`SERIAL_BELOW` voxels run on one thread, larger ones in parallel
+    over x slabs; both give the same mask.
     """
-    nx, ny, nz = bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]
-    out = np.zeros((nx, ny, nz), dtype=np.uint8)
+    kernel = _frustum_mask_serial if np.prod(bhi - blo) < SERIAL_BELOW else _frustum_mask_parallel
+    return kernel(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface)
+
+
+@njit(cache=True, inline="always")
+def _mask_slab(out, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, occlusion, surface):
+    """Fill slab ``a`` (x = blo[0] + a) of :func:`frustum_mask`'s output."""
+    ny, nz = out.shape[1], out.shape[2]
     c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
-    for a in prange(nx):
-        i = blo[0] + a
-        px = lo[0] + (i + 0.5) * vs - cam[0]
-        for b in range(ny):
-            j = blo[1] + b
-            py = lo[1] + (j + 0.5) * vs - cam[1]
-            for c in range(nz):
-                k = blo[2] + c
-                pz = lo[2] + (k + 0.5) * vs - cam[2]
-                if not _in_frustum(rot_wc, px, py, pz, tan_h, tan_v, near, far):
-                    continue
-                if not occlusion or _clear(occ, c0, c1, c2, i, j, k, False):
-                    out[a, b, c] = 1
-                elif (
-                    surface and c2 >= k and occ[i, j, k] and _clear(occ, c0, c1, c2, i, j, k, True)
-                ):
-                    out[a, b, c] = 2  # seen only at a grazing angle (the surface exemption)
+    i = blo[0] + a
+    px = lo[0] + (i + 0.5) * vs - cam[0]
+    for b in range(ny):
+        j = blo[1] + b
+        py = lo[1] + (j + 0.5) * vs - cam[1]
+        for c in range(nz):
+            k = blo[2] + c
+            pz = lo[2] + (k + 0.5) * vs - cam[2]
+            if not _in_frustum(rot_wc, px, py, pz, tan_h, tan_v, near, far):
+                continue
+            if not occlusion or _clear(occ, c0, c1, c2, i, j, k, False):
+                out[a, b, c] = 1
+            elif surface and c2 >= k and occ[i, j, k] and _clear(occ, c0, c1, c2, i, j, k, True):
+                out[a, b, c] = 2  # seen only at a grazing angle (the surface exemption)
+
+
+@njit(cache=True, parallel=True)
+def _frustum_mask_parallel(
+    occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface
+):
+    out = np.zeros((bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]), dtype=np.uint8)
+    for a in prange(out.shape[0]):
+        _mask_slab(
+            out, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, occlusion, surface
+        )
+    return out
+
+
+@njit(cache=True)
+def _frustum_mask_serial(
+    occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, occlusion, surface
+):
+    out = np.zeros((bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]), dtype=np.uint8)
+    for a in range(out.shape[0]):
+        _mask_slab(
+            out, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, occlusion, surface
+        )
     return out
 
 
