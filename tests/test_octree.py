@@ -93,8 +93,8 @@ def test_split_to_makes_nodes_unions_of_leaves_without_changing_values(leaf_inva
 ops = st.lists(
     st.tuples(
         st.sampled_from(["add", "assign"]),
-        st.integers(0, 3),
-        st.lists(st.tuples(*[st.integers(0, 7)] * 3), min_size=1, max_size=6),
+        st.integers(0, 4),
+        st.lists(st.tuples(*[st.integers(0, 15)] * 3), min_size=1, max_size=6),
         st.sampled_from([0.0, np.log(1e8), np.log(0.1), -2.5, 3.0, -np.inf]),
     ),
     min_size=1,
@@ -105,10 +105,11 @@ ops = st.lists(
 @settings(max_examples=60, deadline=None)
 @given(ops)
 def test_random_edits_match_dense_reference(leaf_invariants, operations):
-    tree = LinearOctree(8, 0.0)
-    ref = np.zeros((8, 8, 8))
+    """Each edit keeps the tree exact and pruned by itself (no full prune between edits)."""
+    tree = LinearOctree(16, 0.0)
+    ref = np.zeros((16, 16, 16))
     for kind, level, coords, value in operations:
-        side = 8 >> level
+        side = 16 >> level
         xyz = np.array(coords, dtype=np.int64) % side
         codes = tree.node_codes(level, xyz)
         if kind == "add":
@@ -121,13 +122,12 @@ def test_random_edits_match_dense_reference(leaf_invariants, operations):
             tree.assign_log(level, codes, value)
             for c in xyz:
                 ref[block_slices(level, c)] = value
-        tree.prune()
         leaf_invariants(tree)
         assert np.array_equal(tree.dense_log_density() == -np.inf, ref == -np.inf)
         np.testing.assert_allclose(
             tree.dense_log_density()[ref > -np.inf], ref[ref > -np.inf], atol=1e-9
         )
-    for level in range(4):
+    for level in range(5):
         assert_same_log(tree.dense_log_mass(level), dense_level_logmass(ref, level))
     with np.errstate(divide="ignore"):
         expected_total = logsumexp(ref)

@@ -104,7 +104,6 @@ class OccupancyOctree:
         new = codes[self.tree.log_mass(0, codes) == -np.inf]
         if new.size:
             self.tree.assign_log(0, new, 0.0)
-            self.tree.prune()
             self._changed()
         return int(new.size)
 
@@ -113,7 +112,6 @@ class OccupancyOctree:
         coords = np.asarray(coords, dtype=np.int64).reshape(-1, 3)
         if len(coords):
             self.tree.assign_log(level, self.tree.node_codes(level, coords), 0.0)
-            self.tree.prune()
             self._changed()
 
     def _changed(self) -> None:

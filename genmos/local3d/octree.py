@@ -71,6 +71,42 @@ def _logsumexp_segments(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         return np.where(finite, shift + np.log(sums), -np.inf)
 
 
+def _split_leaves(
+    starts: np.ndarray, levels: np.ndarray, logd: np.ndarray, level: int, codes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Split the sorted leaves given until each node (level, code) is a union of leaves.
+
+    ``codes`` are sorted node codes at ``level``, each inside one of the leaves. Top down, one
+    level per pass: at pass ``lev`` only the ancestors of the targets are looked up, and every
+    leaf still containing a target is one level above ``lev``, so it splits into exactly 8. No
+    leaf is split that need not be. Returns the new (starts, levels, logd).
+    """
+    for lev in range(int(levels.max()) - 1, level - 1, -1):
+        nodes = codes >> (3 * (lev - level))
+        if nodes.size > 1:
+            nodes = nodes[np.concatenate(([True], nodes[1:] != nodes[:-1]))]
+        firsts = nodes << (3 * lev)
+        idx = np.searchsorted(starts, firsts, side="right") - 1
+        # The leaves given need not tile the cube: keep those that really hold the node.
+        holds = (levels[idx] > lev) & (
+            firsts < starts[idx] + (1 << (3 * levels[idx].astype(np.int64)))
+        )
+        idx = idx[holds]
+        if idx.size == 0:
+            continue
+        split = np.zeros(starts.size, dtype=bool)
+        split[idx] = True
+        counts = np.where(split, 8, 1)
+        new_levels = np.repeat(levels - split.astype(np.int8), counts)
+        within = np.arange(new_levels.size, dtype=np.int64) - np.repeat(
+            np.cumsum(counts) - counts, counts
+        )
+        starts = np.repeat(starts, counts) + (within << (3 * new_levels.astype(np.int64)))
+        levels = new_levels
+        logd = np.repeat(logd, counts)
+    return starts, levels, logd
+
+
 class LinearOctree:
     """Leaves of a region octree in Morton order, with the log value per ground cell of each.
 
@@ -142,37 +178,47 @@ class LinearOctree:
         self._split_sorted(level, unique_sorted(codes))
 
     def _split_sorted(self, level: int, codes: np.ndarray) -> None:
-        for lev in range(self.depth - 1, level - 1, -1):
-            nodes = codes >> (3 * (lev - level))
-            if nodes.size > 1:
-                nodes = nodes[np.concatenate(([True], nodes[1:] != nodes[:-1]))]
-            idx = self._leaf_of(nodes << (3 * lev))
-            idx = idx[self.levels[idx] > lev]
-            if idx.size == 0:
-                continue
-            split = np.zeros(self.starts.size, dtype=bool)
-            split[idx] = True
-            counts = np.where(split, 8, 1)
-            levels = np.repeat(self.levels - split.astype(np.int8), counts)
-            within = np.arange(levels.size, dtype=np.int64) - np.repeat(
-                np.cumsum(counts) - counts, counts
-            )
-            self.starts = np.repeat(self.starts, counts) + (within << (3 * levels.astype(np.int64)))
-            self.levels = levels
-            self.logd = np.repeat(self.logd, counts)
+        if codes.size == 0:
+            return
+        idx = self._leaf_of(codes << (3 * level))
+        coarse = self.levels[idx] > level
+        if not coarse.any():
+            return
+        # Split only the leaves that hold a target, apart from the rest, then put the pieces in
+        # their place in one pass over the leaves.
+        leaves = unique_sorted(idx[coarse])
+        pieces = _split_leaves(
+            self.starts[leaves], self.levels[leaves], self.logd[leaves], level, codes[coarse]
+        )
+        first = np.searchsorted(pieces[0], self.starts[leaves], side="left")
+        count = np.diff(np.append(first, pieces[0].size))
+        counts = np.ones(self.starts.size, dtype=np.int64)
+        counts[leaves] = count
+        slot0 = (np.cumsum(counts) - counts)[leaves]
+        slots = np.repeat(slot0 - first, count) + np.arange(pieces[0].size)
+        for name, piece in zip(("starts", "levels", "logd"), pieces, strict=True):
+            merged = np.repeat(getattr(self, name), counts)
+            merged[slots] = piece
+            setattr(self, name, merged)
 
     def _leaves_in(self, level: int, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """For sorted unique node codes already split to: (leaf mask inside any node, node index)."""
+        """For sorted unique node codes already split to: (indices of the leaves inside the
+        nodes, in order, and the index in ``codes`` of the node holding each)."""
         firsts = codes << (3 * level)
-        node = np.searchsorted(firsts, self.starts, side="right") - 1
-        inside = node >= 0
-        inside[inside] = self.starts[inside] < firsts[node[inside]] + (1 << (3 * level))
-        return inside, node
+        ia = np.searchsorted(self.starts, firsts, side="left")
+        ib = np.searchsorted(self.starts, firsts + (1 << (3 * level)), side="left")
+        lengths = ib - ia
+        node = np.repeat(np.arange(codes.size), lengths)
+        leaf = np.arange(node.size, dtype=np.int64) + np.repeat(
+            ia - (np.cumsum(lengths) - lengths), lengths
+        )
+        return leaf, node
 
     def add_log(self, level: int, codes: np.ndarray, log_factors: np.ndarray) -> None:
         """Multiply every ground cell of each node (level, code) by exp(log_factor).
 
-        Repeated codes multiply repeatedly. Cost: O(|V| log |G|) plus one pass over the leaves.
+        Repeated codes multiply repeatedly. Cost: O(|V| log |G|), plus one pass over the leaves
+        when leaves must be split.
         """
         codes = np.asarray(codes, dtype=np.int64)
         log_factors = np.broadcast_to(np.asarray(log_factors, dtype=np.float64), codes.shape)
@@ -183,8 +229,9 @@ class LinearOctree:
             log_factors = np.add.reduceat(log_factors, np.flatnonzero(head))
             codes = codes[head]
         self._split_sorted(level, codes)
-        inside, node = self._leaves_in(level, codes)
-        self.logd[inside] += log_factors[node[inside]]
+        leaf, node = self._leaves_in(level, codes)
+        self.logd[leaf] += log_factors[node]
+        self._prune_above(level, codes)
 
     def assign_log(self, level: int, codes: np.ndarray, log_density: np.ndarray | float) -> None:
         """Make each node (level, code) one leaf whose ground cells hold ``log_density``.
@@ -197,21 +244,31 @@ class LinearOctree:
         codes, last = _last_of_each(codes)
         values = values[last]
         self._split_sorted(level, codes)
-        inside, node = self._leaves_in(level, codes)
+        leaf, node = self._leaves_in(level, codes)
         # After the split each node is a run of leaves: its first leaf becomes the node.
-        head = inside.copy()
-        head[inside] = self.starts[inside] == (codes[node[inside]] << (3 * level))
-        keep = ~inside | head
-        self.levels[head] = level
-        self.logd[head] = values[node[head]]
-        self.starts, self.levels, self.logd = self.starts[keep], self.levels[keep], self.logd[keep]
+        head = np.concatenate(([True], node[1:] != node[:-1])) if node.size else node.astype(bool)
+        self.levels[leaf[head]] = level
+        self.logd[leaf[head]] = values[node[head]]
+        if not head.all():
+            keep = np.ones(self.starts.size, dtype=bool)
+            keep[leaf[~head]] = False
+            self.starts, self.levels, self.logd = (
+                self.starts[keep],
+                self.levels[keep],
+                self.logd[keep],
+            )
+        self._prune_above(level, codes)
 
     def shift(self, delta: float) -> None:
         """Add ``delta`` to every log density (multiply all values by exp(delta))."""
         self.logd += delta
 
     def prune(self) -> None:
-        """Merge every complete group of 8 sibling leaves with equal densities, bottom up."""
+        """Merge every complete group of 8 sibling leaves with equal densities, bottom up.
+
+        Every edit of this class prunes what it touched (:meth:`_prune_above`), so a tree is
+        always pruned; this full pass is for leaves set by hand (:meth:`from_dense`).
+        """
         for level in range(self.depth):
             span_parent = 1 << (3 * (level + 1))
             n = self.starts.size
@@ -219,23 +276,49 @@ class LinearOctree:
                 (self.levels[: max(n - 7, 0)] == level)
                 & (self.starts[: max(n - 7, 0)] % span_parent == 0)
             )
-            if cand.size == 0:
-                continue
-            ok = np.ones(cand.size, dtype=bool)
-            for k in range(1, 8):  # the 8 siblings, not the leaves: a fixed 7 steps
-                ok &= (self.levels[cand + k] == level) & (self.logd[cand + k] == self.logd[cand])
-            heads = cand[ok]
-            if heads.size == 0:
-                continue
-            drop = np.zeros(n, dtype=bool)
-            drop[(heads[:, None] + np.arange(1, 8)).ravel()] = True
-            self.levels[heads] = level + 1
-            keep = ~drop
-            self.starts, self.levels, self.logd = (
-                self.starts[keep],
-                self.levels[keep],
-                self.logd[keep],
-            )
+            self._merge_groups(level, cand)
+
+    def _prune_above(self, level: int, codes: np.ndarray) -> None:
+        """Prune where an edit of the nodes (level, sorted unique ``codes``) can have made 8
+        siblings equal: the groups that hold an edited node or one of its ancestors.
+
+        Below an edited node every leaf changed by the same amount (or was replaced), so no new
+        group can merge there; elsewhere nothing changed. With a pruned tree before the edit,
+        this gives the tree :meth:`prune` would.
+        """
+        for lev in range(level, self.depth):
+            parents = codes >> (3 * (lev + 1 - level))
+            if parents.size > 1:
+                parents = parents[np.concatenate(([True], parents[1:] != parents[:-1]))]
+            firsts = parents << (3 * (lev + 1))
+            cand = np.searchsorted(self.starts, firsts, side="left")
+            ok = cand < self.starts.size - 7
+            cand = cand[ok]
+            cand = cand[(self.starts[cand] == firsts[ok]) & (self.levels[cand] == lev)]
+            if not self._merge_groups(lev, cand) and lev > level:
+                break  # no group merged here, so no parent above can have become mergeable
+
+    def _merge_groups(self, level: int, cand: np.ndarray) -> bool:
+        """Merge the groups whose first leaf is at index ``cand`` (the first child of a parent,
+        at ``level``) when all 8 children are leaves of equal density; True if any merged."""
+        if cand.size == 0:
+            return False
+        ok = np.ones(cand.size, dtype=bool)
+        for k in range(1, 8):  # the 8 siblings, not the leaves: a fixed 7 steps
+            ok &= (self.levels[cand + k] == level) & (self.logd[cand + k] == self.logd[cand])
+        heads = cand[ok]
+        if heads.size == 0:
+            return False
+        drop = np.zeros(self.starts.size, dtype=bool)
+        drop[(heads[:, None] + np.arange(1, 8)).ravel()] = True
+        self.levels[heads] = level + 1
+        keep = ~drop
+        self.starts, self.levels, self.logd = (
+            self.starts[keep],
+            self.levels[keep],
+            self.logd[keep],
+        )
+        return True
 
     # ----------------------------------------------------------------------------- queries
     @property

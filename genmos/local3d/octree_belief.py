@@ -105,7 +105,6 @@ class OctreeBelief:
         # Only zeros can empty the belief; keep the old leaves then, so a refused call is a no-op.
         backup = self.tree.copy() if np.any(values == 0) else None
         self.tree.assign_log(level, codes, logd)
-        self.tree.prune()
         if backup is not None and not np.isfinite(self.tree.logd).any():
             self.tree.starts, self.tree.levels, self.tree.logd = (
                 backup.starts,
@@ -135,7 +134,6 @@ class OctreeBelief:
     def update_codes(self, level: int, codes: np.ndarray, factors: np.ndarray | float) -> None:
         """:meth:`update` for nodes given by Morton code (no validation: for internal callers)."""
         self.tree.add_log(level, codes, np.log(np.asarray(factors, dtype=np.float64)))
-        self.tree.prune()
         self._recentre()
 
     def copy(self) -> OctreeBelief:
