@@ -14,9 +14,20 @@ from hypothesis import strategies as st
 from scipy.special import logsumexp
 from scipy.stats import chisquare
 
+from genmos.local3d import octree_belief
 from genmos.local3d.octree_belief import OctreeBelief
 
 LN8 = np.log(8.0)
+
+
+@pytest.fixture(autouse=True, params=["leaves", "dense"])
+def storage(request, monkeypatch):
+    """Every test here runs twice: beliefs kept as leaves, and beliefs that turn dense at their
+    first update (what a fragmented belief does), which must give the same values and samples'
+    distribution."""
+    if request.param == "dense":
+        monkeypatch.setattr(octree_belief, "DENSE_AT_BYTES_PER_VOXEL", -1.0)
+    return request.param
 
 
 class DenseBelief:
@@ -122,7 +133,7 @@ def test_update_then_inverse_update_prunes_back_to_one_leaf():
     belief.update(0, coords, 4.0)
     assert belief.num_leaves > 1
     belief.update(0, coords, 0.25)  # powers of two: exact in floating point
-    assert belief.num_leaves == 1
+    assert belief.tree.num_leaves == 1  # (a dense belief gives its leaves, pruned)
 
 
 factor = st.one_of(st.sampled_from([1e8, 0.1, 2.0, 0.5]), st.floats(1e-3, 1e3))
@@ -426,3 +437,32 @@ def test_memory_grows_with_what_is_inserted():
     small = OctreeBelief(256)
     small.set_values(0, np.array([[1, 2, 3], [200, 100, 50]]), 5.0)
     assert small.num_leaves <= 2 * 8 * 7 + 1
+
+
+def test_a_fragmented_belief_turns_dense_with_the_same_values(monkeypatch):
+    rng = np.random.default_rng(7)
+    coords = [rng.integers(0, 16, (300, 3)) for _ in range(12)]
+    factors = [rng.uniform(0.05, 3.0, 300) for _ in range(12)]
+
+    def updated(threshold):
+        monkeypatch.setattr(octree_belief, "DENSE_AT_BYTES_PER_VOXEL", threshold)
+        belief = OctreeBelief(16)
+        for c, f in zip(coords, factors, strict=True):
+            belief.update(0, c, f)
+        return belief
+
+    leaves, dense = updated(np.inf), updated(4.0)
+    assert not leaves.is_dense and dense.is_dense
+    assert leaves.nbytes > 4.0 * 16**3 and dense.nbytes == 8 * 16**3  # never above dense
+    for level in range(5):
+        np.testing.assert_allclose(dense.dense(level), leaves.dense(level), rtol=1e-12, atol=0)
+    assert dense.log_normalizer == pytest.approx(leaves.log_normalizer, abs=1e-9)
+    assert np.array_equal(dense.mode(0)[0], leaves.mode(0)[0])
+    # samples: the same distribution (a chi-square over the coarse cells)
+    n = 40_000
+    cells = dense.sample(np.random.default_rng(1), n) // 8
+    counts = np.bincount((cells[:, 0] * 2 + cells[:, 1]) * 2 + cells[:, 2], minlength=8)
+    expected = leaves.dense(3).ravel() * n
+    assert chisquare(counts, expected).pvalue > 1e-4
+    leaf_tree = dense.tree  # asked for its leaves, it gives the pruned tree of the same values
+    assert not dense.is_dense and leaf_tree.num_leaves == leaves.num_leaves

@@ -10,14 +10,64 @@ Everything is exact (up to float rounding) and numerically safe: values are kept
 on a :class:`~genmos.local3d.octree.LinearOctree`, and after each update the internal scale is
 re-centred (the paper's ``Val`` are still available as :meth:`log_value`). Sampling is exact:
 a searchsorted on the cumulative leaf masses, O(log |G|) each, and batched for planners.
+
+A belief updated from many poses fragments: many voxels end up leaves of their own, and leaves
+(a start, a level and a value each) then cost more to update, and to keep, than one value per
+voxel. Past :data:`DENSE_AT_BYTES_PER_VOXEL` the belief keeps one log density per ground voxel
+instead, in Morton order (so a node is still one contiguous run). Values and probabilities are
+the same in both forms and samples come from the same distribution; :attr:`OctreeBelief.tree`
+gives the leaves whenever they are asked for.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from genmos.local3d import morton
-from genmos.local3d.octree import LinearOctree
+from genmos.local3d.octree import LinearOctree, _morton_order
+
+# An updated belief whose leaves take more bytes per ground voxel than this is kept dense (one
+# float64 per voxel, 8 bytes). A leaf takes 17 bytes, so this is about a quarter of the voxels as
+# leaves: past that, an update that splits and merges leaves costs more than one that adds to
+# the voxels directly, and the dense form is at most twice the leaves' memory.
+DENSE_AT_BYTES_PER_VOXEL = 4.0
+
+
+def _logsumexp_rows(a: np.ndarray) -> np.ndarray:
+    """log(sum(exp(row))) of each row of a 2D array, exact for rows of -inf."""
+    top = a.max(axis=1)
+    shift = np.where(np.isfinite(top), top, 0.0)
+    with np.errstate(divide="ignore"):
+        return np.where(
+            np.isfinite(top), shift + np.log(np.exp(a - shift[:, None]).sum(axis=1)), -np.inf
+        )
+
+
+def _block_log_mass(cells: np.ndarray, level: int, codes: np.ndarray | None = None) -> np.ndarray:
+    """Log value of nodes at ``level`` (all, in Morton order, or those of ``codes``) from one log
+    density per ground voxel in Morton order."""
+    blocks = cells.reshape(-1, 1 << (3 * level))
+    if codes is not None:
+        blocks = blocks[codes]
+    return blocks[:, 0].copy() if level == 0 else _logsumexp_rows(blocks)
+
+
+def _leaves_of_cells(cells: np.ndarray, size: int) -> LinearOctree:
+    """The smallest LinearOctree holding ``cells`` (Morton-ordered log densities)."""
+    tree = LinearOctree(size)
+    tree.starts = np.arange(cells.size, dtype=np.int64)
+    tree.levels = np.zeros(cells.size, dtype=np.int8)
+    tree.logd = cells.copy()
+    tree.prune()
+    return tree
+
+
+@lru_cache(maxsize=8)
+def _addressing(size: int) -> LinearOctree:
+    """A one-leaf tree of ``size``: node codes and their checks, in either form of a belief."""
+    return LinearOctree(size)
 
 
 def _as_coords(coords: np.ndarray | tuple) -> np.ndarray:
@@ -41,12 +91,42 @@ class OctreeBelief:
                     f"default_value must be a positive finite number, got {default_value}"
                 )
             tree = LinearOctree(size, float(np.log(default_value)))
-        self.tree = tree
+        self._tree = tree
+        self._cells: np.ndarray | None = None  # dense form: log density per voxel, Morton order
         self.size = tree.size
         self.depth = tree.depth
         self._log_scale = 0.0  # paper's log Val = tree log value + _log_scale
         self._cum: np.ndarray | None = None
         self._recentre()
+
+    # ----------------------------------------------------------------------------- storage
+    @property
+    def tree(self) -> LinearOctree:
+        """The belief's leaves (a dense belief is stored as leaves again when asked for them)."""
+        if self._cells is not None:
+            self._tree = _leaves_of_cells(self._cells, self.size)
+            self._cells = None
+        return self._tree
+
+    @property
+    def is_dense(self) -> bool:
+        """Whether the belief is held as one log density per ground voxel (see the module)."""
+        return self._cells is not None
+
+    def _densify_if_fragmented(self) -> None:
+        if self._cells is None and self._tree.nbytes > DENSE_AT_BYTES_PER_VOXEL * self.size**3:
+            tree = self._tree
+            self._cells = np.repeat(tree.logd, 1 << (3 * tree.levels.astype(np.int64)))
+            self._tree = None
+
+    def _logd(self) -> np.ndarray:
+        """Every stored log density: the leaves', or the voxels' when dense."""
+        return self._cells if self._cells is not None else self._tree.logd
+
+    def _log_mass(self, level: int, codes: np.ndarray) -> np.ndarray:
+        if self._cells is not None:
+            return _block_log_mass(self._cells, level, codes)
+        return self._tree.log_mass(level, codes)
 
     # ----------------------------------------------------------------------------- values
     @property
@@ -56,12 +136,13 @@ class OctreeBelief:
 
     def log_value(self, level: int, coords: np.ndarray) -> np.ndarray:
         """log Val(g^l) of each node at (N, 3) ``coords`` of ``level``."""
-        codes = self.tree.node_codes(level, _as_coords(coords))
-        return self.tree.log_mass(level, codes) + self._log_scale
+        return self._log_mass(level, self._node_codes(level, coords)) + self._log_scale
 
     def log_prob(self, level: int, coords: np.ndarray) -> np.ndarray:
-        codes = self.tree.node_codes(level, _as_coords(coords))
-        return self.tree.log_mass(level, codes) - self._log_total
+        return self._log_mass(level, self._node_codes(level, coords)) - self._log_total
+
+    def _node_codes(self, level: int, coords: np.ndarray) -> np.ndarray:
+        return _addressing(self.size).node_codes(level, _as_coords(coords))
 
     def prob(self, level: int, coords: np.ndarray) -> np.ndarray:
         """Exact probability that the target is in each node (level, coords)."""
@@ -69,25 +150,33 @@ class OctreeBelief:
 
     def dense(self, level: int = 0) -> np.ndarray:
         """Probability of every node at ``level`` as an array indexed [x, y, z] (sums to 1)."""
-        return np.exp(self.tree.dense_log_mass(level) - self._log_total)
+        if self._cells is None:
+            return np.exp(self._tree.dense_log_mass(level) - self._log_total)
+        side = self.size >> level
+        flat = np.empty(side**3, dtype=np.float64)
+        flat[_morton_order(side)] = _block_log_mass(self._cells, level)
+        return np.exp(flat.reshape(side, side, side) - self._log_total)
 
     def mode(self, level: int = 0) -> tuple[np.ndarray, float]:
         """The most likely node at ``level`` (coords) and its probability."""
         if level == 0:
-            best = int(np.argmax(self.tree.logd))  # the densest leaf holds the densest voxel
-            coords = morton.decode(self.tree.starts[best : best + 1])[0]
-            return coords, float(np.exp(self.tree.logd[best] - self._log_total))
+            logd = self._logd()
+            best = int(np.argmax(logd))  # the densest leaf holds the densest voxel
+            start = best if self._cells is not None else int(self._tree.starts[best])
+            coords = morton.decode(np.array([start], dtype=np.int64))[0]
+            return coords, float(np.exp(logd[best] - self._log_total))
         grid = self.dense(level)
         idx = np.unravel_index(int(np.argmax(grid)), grid.shape)
         return np.array(idx), float(grid[idx])
 
     @property
     def num_leaves(self) -> int:
-        return self.tree.num_leaves
+        """Leaves of the tree (every voxel when the belief is dense)."""
+        return self.size**3 if self._cells is not None else self._tree.num_leaves
 
     @property
     def nbytes(self) -> int:
-        return self.tree.nbytes
+        return int(self._cells.nbytes) if self._cells is not None else self._tree.nbytes
 
     # ----------------------------------------------------------------------------- editing
     def set_values(self, level: int, coords: np.ndarray, values: np.ndarray | float) -> None:
@@ -129,37 +218,57 @@ class OctreeBelief:
             raise ValueError("update factors must be finite and > 0 (alpha, beta, gamma > 0)")
         if len(coords) == 0:
             return
-        self.update_codes(level, self.tree.node_codes(level, coords), factors)
+        self.update_codes(level, self._node_codes(level, coords), factors)
 
     def update_codes(self, level: int, codes: np.ndarray, factors: np.ndarray | float) -> None:
         """:meth:`update` for nodes given by Morton code (no validation: for internal callers)."""
-        self.tree.add_log(level, codes, np.log(np.asarray(factors, dtype=np.float64)))
+        codes = np.asarray(codes, dtype=np.int64)
+        log_factors = np.broadcast_to(np.log(np.asarray(factors, dtype=np.float64)), codes.shape)
+        if self._cells is None:
+            self._tree.add_log(level, codes, log_factors)
+            self._densify_if_fragmented()
+        else:
+            span = 1 << (3 * level)
+            cells = ((codes << (3 * level))[:, None] + np.arange(span)).ravel()
+            np.add.at(self._cells, cells, np.repeat(log_factors, span))
         self._recentre()
 
     def copy(self) -> OctreeBelief:
-        other = OctreeBelief(self.size, tree=self.tree.copy())
-        other._log_scale = self._log_scale
+        other = OctreeBelief.__new__(OctreeBelief)
+        other.size, other.depth = self.size, self.depth
+        other._tree = self._tree.copy() if self._tree is not None else None
+        other._cells = self._cells.copy() if self._cells is not None else None
+        other._log_scale, other._log_total, other._cum = self._log_scale, self._log_total, None
         return other
 
     def _recentre(self) -> None:
         """Keep the stored log densities near 0 so no exp() ever overflows."""
-        finite = self.tree.logd[np.isfinite(self.tree.logd)]
-        if finite.size == 0:
+        logd = self._logd()
+        top = float(np.max(logd, initial=-np.inf))
+        if not np.isfinite(top):
             raise ValueError(
                 "the belief has no mass: every voxel has value 0 (empty search region?)"
             )
-        top = float(finite.max())
         if top != 0.0:
-            self.tree.shift(-top)
+            logd -= top
             self._log_scale += top
-        self._log_total = self.tree.log_total()
+        if self._cells is None:
+            self._log_total = self._tree.log_total()
+        else:
+            self._log_total = float(_logsumexp_rows(self._cells[None, :])[0])
         self._cum = None
 
     # ----------------------------------------------------------------------------- sampling
     def _cumulative(self) -> np.ndarray:
         if self._cum is None:
-            self._cum = np.cumsum(np.exp(self.tree.leaf_log_mass()))
-            self._spans = (1 << (3 * self.tree.levels.astype(np.int64))).astype(np.float64)
+            if self._cells is None:
+                self._cum = np.cumsum(np.exp(self._tree.leaf_log_mass()))
+                self._spans = (1 << (3 * self._tree.levels.astype(np.int64))).astype(np.float64)
+                self._starts = self._tree.starts
+            else:
+                self._cum = np.cumsum(np.exp(self._cells))
+                self._spans = np.ones(1)  # every "leaf" is one voxel
+                self._starts = None
         return self._cum
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -167,15 +276,19 @@ class OctreeBelief:
         cum = self._cumulative()
         leaf = np.searchsorted(cum, rng.random(n) * cum[-1], side="right")
         leaf = np.minimum(leaf, cum.size - 1)
+        if self._starts is None:  # dense: the leaf is the voxel (one draw, as for a leaf)
+            rng.random(n)
+            return morton.decode(leaf.astype(np.int64))
         spans = self._spans[leaf]
         within = np.minimum((rng.random(n) * spans).astype(np.int64), spans.astype(np.int64) - 1)
-        return morton.decode(self.tree.starts[leaf] + within)
+        return morton.decode(self._starts[leaf] + within)
 
     def sample_one(self, rng: np.random.Generator) -> tuple[int, int, int]:
         """One exact sample (a fast scalar path for planners that draw one state at a time)."""
         cum = self._cumulative()
         leaf = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), cum.size - 1)
+        if self._starts is None:  # dense: the leaf is the voxel (one draw, as for a leaf)
+            rng.random()
+            return morton.decode_one(leaf)
         span = int(self._spans[leaf])
-        return morton.decode_one(
-            int(self.tree.starts[leaf]) + min(int(rng.random() * span), span - 1)
-        )
+        return morton.decode_one(int(self._starts[leaf]) + min(int(rng.random() * span), span - 1))
