@@ -112,14 +112,15 @@ def config(seed: int) -> HierarchicalConfig:
     )
 
 
-def run_trial(seed: int) -> dict:
+def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
+    """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
     agent = HierarchicalSearch(config(seed), world.points, pose)
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0
-    while steps < MAX_STEPS and not agent.done and agent.elapsed_s < BUDGET_S:
+    while steps < max_steps and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
         if isinstance(action, RegionRequest):
             inside = np.all(
@@ -152,40 +153,48 @@ def run_trial(seed: int) -> dict:
     }
 
 
-def run(trials: int = 20, seed: int = 0, progress=None) -> dict:
-    results = []
-    for i in range(trials):
-        results.append(run_trial(seed + i))
-        if progress:
-            progress(i + 1, trials, results[-1])
+def run(
+    trials: int = 20,
+    seed: int = 0,
+    *,
+    workers: int = 1,
+    address: str | None = None,
+    max_steps: int = MAX_STEPS,
+    progress: bool = False,
+) -> dict:
+    """``trials`` seeded lobby searches through the executor; their means, every trial (with
+    where it ran) and the run's execution facts (trials at once)."""
+    from genmos.bench.executor import run_trials
+
+    jobs = [(seed + i, max_steps) for i in range(trials)]
+    ran = run_trials(
+        run_trial, jobs, workers=workers, address=address, progress=progress and "lobby trials"
+    )
+    results = [o.value for o in ran.finished if o.ok]
+    means = {
+        k: mean(r[k] for r in results) if results else float("nan")
+        for k in ("success", "total_s", "length_m", "planning_s", "area_covered_m2")
+    }
     return {
-        "trials": trials,
-        "success_rate": mean(r["success"] for r in results),
-        "total_s": mean(r["total_s"] for r in results),
-        "length_m": mean(r["length_m"] for r in results),
-        "planning_s": mean(r["planning_s"] for r in results),
-        "area_covered_m2": mean(r["area_covered_m2"] for r in results),
-        "per_trial": results,
+        "trials": len(results),
+        "success_rate": means.pop("success"),
+        **means,
+        "per_trial": [
+            {"seed": o.args[0], **(o.value or {}), "error": o.error, "meta": o.meta}
+            for o in ran.finished
+        ],
+        "execution": ran.execution(),
     }
 
 
 def main(args) -> int:
     from rich.console import Console
-    from rich.progress import Progress
     from rich.table import Table
 
+    from genmos.bench.executor import print_execution
+
     console = Console()
-    with Progress(console=console) as bar:
-        task = bar.add_task("lobby trials", total=args.trials)
-
-        def progress(i, n, r):
-            bar.update(
-                task,
-                advance=1,
-                description=f"trial {i}/{n}: {'found' if r['success'] else 'missed'} ({r['spot']})",
-            )
-
-        result = run(args.trials, args.seed, progress)
+    result = run(args.trials, args.seed, workers=args.workers, address=args.ray, progress=True)
     t = Table(title="genmos bench hier: lobby, one target, 180 s budget")
     for col in ("trials", "success", "total s", "length m", "planning s", "area covered m^2"):
         t.add_column(col, justify="right")
@@ -198,8 +207,9 @@ def main(args) -> int:
         f"{result['area_covered_m2']:.1f}",
     )
     console.print(t)
+    bad = print_execution(result["execution"], console)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=2)  # the issue's keys, and per_trial for each trial
         console.print(f"wrote {args.json}")
-    return 0
+    return 1 if bad else 0

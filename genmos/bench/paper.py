@@ -32,7 +32,9 @@ class Setting:
     prior: str
     octree_size: int
     planner: str
-    paper: tuple[float, float, float, float]  # length m, planning s, total s, success
+    paper: tuple[float, float, float, float] | None = None  # length m, planning s, total s, success
+    num_sims: int = 2000
+    max_depth: int = 12
 
 
 SETTINGS = [
@@ -68,20 +70,28 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
         # with time discounting a step is 2 s, and 8 of them did not reach the far side of
         # the room (occupancy-32, 20 trials: depth 8 95% / 39.3 s, depth 12 100% / 40.4 s).
         planner=PlannerConfig(
-            kind=setting.planner, num_sims=2000, max_depth=12, exploration_const=1000.0
+            kind=setting.planner,
+            num_sims=setting.num_sims,
+            max_depth=setting.max_depth,
+            exploration_const=1000.0,
         ),
         seed=seed,
     )
 
 
-def run_trial(setting: Setting, seed: int, placement: str = "resting") -> dict:
-    """One seeded search; returns its figures (success, length, planning, total, steps)."""
+def run_trial(
+    setting: Setting, seed: int, placement: str = "resting", max_steps: int = MAX_STEPS
+) -> dict:
+    """One seeded search; returns its figures (success, length, planning, total, steps).
+
+    A pure function of its arguments but for wall time: ``planning_s`` and ``total_s`` are
+    measured, and a trial near its time budget may stop a step earlier or later."""
     room = make_room(seed, CAMERA, placement=placement)
     pose = start_pose(seed, room)
     agent = LocalSearchAgent(agent_config(setting, room.targets, seed), room.points, pose)
     agent.update(Observation(pose, room.detect(pose)))
     steps, sims = 0, []
-    while steps < MAX_STEPS and not agent.done and agent.elapsed_s < BUDGET_S:
+    while steps < max_steps and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
         elapsed = 0.0
         if isinstance(action, MoveAction):
@@ -112,21 +122,42 @@ def run(
     trials: int = 20,
     seed: int = 0,
     only: list[str] | None = None,
-    progress=None,
     placement: str = "resting",
+    *,
+    workers: int = 1,
+    address: str | None = None,
+    max_steps: int = MAX_STEPS,
+    progress: bool = False,
 ) -> dict:
+    """Every setting's ``trials`` trials through the executor; the table's rows, the trials
+    (their figures and where they ran) and the run's execution facts (trials at once)."""
+    from genmos.bench.executor import run_trials
+
     names = only or [s.name for s in SETTINGS]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown:
         raise SystemExit(f"--only: unknown setting(s) {unknown}; choose from {list(BY_NAME)}")
-    rows, all_sims = [], []
+    jobs = [(BY_NAME[n], seed + i, placement, max_steps) for n in names for i in range(trials)]
+    ran = run_trials(
+        run_trial, jobs, workers=workers, address=address, progress=progress and "paper trials"
+    )
+    rows, all_sims, per_trial = [], [], []
     for name in names:
         setting = BY_NAME[name]
-        results = []
-        for i in range(trials):
-            results.append(run_trial(setting, seed + i, placement))
-            if progress:
-                progress(name, i + 1, trials)
+        outcomes = [o for o in ran.finished if o.args[0].name == name]
+        results = [o.value for o in outcomes if o.ok]
+        per_trial += [
+            {
+                "setting": name,
+                "seed": o.args[1],
+                **(o.value or {}),
+                "error": o.error,
+                "meta": o.meta,
+            }
+            for o in outcomes
+        ]
+        if not results:
+            continue
         if setting.planner == "pouct":
             all_sims += [s for r in results for s in r["sims_per_s"]]
         rows.append(
@@ -135,14 +166,19 @@ def run(
                 "prior": setting.prior,
                 "octree_size": setting.octree_size,
                 "planner": setting.planner,
-                "trials": trials,
+                "trials": len(results),
                 "success_rate": mean(r["success"] for r in results),
                 "length_m": mean(r["length_m"] for r in results),
                 "planning_s": mean(r["planning_s"] for r in results),
                 "total_s": mean(r["total_s"] for r in results),
             }
         )
-    return {"rows": rows, "pouct_sims_per_s": median(all_sims) if all_sims else None}
+    return {
+        "rows": rows,
+        "pouct_sims_per_s": median(all_sims) if all_sims else None,
+        "execution": ran.execution(),
+        "per_trial": per_trial,
+    }
 
 
 def print_table(result: dict, console) -> None:
@@ -169,21 +205,24 @@ def print_table(result: dict, console) -> None:
 
 def main(args) -> int:
     from rich.console import Console
-    from rich.progress import Progress
+
+    from genmos.bench.executor import print_execution
 
     console = Console()
-    names = args.only or [s.name for s in SETTINGS]
-    with Progress(console=console) as bar:
-        task = bar.add_task("trials", total=len(names) * args.trials)
-
-        def progress(name, i, n):
-            bar.update(task, advance=1, description=f"{name} {i}/{n}")
-
-        result = run(args.trials, args.seed, args.only, progress, placement=args.placement)
+    result = run(
+        args.trials,
+        args.seed,
+        args.only,
+        placement=args.placement,
+        workers=args.workers,
+        address=args.ray,
+        progress=True,
+    )
     print_table(result, console)
     console.print(f"target placement: {args.placement}")
+    bad = print_execution(result["execution"], console)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=2)
         console.print(f"wrote {args.json}")
-    return 0
+    return 1 if bad else 0
