@@ -27,34 +27,6 @@ def _bench(args) -> int:
     raise AssertionError(args.which)
 
 
-def add_executor_args(parser: argparse.ArgumentParser) -> None:
-    """--workers and --ray: how trials run (genmos.bench.executor)."""
-    parser.add_argument(
-        "--workers",
-        type=_positive_int,
-        default=1,
-        metavar="N",
-        help="trials at once: 1 (default) runs them here, N > 1 on a local Ray with N CPUs "
-        "(paper, hier, sweep)",
-    )
-    parser.add_argument(
-        "--ray",
-        metavar="ADDRESS",
-        help="submit the trials to a running Ray cluster (e.g. 10.0.0.5:6379 or auto); "
-        "see docs/sweeps.md",
-    )
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="genmos", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -75,7 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="resting",
         help="paper: targets rest on surfaces (default) or float anywhere in free space",
     )
-    add_executor_args(bench)
+    from genmos.bench.executor import add_arguments
+
+    add_arguments(bench)
     bench.set_defaults(func=_bench)
 
     for register in _extra_commands():
@@ -84,9 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules (run, validate, plugins, serve)."""
+    """Sub-commands living in their own modules (run, validate, plugins, serve, sweep)."""
     registers = []
-    for name in ("genmos.mission.cli", "genmos.plugins.cli", "genmos.server.cli"):
+    for name in (
+        "genmos.mission.cli",
+        "genmos.plugins.cli",
+        "genmos.server.cli",
+        "genmos.sweep.cli",
+    ):
         try:
             module = __import__(name, fromlist=["register"])
         except ModuleNotFoundError as exc:

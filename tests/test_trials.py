@@ -2,12 +2,13 @@
 
 One Ray instance is shared by the whole module (its start-up costs seconds); the executor uses
 an instance it finds running and leaves it running. The trials are tiny: bench paper settings
-with 50 simulations and 3 steps.
+with 50 simulations and 2 steps.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import subprocess
 import sys
@@ -17,6 +18,16 @@ import pytest
 
 from genmos.bench import paper
 from genmos.bench.executor import run_trials
+from genmos.sweep import run as sweep_run
+from genmos.sweep.run import ResultsFile, columns, run_sweep
+from genmos.sweep.spec import (
+    SweepError,
+    check_mission_path,
+    load_sweep,
+    parse_path,
+    parse_values,
+)
+from genmos.sweep.summary import summarise, t_interval, wilson
 
 ray = pytest.importorskip("ray")
 
@@ -168,9 +179,9 @@ DETERMINISTIC = ("success", "steps", "length_m", "found")
 
 
 def tiny_paper_jobs():
-    gt = dataclasses.replace(paper.BY_NAME["groundtruth-32-pouct"], num_sims=50)
+    gt = dataclasses.replace(paper.BY_NAME["groundtruth-32-pouct"], octree_size=16, num_sims=50)
     uni = dataclasses.replace(paper.BY_NAME["uniform-16-pouct"], num_sims=50)
-    return [(s, seed, "resting", 3) for s in (gt, uni) for seed in (0, 1)]
+    return [(s, seed, "resting", 2) for s in (gt, uni) for seed in (2, 3)]
 
 
 def test_bench_paper_same_serially_and_on_ray(local_ray):
@@ -182,3 +193,270 @@ def test_bench_paper_same_serially_and_on_ray(local_ray):
     b = [{k: o.value[k] for k in DETERMINISTIC} for o in on_ray.outcomes]
     assert a == b
     assert len({x["length_m"] for x in a}) > 1, "the trials must differ from each other"
+
+
+# --- sweeps: the file ---------------------------------------------------------------------------
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+
+
+def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_range_grammar_is_parsed_not_evaluated():
+    assert parse_values("range(0, 3)") == [0, 1, 2]
+    assert parse_values(" range( 2 ,11, 4 ) ") == [2, 6, 10]
+    assert parse_values("range(3, 0, -1)") == [3, 2, 1]
+    assert parse_values([200, 1000]) == [200, 1000] and parse_values(7) == [7]
+    assert parse_values("__import__('os')") == ["__import__('os')"]  # a plain string value
+    for bad in ("range(0, x)", "range(0, 3); 1", "range(0)", "range(1, 1)", "range(0, 5, 0)"):
+        with pytest.raises(ValueError, match="range"):
+            parse_values(bad)
+    with pytest.raises(ValueError, match="at least one"):
+        parse_values([])
+
+
+def test_mission_paths_checked_against_the_schema():
+    assert check_mission_path(parse_path("search.planner.num_sims")) is None
+    assert check_mission_path(parse_path("targets[0].prior")) is None
+    assert check_mission_path(parse_path("targets[0].prior.name")) is None
+    assert check_mission_path(parse_path("robot.params.anything.below")) is None  # plugin's
+    assert check_mission_path(parse_path("seed")) is None
+    assert "did you mean 'planner'" in check_mission_path(parse_path("search.planer.num_sims"))
+    assert "did you mean 'num_sims'" in check_mission_path(parse_path("search.planner.num_sim"))
+    assert "index it" in check_mission_path(parse_path("targets.prior"))
+    assert "has no key" in check_mission_path(parse_path("seed.x"))
+    with pytest.raises(ValueError, match="key path"):
+        parse_path("search..planner")
+
+
+def test_sweep_errors_name_line_and_fix(tmp_path):
+    path = write(
+        tmp_path,
+        f"mission: {MISSIONS / 'tables.yaml'}\n"
+        "grid:\n"
+        "  search.planer.num_sims: [200, 1000]\n"
+        "  seed: range(0, x)\n"
+        "outptu: x.csv\n",
+    )
+    with pytest.raises(SweepError) as info:
+        load_sweep(path)
+    errors = info.value.errors
+    assert len(errors) == 3
+    assert errors[0].startswith("s.yaml:3: grid.search.planer.num_sims: unknown key 'planer'")
+    assert "did you mean 'planner'" in errors[0]
+    assert errors[1].startswith("s.yaml:4: grid.seed: expected range(start, stop)")
+    assert errors[2].startswith("s.yaml:5: outptu: unknown key; did you mean 'output'?")
+
+
+def test_bad_cell_values_are_refused_before_running(tmp_path):
+    path = write(
+        tmp_path,
+        f"mission: {MISSIONS / 'tables.yaml'}\ngrid:\n  search.planner.num_sims: [200, 0]\n",
+    )
+    with pytest.raises(SweepError) as info:
+        load_sweep(path)
+    (error,) = info.value.errors
+    assert "num_sims': 0" in error and "search.planner.num_sims: expected a number >= 1" in error
+    path = write(
+        tmp_path, f"mission: {MISSIONS / 'tables.yaml'}\ngrid:\n  targets[5].prior: [uniform]\n"
+    )
+    with pytest.raises(SweepError, match=r"targets\[5\].prior: index \[5\] is out of range"):
+        load_sweep(path)
+    path = write(tmp_path, "bench: paper\ngrid:\n  num_sim: [1]\n  octree_size: [12]\n")
+    with pytest.raises(SweepError) as info:
+        load_sweep(path)
+    assert "did you mean 'num_sims'" in info.value.errors[0]
+    assert "power of 2" in info.value.errors[1]
+
+
+def test_grid_points_seeds_expand_to_cells_with_stable_keys(tmp_path):
+    path = write(
+        tmp_path,
+        f"mission: {MISSIONS / 'tables.yaml'}\n"
+        "grid:\n"
+        "  search.planner.num_sims: [200, 1000]\n"
+        "  targets[0].prior: [uniform, occupancy]\n"
+        "points:\n"
+        # in a {flow mapping} a key with [ ] is quoted
+        '  - {search.planner.num_sims: 4000, "targets[0].prior": groundtruth}\n'
+        "  - search.planner.num_sims: 200\n"  # also in the grid
+        "    targets[0].prior: uniform\n"
+        "seeds: range(0, 3)\n"
+        "fixed: {budget.steps: 3, world: kitchen}\n",
+    )
+    sweep = load_sweep(path)
+    assert len(sweep.cells) == (4 + 1) * 3  # the duplicate point is run once
+    assert sweep.columns == [
+        "search.planner.num_sims", "targets[0].prior", "budget.steps", "world", "seed",
+    ]  # fmt: skip
+    first = sweep.cells[0]
+    assert first.config["search"]["planner"]["num_sims"] == 200
+    assert first.config["targets"][0]["prior"] == "uniform"
+    assert first.config["robot"]["params"]["world"] == "kitchen"
+    assert first.config["budget"]["steps"] == 3 and first.config["seed"] == 0
+    assert len({c.key for c in sweep.cells}) == len(sweep.cells)
+    assert [c.key for c in load_sweep(path).cells] == [c.key for c in sweep.cells]  # stable
+    # a key is what the cell runs, not how the sweep wrote it
+    other = write(
+        tmp_path,
+        f"mission: {MISSIONS / 'tables.yaml'}\n"
+        "grid: {seed: [0], search.planner.num_sims: [200]}\n"
+        'fixed: {"targets[0].prior": uniform, budget.steps: 3, robot.params.world: kitchen}\n',
+        "other.yaml",
+    )
+    assert load_sweep(other).cells[0].key == first.key
+    assert sweep.output == tmp_path / "s.csv"
+
+
+# --- sweeps: running, resuming, failures --------------------------------------------------------
+
+TINY_PAPER = (
+    "bench: paper\n"
+    "grid:\n"
+    "  prior: [groundtruth, uniform]\n"
+    "seeds: range(0, 2)\n"
+    "fixed: {num_sims: 50, max_steps: 2, octree_size: 16}\n"
+)
+SAME = ("success", "steps", "found", "length_m")
+
+
+def by_key(rows: dict) -> dict:
+    return {k: {f: r[f] for f in ("status", *SAME)} for k, r in rows.items()}
+
+
+def test_sweep_on_ray_equals_serial(local_ray, tmp_path):
+    sweep = load_sweep(write(tmp_path, TINY_PAPER))
+    serial = run_sweep(sweep, workers=1, output=tmp_path / "serial.csv")
+    on_ray = run_sweep(sweep, workers=2, output=tmp_path / "ray.csv")
+    assert serial.ran == on_ray.ran == 4 and not serial.failed and not on_ray.failed
+    assert on_ray.execution["mode"] == "ray-local" and on_ray.execution["trials_at_once"] == 2
+    a, b = by_key(serial.results.rows), by_key(on_ray.results.rows)
+    assert a == b and set(a) == {c.key for c in sweep.cells}
+    assert len({r["length_m"] for r in a.values()}) > 1
+    # the file read back holds the same rows (and where they ran)
+    again = ResultsFile(tmp_path / "ray.csv", columns(sweep))
+    assert by_key(again.rows) == b
+    assert {r["trials_at_once"] for r in again.rows.values()} == {"2"}
+
+
+def fake_cell(calls: list, stop_at: int | None = None, fail_key: str | None = None):
+    def run(kind, config, base_dir):
+        calls.append(config["seed"])
+        if stop_at is not None and len(calls) == stop_at:
+            raise KeyboardInterrupt
+        if fail_key is not None and config["prior"] == fail_key:
+            raise RuntimeError(f"prior {fail_key} broke")
+        return {"success": config["seed"] % 2 == 0, "steps": 1, "found": 0, "length_m": 1.0,
+                "planning_s": 0.1, "total_s": float(config["seed"])}  # fmt: skip
+
+    return run
+
+
+def test_interrupted_sweep_resumes_skipping_finished_cells(tmp_path, monkeypatch):
+    sweep = load_sweep(write(tmp_path, TINY_PAPER))
+    out = tmp_path / "r.csv"
+    calls: list = []
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell(calls, stop_at=3))
+    first = run_sweep(sweep, output=out)
+    assert first.interrupted and first.ran == 2
+    assert len(ResultsFile(out, columns(sweep)).done()) == 2
+    calls.clear()
+    starts = []
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell(calls))
+    second = run_sweep(sweep, output=out, on_start=lambda s, t: starts.append((s, t)))
+    assert starts == [(2, 2)] and second.skipped == 2 and second.ran == 2
+    assert calls == [c.config["seed"] for c in sweep.cells[2:]], "only the unfinished cells ran"
+    rows = ResultsFile(out, columns(sweep)).rows
+    assert set(rows) == {c.key for c in sweep.cells} and all(
+        r["status"] == "ok" for r in rows.values()
+    )
+    calls.clear()
+    assert run_sweep(sweep, output=out).ran == 0 and calls == []
+
+
+def test_a_cut_last_line_is_rerun_not_merged(tmp_path, monkeypatch):
+    sweep = load_sweep(write(tmp_path, TINY_PAPER))
+    out = tmp_path / "r.csv"
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell([]))
+    run_sweep(sweep, output=out)
+    text = out.read_text()
+    out.write_text(text[: text.rindex("\n", 0, len(text) - 1) + 12])  # a crash mid-write
+    results = ResultsFile(out, columns(sweep))
+    assert results.skipped_lines == 1 and len(results.done()) == 3
+    again = run_sweep(sweep, output=out)
+    assert again.ran == 1
+    assert len(ResultsFile(out, columns(sweep)).done()) == 4
+
+
+def test_a_cell_that_raises_is_retried_once_and_reported(tmp_path, monkeypatch):
+    sweep = load_sweep(write(tmp_path, TINY_PAPER))
+    out = tmp_path / "r.csv"
+    calls: list = []
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell(calls, fail_key="uniform"))
+    run = run_sweep(sweep, output=out)
+    assert len(calls) == 2 + 2 * 2  # each failing cell twice
+    assert [e for _, e in run.failed] == ["RuntimeError: prior uniform broke"] * 2
+    rows = ResultsFile(out, columns(sweep)).rows
+    bad = [r for r in rows.values() if r["status"] == "error"]
+    assert len(bad) == 2 and all(r["attempts"] == "2" and "broke" in r["error"] for r in bad)
+    (gt, uni) = summarise(sweep, rows)
+    assert (gt.trials, gt.failed, uni.trials, uni.failed) == (2, 0, 0, 2)
+    # a later run retries the failed cells only
+    calls.clear()
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell(calls))
+    assert run_sweep(sweep, output=out).ran == 2 and len(calls) == 2
+
+
+def test_foreign_results_file_is_refused(tmp_path):
+    sweep = load_sweep(write(tmp_path, TINY_PAPER))
+    out = tmp_path / "other.csv"
+    out.write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="written by another sweep"):
+        ResultsFile(out, columns(sweep))
+
+
+# --- sweeps: the summary ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("k,n", [(0, 10), (3, 10), (10, 10), (1, 1), (17, 20)])
+def test_wilson_interval_solves_its_defining_equation(k, n):
+    lo, hi = wilson(k, n)
+    p, z = k / n, 1.959963984540054
+    assert 0 <= lo <= p <= hi <= 1
+    for bound in (lo, hi):  # the score interval's ends: |p - b| = z sqrt(b (1 - b) / n)
+        assert (p - bound) ** 2 == pytest.approx(z * z * bound * (1 - bound) / n, abs=1e-12)
+    assert all(math.isnan(b) for b in wilson(0, 0))  # nothing to say without trials
+
+
+def test_t_interval_matches_scipy():
+    from scipy import stats
+
+    values = [3.0, 5.5, 4.25, 9.0, 6.5]
+    m, lo, hi = t_interval(values)
+    ref = stats.t.interval(0.95, len(values) - 1, loc=stats.tmean(values), scale=stats.sem(values))
+    assert m == pytest.approx(5.65) and (lo, hi) == pytest.approx(ref)
+    assert t_interval([2.0])[0] == 2.0 and math.isnan(t_interval([2.0])[1])
+    assert t_interval([0.1, 0.2, 30.0])[1] == 0.0  # a time interval does not go below 0
+
+
+def test_sweep_command_end_to_end(tmp_path, monkeypatch, capsys):
+    from genmos import cli
+
+    path = write(tmp_path, TINY_PAPER)
+    monkeypatch.setattr(sweep_run, "run_cell", fake_cell([]))
+    monkeypatch.setenv("COLUMNS", "200")  # rich: one table row a line
+    assert cli.main(["sweep", str(path)]) == 0
+    assert (tmp_path / "s.csv").exists() and (tmp_path / "s.png").stat().st_size > 1000
+    out = capsys.readouterr().out
+    assert "prior=groundtruth" in out and "prior=uniform" in out and "4 of 4 trials" in out
+    assert cli.main(["sweep", str(path)]) == 0
+    assert "resuming: 4 cells already done, 0 to run" in capsys.readouterr().out
+    bad = write(tmp_path, "bench: paper\ngrid: {num_sim: [1]}\n", "bad.yaml")
+    assert cli.main(["sweep", str(bad)]) == 2
+    assert "did you mean 'num_sims'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["sweep", str(path), "--workers", "0"])

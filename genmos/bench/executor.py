@@ -24,6 +24,7 @@ cores inflate them).
 
 from __future__ import annotations
 
+import argparse
 import os
 import socket
 import time
@@ -180,10 +181,11 @@ def run_trials(
     return result
 
 
-def _outcome(index: int, args: tuple, record: dict, attempts: int) -> TrialOutcome:
+def _outcome(index: int, args: tuple, record: dict, attempts: int, at_once: int) -> TrialOutcome:
+    meta = {**record.get("meta", {}), "trials_at_once": at_once}
     if "error" in record:
-        return TrialOutcome(index, args, None, record["error"], attempts, record.get("meta", {}))
-    return TrialOutcome(index, args, record["value"], None, attempts, record["meta"])
+        return TrialOutcome(index, args, None, record["error"], attempts, meta)
+    return TrialOutcome(index, args, record["value"], None, attempts, meta)
 
 
 def _run_serial(fn, jobs, retries, on_result, bar) -> RunResult:
@@ -194,13 +196,41 @@ def _run_serial(fn, jobs, retries, on_result, bar) -> RunResult:
             attempt, record = 1, call_trial(fn, args)
             while "error" in record and attempt <= retries:
                 attempt, record = attempt + 1, call_trial(fn, args)
-            outcomes[i] = _outcome(i, args, record, attempt)
+            outcomes[i] = _outcome(i, args, record, attempt, 1)
             bar.advance(outcomes[i])
             if on_result:
                 on_result(outcomes[i])
     except KeyboardInterrupt:
         result.interrupted = True
     return result
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """--workers and --ray: how trials run (genmos.bench.executor)."""
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="trials at once: 1 (default) runs them here, N > 1 on a local Ray with N CPUs "
+        "(paper, hier, sweep)",
+    )
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="submit the trials to a running Ray cluster (e.g. 10.0.0.5:6379 or auto); "
+        "see docs/sweeps.md",
+    )
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
+    return value
 
 
 # --- Ray -----------------------------------------------------------------------------------------
@@ -229,12 +259,9 @@ def start_ray(workers: int, address: str | None) -> tuple[Any, bool, int]:
     if not ray.is_initialized():
         common = {"logging_level": logging.ERROR, "log_to_driver": False}
         if address is None:
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                _node_ip_address="127.0.0.1",
-                **common,
-            )
+            # Ray's servers listen on the node's address (it has no loopback-only mode); its
+            # token authentication (on by default since 2.5x) guards them
+            ray.init(num_cpus=workers, include_dashboard=False, **common)
         else:
             try:
                 ray.init(address=address, **common)
@@ -272,7 +299,7 @@ def _run_ray(fn, jobs, workers, address, retries, on_result, bar) -> RunResult:
             if "error" in record and attempt <= retries:
                 pending[task.remote(fn_ref, jobs[i], 1)] = (i, attempt + 1)
                 continue
-            outcomes[i] = _outcome(i, jobs[i], record, attempt)
+            outcomes[i] = _outcome(i, jobs[i], record, attempt, result.concurrency)
             bar.advance(outcomes[i])
             if on_result:
                 on_result(outcomes[i])

@@ -150,6 +150,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
         "planning_s": agent.planning_s,
         "area_covered_m2": float(seen_cells.sum() * agent.region.cell_size**2),
         "local_searches": len(agent.local_visits),
+        "steps": steps,
     }
 
 
