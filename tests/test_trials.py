@@ -460,3 +460,27 @@ def test_sweep_command_end_to_end(tmp_path, monkeypatch, capsys):
     assert "did you mean 'num_sims'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main(["sweep", str(path), "--workers", "0"])
+
+
+@pytest.mark.slow
+def test_mission_sweep_same_serially_and_on_ray(local_ray, tmp_path):
+    path = write(
+        tmp_path,
+        f"mission: {MISSIONS / 'tables.yaml'}\n"
+        "grid:\n"
+        "  targets[0].prior: [occupancy]\n"
+        "fixed: {budget.steps: 2, search.planner.num_sims: 50}\n",
+    )
+    sweep = load_sweep(path)
+    serial = run_sweep(sweep, workers=1, output=tmp_path / "serial.csv")
+    on_ray = run_sweep(sweep, workers=2, output=tmp_path / "ray.csv")
+    assert not serial.failed and not on_ray.failed, (serial.failed, on_ray.failed)
+    a, b = serial.results.rows, on_ray.results.rows
+    fields = ("mission_status", "steps", "found", "length_m")
+    assert {k: [r[f] for f in fields] for k, r in a.items()} == {
+        k: [r[f] for f in fields] for k, r in b.items()
+    }
+    (row,) = a.values()
+    assert row["status"] == "ok" and row["steps"] == "2" and float(row["length_m"]) > 0
+    (summary,) = summarise(sweep, a)
+    assert summary.trials == 1 and summary.failed == 0

@@ -22,14 +22,16 @@ from genmos.sweep.spec import Cell, Sweep
 RESULT_FIELDS = {
     "paper": ["success", "steps", "found", "length_m", "planning_s", "total_s"],
     "hier": ["success", "steps", "length_m", "planning_s", "total_s", "area_covered_m2"],
-    "mission": ["success", "status", "steps", "found", "length_m", "planning_s", "total_s"],
+    "mission": ["success", "mission_status", "steps", "found", "length_m", "planning_s", "total_s"],
 }
 META_FIELDS = ["trial_cpus", "numba_threads", "trials_at_once", "load_before", "load_after"]
 META_FIELDS += ["wall_s", "host", "finished_at"]
 
 
 def columns(sweep: Sweep) -> list[str]:
-    """The CSV header of a sweep: key, its parameters, outcome, results, where it ran."""
+    """The CSV header of a sweep: key, its parameters, outcome, results, where it ran.
+
+    ``status`` is the cell's: ``ok`` (it ran; see ``success``) or ``error`` (it raised)."""
     return ["key", *sweep.columns, "status", "attempts", *RESULT_FIELDS[sweep.kind], "error"] + (
         META_FIELDS
     )
@@ -83,7 +85,7 @@ def _mission_cell(config: dict, base_dir: str) -> dict:
             raise RuntimeError(result.message)
         return {
             "success": result.status == "success",
-            "status": result.status,
+            "mission_status": result.status,
             "steps": result.stats.steps,
             "found": len(result.found),
             "length_m": result.stats.path_length_m,
