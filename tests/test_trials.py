@@ -484,3 +484,14 @@ def test_mission_sweep_same_serially_and_on_ray(local_ray, tmp_path):
     assert row["status"] == "ok" and row["steps"] == "2" and float(row["length_m"]) > 0
     (summary,) = summarise(sweep, a)
     assert summary.trials == 1 and summary.failed == 0
+
+
+@pytest.mark.parametrize(
+    "address,message", [("10.0.0.5", "expected HOST:PORT"), ("127.0.0.1:1", "nothing answers")]
+)
+def test_unreachable_cluster_is_a_clear_error(address, message):
+    # checked before Ray is asked (it would retry for minutes), so no Ray instance is needed
+    from genmos.bench.executor import _check_reachable
+
+    with pytest.raises(SystemExit, match=message):
+        _check_reachable(address, timeout_s=1.0)

@@ -168,15 +168,16 @@ def run_trials(
     if workers < 1:
         raise ValueError(f"--workers: expected 1 or more, got {workers}")
     jobs = [tuple(j) for j in jobs]
-    bar = _Bar(len(jobs), progress if isinstance(progress, str) else "trials", bool(progress))
+    label = progress if isinstance(progress, str) else "trials"
+
+    def bar() -> _Bar:  # made once Ray is up: its start-up is not the trials' time
+        return _Bar(len(jobs), label, bool(progress))
+
     t0 = time.perf_counter()
-    try:
-        if address is None and workers == 1:
-            result = _run_serial(fn, jobs, retries, on_result, bar)
-        else:
-            result = _run_ray(fn, jobs, workers, address, retries, on_result, bar)
-    finally:
-        bar.close()
+    if address is None and workers == 1:
+        result = _run_serial(fn, jobs, retries, on_result, bar)
+    else:
+        result = _run_ray(fn, jobs, workers, address, retries, on_result, bar)
     result.wall_s = time.perf_counter() - t0
     return result
 
@@ -188,9 +189,10 @@ def _outcome(index: int, args: tuple, record: dict, attempts: int, at_once: int)
     return TrialOutcome(index, args, record["value"], None, attempts, meta)
 
 
-def _run_serial(fn, jobs, retries, on_result, bar) -> RunResult:
+def _run_serial(fn, jobs, retries, on_result, make_bar) -> RunResult:
     outcomes: list[TrialOutcome | None] = [None] * len(jobs)
     result = RunResult(outcomes, "serial", 1)
+    bar = make_bar()
     try:
         for i, args in enumerate(jobs):
             attempt, record = 1, call_trial(fn, args)
@@ -202,6 +204,8 @@ def _run_serial(fn, jobs, retries, on_result, bar) -> RunResult:
                 on_result(outcomes[i])
     except KeyboardInterrupt:
         result.interrupted = True
+    finally:
+        bar.close()
     return result
 
 
@@ -263,6 +267,7 @@ def start_ray(workers: int, address: str | None) -> tuple[Any, bool, int]:
             # token authentication (on by default since 2.5x) guards them
             ray.init(num_cpus=workers, include_dashboard=False, **common)
         else:
+            _check_reachable(address)
             try:
                 ray.init(address=address, **common)
             except (ConnectionError, RuntimeError, ValueError) as exc:
@@ -273,7 +278,23 @@ def start_ray(workers: int, address: str | None) -> tuple[Any, bool, int]:
     return ray, ours, max(1, int(ray.cluster_resources().get("CPU", 1)))
 
 
-def _run_ray(fn, jobs, workers, address, retries, on_result, bar) -> RunResult:
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast on a cluster address nobody answers at (Ray itself retries for minutes)."""
+    if address == "auto":
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SystemExit(f"--ray: expected HOST:PORT of the Ray head (or auto), got {address!r}")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise SystemExit(
+            f"--ray {address}: nothing answers there ({exc.strerror or exc}); start the head "
+            "with `ray start --head --port=6379` (docs/sweeps.md)"
+        ) from None
+
+
+def _run_ray(fn, jobs, workers, address, retries, on_result, make_bar) -> RunResult:
     t0 = time.perf_counter()
     ray, ours, cpus = start_ray(workers, address)
     startup = time.perf_counter() - t0
@@ -282,10 +303,11 @@ def _run_ray(fn, jobs, workers, address, retries, on_result, bar) -> RunResult:
     result = RunResult(outcomes, mode, min(cpus, max(1, len(jobs))), startup_s=startup)
     # retries are ours (max_retries=0): a raised exception and a dead worker are retried alike,
     # and the number of attempts is known
-    task = ray.remote(num_cpus=1, max_retries=0)(call_trial)
-    fn_ref = ray.put(fn)
     pending: dict[Any, tuple[int, int]] = {}  # ref -> (index, attempt)
+    bar = make_bar()
     try:
+        task = ray.remote(num_cpus=1, max_retries=0)(call_trial)
+        fn_ref = ray.put(fn)
         for i, args in enumerate(jobs):
             pending[task.remote(fn_ref, args, 1)] = (i, 1)
         while pending:
@@ -311,6 +333,7 @@ def _run_ray(fn, jobs, workers, address, retries, on_result, bar) -> RunResult:
             except Exception:  # already finished or gone: nothing to stop
                 pass
     finally:
+        bar.close()
         if ours:
             ray.shutdown()
     return result
