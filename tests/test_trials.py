@@ -495,3 +495,9 @@ def test_unreachable_cluster_is_a_clear_error(address, message):
 
     with pytest.raises(SystemExit, match=message):
         _check_reachable(address, timeout_s=1.0)
+
+
+@pytest.mark.parametrize("name", ["tables-planner", "paper-sims"])
+def test_shipped_sweeps_validate(name):
+    sweep = load_sweep(Path(__file__).resolve().parent.parent / "sweeps" / f"{name}.yaml")
+    assert len(sweep.cells) == {"tables-planner": 40, "paper-sims": 160}[name]

@@ -15,7 +15,7 @@ def register(subparsers) -> None:
         help="run a parameter sweep (a grid of missions or benchmark trials)",
         description="Run every cell of a sweep file (docs/sweeps.md), appending each result to "
         "a CSV as it finishes; cells already in the CSV are skipped, so an interrupted sweep "
-        "resumes. Then print success and time per setting with 95%% intervals and plot them. "
+        "resumes. Then print success and time per setting with 95% intervals and plot them. "
         "Exit status: 0 all cells ran, 1 some failed, 2 invalid sweep, 130 interrupted.",
     )
     p.add_argument("sweep", help="the sweep YAML file")
