@@ -64,7 +64,7 @@ def agent_config_from_yaml(text: str | bytes, **kwargs) -> LocalSearchConfig:
     """:func:`agent_config_from_dict` on YAML text (e.g. gRPC ``CreateAgent`` config bytes)."""
     from genmos.mission.schema import read_yaml
 
-    data, _ = read_yaml(text.decode("utf-8") if isinstance(text, bytes) else text, "config")
+    data, _ = read_yaml(text, "config")
     if not isinstance(data, Mapping):
         raise MissionError(["config: expected a mapping with targets: and search:"])
     return agent_config_from_dict(data, **kwargs)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import reprlib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -28,6 +29,7 @@ from pydantic import (
     model_validator,
 )
 
+from genmos import yamlio
 from genmos.local3d.config import MotionModel, PlannerConfig, ViewGraphConfig
 from genmos.local3d.observation import DetectorModel
 
@@ -36,10 +38,12 @@ class MissionError(ValueError):
     """A mission (file or dict) that does not validate; ``errors`` holds one line per problem."""
 
     def __init__(self, errors: list[str], source: str | None = None):
-        self.errors = list(errors)
+        self.errors = [_bounded(str(e), 4 * MAX_MESSAGE) for e in errors]
         self.source = source
         head = f"{source}: " if source else ""
-        super().__init__(head + f"{len(errors)} error(s) in the mission:\n  " + "\n  ".join(errors))
+        super().__init__(
+            head + f"{len(errors)} error(s) in the mission:\n  " + "\n  ".join(self.errors)
+        )
 
 
 # --- value types with the messages users see ---------------------------------------------------
@@ -537,6 +541,22 @@ def _field_at(model: type[BaseModel], loc: tuple):
     return parent.model_fields.get(loc[-1])
 
 
+_QUOTE = reprlib.Repr()
+_QUOTE.maxlevel = 3
+_QUOTE.maxlist = _QUOTE.maxtuple = _QUOTE.maxdict = _QUOTE.maxset = 6
+_QUOTE.maxstring = _QUOTE.maxother = 60
+MAX_MESSAGE = 400  # characters of one error line (a quoted value never floods a log or a reply)
+
+
+def _quote(value: Any) -> str:
+    """``repr(value)`` shortened with "..." (reprlib: never walks more than it shows)."""
+    return _QUOTE.repr(value)
+
+
+def _bounded(message: str, limit: int = MAX_MESSAGE) -> str:
+    return message if len(message) <= limit else message[: limit - 1] + "…"
+
+
 def _describe(err: dict, root: type[BaseModel]) -> tuple[tuple, str]:
     loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
     kind, msg, ctx, value = err["type"], err["msg"], err.get("ctx") or {}, err.get("input")
@@ -563,18 +583,18 @@ def _describe(err: dict, root: type[BaseModel]) -> tuple[tuple, str]:
             "less_than_equal": ("le", "<="),
         }
         key, op = ops[kind]
-        return loc, f"expected a number {op} {ctx[key]}{what}, got {value!r}"
+        return loc, f"expected a number {op} {ctx[key]}{what}, got {_quote(value)}"
     if kind == "literal_error":
-        return loc, f"expected one of {ctx.get('expected')}, got {value!r}"
+        return loc, f"expected one of {ctx.get('expected')}, got {_quote(value)}"
     if kind == "string_pattern_mismatch":
-        return loc, f"expected a name of letters, digits, '_', '-', '.'{what}, got {value!r}"
+        return loc, f"expected a name of letters, digits, '_', '-', '.'{what}, got {_quote(value)}"
     if kind == "too_short":
         return loc, f"expected at least {ctx.get('min_length', 1)} item(s){what}"
     if kind in ("model_type", "dict_type"):
-        return loc, f"expected a mapping of keys{what}, got {type(value).__name__} {value!r}"
+        return loc, f"expected a mapping of keys{what}, got {type(value).__name__} {_quote(value)}"
     if kind == "list_type":
-        return loc, f"expected a list{what}, got {type(value).__name__} {value!r}"
-    return loc, f"{msg[0].lower() + msg[1:]}{what}, got {value!r}"
+        return loc, f"expected a list{what}, got {type(value).__name__} {_quote(value)}"
+    return loc, f"{msg[0].lower() + msg[1:]}{what}, got {_quote(value)}"
 
 
 def _line_of(node: yaml.Node | None, loc: tuple) -> int | None:
@@ -612,7 +632,7 @@ def validation_messages(
         path = format_loc(loc) or "(top level)"
         line = _line_of(node, loc) if node is not None else None
         prefix = f"{filename}:{line}: " if filename and line else ""
-        out.append((line or 0, f"{prefix}{path}: {msg}"))
+        out.append((line or 0, _bounded(f"{prefix}{path}: {msg}")))
     return [m for _, m in sorted(out, key=lambda lm: lm[0])]  # in file order
 
 
@@ -635,29 +655,24 @@ def parse(
         raise MissionError(validation_messages(exc, model, node, filename), filename) from None
 
 
-def read_yaml(text: str, filename: str | None = None) -> tuple[Any, yaml.Node | None]:
-    """Parse YAML safely; returns the data and the node tree (for line numbers)."""
+def read_yaml(text: str | bytes, filename: str | None = None) -> tuple[Any, yaml.Node | None]:
+    """Parse YAML with :func:`genmos.yamlio.load` (safe, bounded, no duplicate keys); returns
+    the data and the node tree (for line numbers). Raises :class:`MissionError`."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise MissionError(
-            [f"{filename or '<text>'}{where}: YAML syntax error: {problem}"], filename
-        ) from None
-    return data, node
+        return yamlio.load(text, filename or "<text>")
+    except yamlio.YamlError as exc:
+        raise MissionError([str(exc)], filename) from None
 
 
 def load_mission(path: str | Path) -> Mission:
     """Read and validate a mission file; raises :class:`MissionError`."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data, node = yamlio.load_file(path)
     except OSError as exc:
         raise MissionError(
             [f"cannot read the mission file: {exc.strerror or exc}"], str(path)
         ) from None
-    data, node = read_yaml(text, path.name)
+    except yamlio.YamlError as exc:
+        raise MissionError([str(exc)], path.name) from None
     return parse(data, Mission, node=node, filename=path.name)

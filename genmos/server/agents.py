@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-import yaml
 
+from genmos import yamlio
 from genmos.agent import SearchAgent
 from genmos.geometry import Box3D, Pose
 from genmos.local3d.config import PlannerConfig
@@ -43,19 +43,19 @@ class AgentBuilder(Protocol):
 
 
 def load_yaml_mapping(data: bytes, field: str = "config") -> dict[str, Any]:
-    """Config bytes -> mapping (``yaml.safe_load`` only); ValueError with the reason otherwise."""
+    """Config bytes -> mapping (:func:`genmos.yamlio.load`: safe, bounded aliases, depth and
+    size, no duplicate keys); ValueError with the reason otherwise."""
     if len(data) > MAX_CONFIG_BYTES:
         raise ValueError(f"{field}: {len(data)} bytes, more than the {MAX_CONFIG_BYTES} allowed")
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{field}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    try:
-        value = yaml.safe_load(text) if text.strip() else {}
-    except yaml.YAMLError as exc:
-        where = getattr(exc, "problem_mark", None)
-        at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
-        raise ValueError(f"{field}: invalid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+        value, _ = yamlio.load(data, field, max_bytes=MAX_CONFIG_BYTES)
+    except yamlio.YamlError as exc:
+        at = f" at line {exc.line}" if exc.line else ""
+        at += f", column {exc.column}" if exc.line and exc.column else ""
+        problem = exc.problem.removeprefix("YAML syntax error: ")
+        raise ValueError(f"{field}: invalid YAML{at}: {problem}") from None
+    if value is None:
+        value = {}
     if not isinstance(value, dict):
         raise ValueError(
             f"{field}: expected a YAML mapping (key: value lines), got {type(value).__name__}"
