@@ -12,14 +12,17 @@ def register(subparsers) -> None:
         "run",
         help="run a mission file",
         description="Run a mission: connect the robot, search until every target is found or the "
-        "budget ends, write the report folder. Exit status: 0 success, 1 partial or failed, "
-        "2 invalid mission, 130 interrupted.",
+        "budget ends, write the report folder (report.json first). SIGINT (Ctrl-C), SIGTERM and "
+        "SIGHUP stop the run cleanly: the report is written and the robot released. Exit status: "
+        "0 success, 1 partial or failed, 2 invalid mission, 128 + the signal's number when "
+        "stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).",
     )
     run.add_argument("mission", help="the mission YAML file")
     run.add_argument(
         "--report",
         metavar="DIR",
-        help="report folder (default: the mission's output, or reports/<name>)",
+        help="report folder (default: the mission's output, or reports/<name>); the absolute "
+        "path is printed",
     )
     run.add_argument("--seed", type=int, help="override the mission's seed")
     run.add_argument(
@@ -81,9 +84,10 @@ def validate_command(args: argparse.Namespace) -> int:
 
 def run_command(args: argparse.Namespace) -> int:
     from genmos.mission.behaviours import build_tree
-    from genmos.mission.report import write_report
+    from genmos.mission.paths import report_dir
     from genmos.mission.runner import close_agent, run_mission
     from genmos.mission.schema import MissionError
+    from genmos.mission.stopping import StopRequest
 
     try:
         mission, registry = _load(args.mission)
@@ -94,21 +98,50 @@ def run_command(args: argparse.Namespace) -> int:
         import py_trees
 
         print(py_trees.display.unicode_tree(build_tree("/preview", mission.budget.move_retries)))
+    out_dir = report_dir(mission.name, mission.output, args.report)
     progress = None
     if not args.quiet:
         from genmos.mission.progress import RichProgress
 
         progress = RichProgress()
-    result = run_mission(mission, registry=registry, seed=args.seed, progress=progress)
-    out_dir = Path(args.report or mission.output or Path("reports") / mission.name)
-    try:
-        files = write_report(result, out_dir)
-    finally:
-        close_agent(result)
+    # from here on a signal stops the run instead of killing the process: the report is written
+    # and the robot released on every exit path (see genmos.mission.stopping)
+    with StopRequest() as stop:
+        result = run_mission(
+            mission, registry=registry, seed=args.seed, progress=progress, stop=stop
+        )
+        try:
+            files = _write_report(result, out_dir, stop)
+        finally:
+            close_agent(result)
     print(f"{result.status}: {result.message}")
     for oid, f in result.found.items():
         print(f"  found {oid} at [{', '.join(f'{v:.3f}' for v in f.position)}]")
-    print(f"report: {out_dir} ({', '.join(p.name for p in files)})")
+    if files:
+        print(f"report: {out_dir} ({', '.join(p.name for p in files)})")
+    if stop.requested:
+        return stop.exit_code()
     if result.interrupted:
         return 130
-    return 0 if result.status == "success" else 1
+    return 0 if result.status == "success" and files else 1
+
+
+def _write_report(result, out_dir: Path, stop) -> list[Path]:
+    """The report folder (report.json first); pictures only while no further signal came (none
+    at all after SIGTERM / SIGHUP). If the folder cannot be written, report.json goes to stdout."""
+    import json
+
+    from genmos.mission.report import report_dict, write_report
+
+    seen = len(stop.received)
+    hurry = stop.name in ("SIGTERM", "SIGHUP")
+    try:
+        return write_report(result, out_dir, draw=lambda: not hurry and len(stop.received) == seen)
+    except OSError as exc:
+        print(
+            f"genmos: cannot write the report to {out_dir}: {exc.strerror or exc}; "
+            "report.json follows:",
+            file=sys.stderr,
+        )
+        print(json.dumps(report_dict(result), indent=2))
+        return []

@@ -10,6 +10,8 @@
 ``time_s`` is the search time (the budget's clock) when the target was declared found;
 ``total_s`` is planning + belief updates + observing + robot moves, as the paper counts it.
 
+``report.json`` is written first and atomically; the pictures follow (see :func:`write_report`).
+
 Pictures (matplotlib, Agg backend, written only when there is an agent to draw):
 ``belief_map.png`` (the 3D belief of each target summed over height, with the camera path, the
 view graph when the agent exposes ``view_graph_positions()``, found and true positions) and
@@ -20,11 +22,13 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from genmos.fileio import atomic_write_text
 from genmos.mission.runner import MissionResult
 
 
@@ -55,30 +59,48 @@ def report_dict(result: MissionResult) -> dict[str, Any]:
     }
 
 
-def write_report(result: MissionResult, out_dir: str | Path) -> list[Path]:
-    """Write the report folder; returns the files written. Pictures that cannot be drawn (no
-    agent, an agent without 3D beliefs) are skipped, never failing the report."""
+def write_report(
+    result: MissionResult, out_dir: str | Path, *, draw: Callable[[], bool] | None = None
+) -> list[Path]:
+    """Write the report folder; returns the files written.
+
+    ``report.json`` comes first, atomically (:func:`genmos.fileio.atomic_write_text`), so that
+    nothing that happens while the pictures are drawn can lose it; it is rewritten (atomically
+    too) only to add notes about pictures. A picture is drawn while ``draw()`` is true (the
+    caller's "no stop requested since"); pictures that cannot be drawn (no agent, an agent
+    without 3D beliefs) are skipped, never failing the report. A KeyboardInterrupt while a
+    picture is drawn is noted in the report, then re-raised."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     data = report_dict(result)
-    written = []
+    path = out / "report.json"
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+    written = [path]
     pictures: list[tuple[str, Any]] = [
         ("belief_map.png", plot_belief_map),
         ("belief_slices.png", plot_belief_slices),
     ]
     notes = []
+    interrupted = None
     if result.agent is not None:
         for name, plot in pictures:
+            if interrupted is not None or (draw is not None and not draw()):
+                notes.append(f"{name} not drawn: the run was stopped")
+                continue
             try:
                 if plot(result, out / name):
                     written.append(out / name)
+            except KeyboardInterrupt as exc:
+                interrupted = exc
+                notes.append(f"{name} not drawn: interrupted")
             except Exception as exc:  # a picture is a convenience: note it, keep the report
                 notes.append(f"{name} not drawn: {type(exc).__name__}: {exc}")
     if notes:
         data["notes"] = notes
-    path = out / "report.json"
-    path.write_text(json.dumps(data, indent=2) + "\n")
-    return [path, *written]
+        atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+    if interrupted is not None:
+        raise interrupted
+    return written
 
 
 # --- pictures -----------------------------------------------------------------------------------

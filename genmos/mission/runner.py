@@ -3,7 +3,9 @@
 :func:`run_mission` is what ``genmos run`` calls. It never raises for a robot, detector or agent
 failure, nor for Ctrl-C: the outcome is a :class:`MissionResult` with a status (``success``: all
 targets found, ``partial``: some found when the budget ran out, ``failed``: none found, or the
-mission could not go on) and a message; the caller writes the report from it.
+mission could not go on) and a message; the caller writes the report from it. With a
+:class:`~genmos.mission.stopping.StopRequest` (``genmos run`` installs one), SIGINT, SIGTERM and
+SIGHUP end the run the same way, between two ticks, with the driver closed.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from genmos.agent import FoundObject
 from genmos.mission import behaviours, build
 from genmos.mission.behaviours import KEYS, RunStats, describe_exception
 from genmos.mission.schema import Mission
+from genmos.mission.stopping import StopRequest
 from genmos.plugins.manager import PluginRegistry, default_registry
 
 _RUN_IDS = itertools.count()
@@ -96,11 +99,14 @@ def run_mission(
     agent_factory: AgentFactory | None = None,
     progress: Progress | None = None,
     poll_s: float = 0.05,
+    stop: StopRequest | None = None,
 ) -> MissionResult:
     """Run ``mission`` to the end (see the module docstring).
 
     ``seed`` overrides mission.seed; ``agent_factory`` (default :func:`genmos.mission.build.make_agent`)
     is called as ``factory(mission, registry, point_cloud, camera_pose, camera, seed)``.
+    ``stop``: polled between ticks; once requested the run ends as interrupted (a request before
+    the start creates no plugin).
     """
     registry = registry or default_registry()
     agent_factory = agent_factory or build.make_agent
@@ -109,6 +115,11 @@ def run_mission(
     seed = mission.seed if seed is None else int(seed)
     t_start = time.monotonic()
     driver = detector = None
+    if stop is not None and stop.requested:
+        return MissionResult(
+            mission, "failed", f"interrupted by {stop.describe()} before the start", stats,
+            interrupted=True,
+        )  # fmt: skip
     try:
         driver = registry.robot_driver(mission.robot.plugin, mission.robot.params)
         detector = registry.detector(mission.detector.plugin, mission.detector.params)
@@ -147,6 +158,9 @@ def run_mission(
             progress.update(snapshot(mission, stats, tree, time.monotonic() - t_start))
             if root.status is not Status.RUNNING:
                 break
+            if stop is not None and stop.requested:
+                interrupted = True
+                break
             if _worker_running(root):
                 wake.wait(poll_s)
     except KeyboardInterrupt:
@@ -173,7 +187,8 @@ def run_mission(
         stats.found_at.setdefault(oid, stats.used_s)
     n_found, n_all = len(found), len(mission.targets)
     if interrupted:
-        status, message = "failed", f"interrupted (Ctrl-C) with {n_found} of {n_all} targets found"
+        how = f"by {stop.describe()}" if stop is not None and stop.requested else "(Ctrl-C)"
+        status, message = "failed", f"interrupted {how} with {n_found} of {n_all} targets found"
     elif crash or fatal:
         status, message = "failed", f"{crash or fatal} ({n_found} of {n_all} targets found)"
     elif stats.finish_reason == "all targets found" or (n_all and n_found == n_all):
