@@ -153,9 +153,9 @@ def test_check_mission_reports_plugins_and_params(registry, tmp_path):
         Mission,
     )
     problems = check_mission(resolve_paths(m, tmp_path), registry)
-    assert (
-        problems[0].startswith("area.point_cloud: file '")
-        and "map.pcd' does not exist" in problems[0]
+    assert problems[0] == (
+        f"area.point_cloud: {(tmp_path / 'map.pcd').resolve()}: no such file; "
+        "give a .npy/.pcd/.ply file, 'robot' or 'none'"
     )
     assert problems[1].startswith(
         "robot.plugin: no robot driver named 'spot' is installed; installed robot drivers: scripted"

@@ -243,11 +243,13 @@ class AcquireMap(AsyncBehaviour):
 
     def prepare(self):
         mission, driver = self.bb.mission, self.bb.driver
+        plugin, source = mission.robot.plugin, mission.area.point_cloud
+        if source not in ("robot", "none"):
+            self.what = "reading area.point_cloud"  # its errors name the file, not the robot
 
         def call():
-            from genmos.local3d.occupancy import load_points
+            from genmos.mission import clouds
 
-            source = mission.area.point_cloud
             if source == "robot":
                 b = mission.area.bounds
                 box = (
@@ -255,13 +257,15 @@ class AcquireMap(AsyncBehaviour):
                     if b is None
                     else Box3D((np.add(b.min, b.max)) / 2, np.subtract(b.max, b.min))
                 )
-                cloud = load_points(driver.point_cloud(box))
+                cloud = clouds.from_driver(driver.point_cloud(box), plugin, require_points=True)
             elif source == "none":
                 cloud = None
             else:
-                cloud = load_points(source)
-            camera = driver.camera_model() if mission.search.camera is None else None
-            return cloud, driver.camera_pose(), camera
+                cloud = clouds.from_file(source)
+            camera = None
+            if mission.search.camera is None:
+                camera = clouds.checked_camera(driver.camera_model(), plugin)
+            return cloud, clouds.checked_pose(driver.camera_pose(), plugin), camera
 
         return call
 
@@ -519,10 +523,13 @@ class FetchRegion(AsyncBehaviour):
     def prepare(self):
         driver, box = self.bb.driver, self.bb.action.box
 
-        def call():
-            from genmos.local3d.occupancy import load_points
+        plugin = self.bb.mission.robot.plugin
 
-            return load_points(driver.point_cloud(box)), driver.camera_pose()
+        def call():
+            from genmos.mission import clouds
+
+            points = clouds.from_driver(driver.point_cloud(box), plugin, "point_cloud(region)")
+            return points, clouds.checked_pose(driver.camera_pose(), plugin)
 
         return call
 

@@ -243,10 +243,12 @@ def check_mission(mission: Mission, registry: PluginRegistry) -> list[str]:
     Call after :func:`resolve_paths`. Plugin factories are called (they construct light)."""
     problems = []
     source = mission.area.point_cloud
-    if source not in ("robot", "none") and not Path(source).is_file():
-        problems.append(
-            f"area.point_cloud: file {source!r} does not exist; give a .npy/.pcd/.ply file, 'robot' or 'none'"
-        )
+    if source not in ("robot", "none"):
+        from genmos.mission.clouds import check_file
+
+        problem = check_file(source)
+        if problem is not None:
+            problems.append(f"area.point_cloud: {problem}")
     for path, kind, section in (
         ("robot", "robot", mission.robot),
         ("detector", "detector", mission.detector),
