@@ -280,13 +280,20 @@ def _try_create(
         return [f"{path}: {exc}"]
     except Exception as exc:  # a factory's own validation (ValueError, TypeError, KeyError...)
         return [f"{path}.params: {exc}"]
+    problems = []
+    check = getattr(obj, "check_params", None)  # RobotDriver.check_params (optional)
+    if callable(check):
+        try:
+            problems = [f"{path}.{line}" for line in check()]
+        except Exception as exc:
+            problems = [f"{path}: check_params() of the {kind} failed: {exc}"]
     close = getattr(obj, "close", None)
     if callable(close):  # constructed only to check the params: release anything it holds
         try:
             close()
         except Exception as exc:
-            return [f"{path}: close() of an unconnected {kind} failed: {exc}"]
-    return []
+            return [*problems, f"{path}: close() of an unconnected {kind} failed: {exc}"]
+    return problems
 
 
 class PerTargetPrior(Prior):

@@ -57,6 +57,13 @@ def _load(path: str, check_plugins: bool = True):
     return mission, registry
 
 
+def _print_warnings(path: str, mission) -> None:
+    from genmos.mission.plausibility import warnings_for
+
+    for line in warnings_for(mission):
+        print(f"{Path(path).name}: warning: {line}", file=sys.stderr)
+
+
 def _print_errors(exc) -> None:
     print(
         f"{exc.source or 'mission'}: invalid mission ({len(exc.errors)} error(s)):", file=sys.stderr
@@ -73,6 +80,7 @@ def validate_command(args: argparse.Namespace) -> int:
     except MissionError as exc:
         _print_errors(exc)
         return 1
+    _print_warnings(args.mission, mission)
     targets = ", ".join(t.id for t in mission.targets)
     print(
         f"{args.mission}: OK: mission {mission.name!r}, {mission.search.mode} search, "
@@ -94,6 +102,7 @@ def run_command(args: argparse.Namespace) -> int:
     except MissionError as exc:
         _print_errors(exc)
         return 2
+    _print_warnings(args.mission, mission)
     if args.show_tree:
         import py_trees
 

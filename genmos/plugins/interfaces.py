@@ -92,6 +92,19 @@ class RobotDriver(abc.ABC):
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release leases and connections. Must be safe to call twice and after a failure."""
 
+    def check_params(self) -> list[str]:
+        """Problems with this driver's params that its factory does not check cheaply (optional).
+
+        Called by ``genmos validate`` and by ``genmos run`` before anything starts
+        (:func:`genmos.mission.build.check_mission`), on a driver built from the mission's
+        ``robot.params`` and never connected: check what would otherwise fail at
+        :meth:`connect` (an index into the robot's world, a start pose outside its room), without
+        connecting, taking leases or moving anything, in well under a second. Returns one line
+        per problem naming the key, e.g. ``params.target_placement: ...`` (shown as
+        ``robot.params.target_placement: ...``); an empty list when all is fine (the default).
+        """
+        return []
+
 
 class Detector(abc.ABC):
     """Turns camera frames into detections (3D boxes in the world, or labels only)."""

@@ -195,3 +195,43 @@ def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
             return None
         model = sub
     return model
+
+
+def scenario_problems(p: SimRobotParams) -> list[str]:
+    """What :meth:`SimRobotDriver.connect` would refuse about ``p`` against its scenario (the
+    target names, the placement index, the start inside the room and the camera heights),
+    checked without building the world; one ``params.<key>: ...`` line each."""
+    sc = SCENARIOS[p.world]()
+    problems = []
+    known = [t.name for t in sc.targets]
+    names = known if p.targets is None else list(p.targets)
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        problems.append(
+            f"params.targets: scenario {sc.name!r} has no target {unknown[0]!r}; targets: {known}"
+        )
+    placement = p.target_placement
+    if placement == "random":
+        if len(names) > len(sc.spots):
+            problems.append(
+                f"params.target_placement: {len(names)} targets but only {len(sc.spots)} spots"
+            )
+    elif not 0 <= placement < len(sc.placements):
+        problems.append(
+            f"params.target_placement: scenario {sc.name!r} has placements "
+            f"0..{len(sc.placements) - 1} or 'random', got {placement}"
+        )
+    if p.start is not None:
+        x, y, h = p.start[:3]
+        x0, y0, x1, y1 = sc.area
+        if not (x0 < x < x1 and y0 < y < y1):
+            problems.append(
+                f"params.start: base ({x:g}, {y:g}) is outside the {sc.name} room "
+                f"(x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m)"
+            )
+        if not p.min_height <= h <= p.max_height:
+            problems.append(
+                f"params.start: camera height {h:g} m is outside min_height..max_height "
+                f"({p.min_height:g}..{p.max_height:g} m)"
+            )
+    return problems

@@ -106,6 +106,11 @@ class SimRobotDriver(RobotDriver):
             self.world.close()
         self.world = None
 
+    def check_params(self) -> list[str]:
+        from genmos.sim.params import scenario_problems
+
+        return scenario_problems(self.params)
+
     def _require(self) -> SimWorld:
         if self.world is None:
             raise RobotError("robot 'sim': not connected; call connect() first")
