@@ -169,7 +169,18 @@ def load(
         raise YamlError(f"{size} bytes, more than the {max_bytes} allowed", source)
     if isinstance(text, bytes | bytearray):
         text = decode(bytes(text), source)
-    loader = _BoundedLoader(text, source)
+    try:
+        loader = _BoundedLoader(text, source)  # the reader checks the characters here
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        char = exc.character if isinstance(exc.character, int) else ord(exc.character)
+        raise YamlError(
+            f"character U+{char:04X} is not allowed in YAML (control characters); remove it",
+            source,
+            line,
+            column,
+        ) from None
     loader.max_depth = max_depth
     try:
         node = loader.get_single_node()

@@ -219,19 +219,26 @@ def hierarchical_config(
 
 def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
     """Make the mission's file paths (point cloud, from-file priors) absolute from ``base_dir``
-    (the mission file's folder), so the mission runs from any working directory."""
-    base = Path(base_dir)
+    (the mission file's folder), so the mission runs from any working directory; raises
+    :class:`MissionError` for a path the system cannot use (NUL byte, name too long)."""
+    from genmos.mission.paths import absolute_file
 
-    def absolute(p: str) -> str:
-        return str(p) if Path(p).is_absolute() else str((base / p).resolve())
+    def absolute(p: str, where: str) -> str:
+        try:
+            return absolute_file(p, base_dir)
+        except ValueError as exc:
+            raise MissionError([f"{where}: {exc}"]) from None
 
     area = mission.area
     if area.point_cloud not in ("robot", "none"):
-        area = area.model_copy(update={"point_cloud": absolute(area.point_cloud)})
+        area = area.model_copy(
+            update={"point_cloud": absolute(area.point_cloud, "area.point_cloud")}
+        )
     targets = []
-    for t in mission.targets:
+    for i, t in enumerate(mission.targets):
         if t.prior.name == "from-file" and isinstance(t.prior.params.get("path"), str):
-            params = {**t.prior.params, "path": absolute(t.prior.params["path"])}
+            path = absolute(t.prior.params["path"], f"targets[{i}].prior.params.path")
+            params = {**t.prior.params, "path": path}
             t = t.model_copy(update={"prior": t.prior.model_copy(update={"params": params})})
         targets.append(t)
     return mission.model_copy(update={"area": area, "targets": targets})

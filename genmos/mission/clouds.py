@@ -34,7 +34,11 @@ def from_file(path: str | os.PathLike) -> np.ndarray:
     """The finite (N, 3) points of a cloud file (N >= 1); :class:`PointCloudError` starting with
     the file's path otherwise (missing, not a cloud, corrupt, empty, all NaN)."""
     path = Path(path)
-    if not path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+        raise PointCloudError(f"{path}: not a usable path: {exc}") from None
+    if not is_file:
         raise PointCloudError(
             f"{path}: no such file; give a .npy/.pcd/.ply file, 'robot' or 'none'"
         )

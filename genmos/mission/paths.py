@@ -36,3 +36,15 @@ def report_dir(
     else:
         chosen = Path("reports") / safe_name(name)
     return (base / chosen).resolve()
+
+
+def absolute_file(path: str, base: str | Path) -> str:
+    """``path`` made absolute from ``base`` (a mission file's folder); ``ValueError`` with the
+    reason for a path the system cannot use (a NUL byte, a name too long)."""
+    if "\x00" in path:
+        raise ValueError("the path contains a NUL byte")
+    p = Path(path)
+    try:
+        return str(p) if p.is_absolute() else str((Path(base) / p).resolve())
+    except OSError as exc:
+        raise ValueError(f"not a usable path: {exc.strerror or exc}") from None
