@@ -164,3 +164,34 @@ def test_unwritable_report_folder_prints_the_report(tmp_path, monkeypatch, capsy
     assert "cannot write the report to" in captured.err
     assert '"status": "success"' in captured.out
     assert ScriptedDriver.instances[-1].closed == 1
+
+
+def test_a_hanging_close_does_not_keep_the_report(registry, tmp_path):
+    class Hangs(ScriptedDriver):
+        def close(self):
+            super().close()
+            import time
+
+            time.sleep(5.0)  # a driver whose release never comes back (in time)
+
+    class Plugin:
+        from genmos.plugins import hookimpl
+
+        @hookimpl
+        def genmos_robot_drivers(self):
+            return {"hangs": Hangs}
+
+    reg = manager.discover(entry_points=False, plugins=[FakePlugin(), Plugin()])
+    m = mission()
+    m = m.model_copy(update={"robot": m.robot.model_copy(update={"plugin": "hangs"})})
+    import time
+
+    t0 = time.monotonic()
+    result = run_mission(
+        m, registry=reg, poll_s=0.01, agent_factory=lambda m, *a: FakeAgent(["cup"])
+    )
+    assert time.monotonic() - t0 < 4.0  # call_timeout_s is 0.5 s in these missions
+    assert result.status == "success"
+    assert "driver close() did not return within 0.5 s" in result.message
+    report.write_report(result, tmp_path, draw=lambda: False)
+    assert json.loads((tmp_path / "report.json").read_text())["status"] == "success"

@@ -172,8 +172,9 @@ def run_mission(
             root.stop(Status.INVALID)  # preempt whatever runs (terminate() hooks)
         except Exception as exc:
             notes.append(f"stopping the tree: {describe_exception(exc)}")
-        ground_truth = _ground_truth(driver, notes)
-        _close(driver, notes)
+        call_s = float(mission.robot.call_timeout_s)
+        ground_truth = _ground_truth(driver, notes, call_s)
+        _close(driver, notes, call_s)
         try:
             tree.shutdown()
         except Exception as exc:
@@ -221,21 +222,36 @@ def _worker_running(root: py_trees.behaviour.Behaviour) -> bool:
     return False
 
 
-def _ground_truth(driver, notes: list[str]) -> dict[str, np.ndarray] | None:
+def _bounded(fn: Callable[[], Any], timeout_s: float, what: str, notes: list[str]) -> Any:
+    """``fn()`` in a worker thread, given up after ``timeout_s`` (noted): a driver call that hangs
+    at the end of a run must not keep the report from being written."""
+    worker = behaviours.Worker(fn)
+    if not worker.join(timeout_s):
+        notes.append(f"driver {what} did not return within {timeout_s:g} s")
+        return None
+    return worker.result()
+
+
+def _ground_truth(
+    driver, notes: list[str], timeout_s: float = 120.0
+) -> dict[str, np.ndarray] | None:
     """``driver.ground_truth()`` if the driver knows where the targets are (simulators)."""
     fn = getattr(driver, "ground_truth", None)
     if not callable(fn):
         return None
     try:
-        return {str(k): np.asarray(v, dtype=float).reshape(3) for k, v in dict(fn()).items()}
+        truth = _bounded(fn, timeout_s, "ground_truth()", notes)
+        if truth is None:
+            return None
+        return {str(k): np.asarray(v, dtype=float).reshape(3) for k, v in dict(truth).items()}
     except Exception as exc:
         notes.append(f"driver ground_truth() failed: {describe_exception(exc)}")
         return None
 
 
-def _close(driver, notes: list[str]) -> None:
+def _close(driver, notes: list[str], timeout_s: float = 120.0) -> None:
     try:
-        driver.close()
+        _bounded(driver.close, timeout_s, "close()", notes)
     except Exception as exc:
         notes.append(f"driver close() failed: {describe_exception(exc)}")
 
