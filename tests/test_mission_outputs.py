@@ -195,3 +195,15 @@ def test_a_hanging_close_does_not_keep_the_report(registry, tmp_path):
     assert "driver close() did not return within 0.5 s" in result.message
     report.write_report(result, tmp_path, draw=lambda: False)
     assert json.loads((tmp_path / "report.json").read_text())["status"] == "success"
+
+
+def test_ctrl_c_while_loading_is_a_clean_exit(tmp_path, monkeypatch, capsys):
+    from genmos.mission import cli as mission_cli
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mission_cli, "_load", interrupted)
+    assert cli.main(["run", str(tmp_path / "m.yaml")]) == 130
+    assert "interrupted (Ctrl-C) before the run started" in capsys.readouterr().err
+    assert cli.main(["validate", str(tmp_path / "m.yaml")]) == 130

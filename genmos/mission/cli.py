@@ -80,6 +80,9 @@ def validate_command(args: argparse.Namespace) -> int:
     except MissionError as exc:
         _print_errors(exc)
         return 1
+    except KeyboardInterrupt:
+        print(f"{args.mission}: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
     _print_warnings(args.mission, mission)
     targets = ", ".join(t.id for t in mission.targets)
     print(
@@ -102,6 +105,9 @@ def run_command(args: argparse.Namespace) -> int:
     except MissionError as exc:
         _print_errors(exc)
         return 2
+    except KeyboardInterrupt:  # nothing started yet: nothing to report or release
+        print(f"{args.mission}: interrupted (Ctrl-C) before the run started", file=sys.stderr)
+        return 130
     _print_warnings(args.mission, mission)
     if args.show_tree:
         import py_trees
