@@ -522,7 +522,6 @@ class FetchRegion(AsyncBehaviour):
 
     def prepare(self):
         driver, box = self.bb.driver, self.bb.action.box
-
         plugin = self.bb.mission.robot.plugin
 
         def call():
