@@ -207,3 +207,16 @@ def test_ctrl_c_while_loading_is_a_clean_exit(tmp_path, monkeypatch, capsys):
     assert cli.main(["run", str(tmp_path / "m.yaml")]) == 130
     assert "interrupted (Ctrl-C) before the run started" in capsys.readouterr().err
     assert cli.main(["validate", str(tmp_path / "m.yaml")]) == 130
+
+
+def test_run_prints_the_plausibility_warnings(tmp_path, monkeypatch, capsys, registry):
+    monkeypatch.setattr(manager, "default_registry", lambda: registry)
+    monkeypatch.setattr(build, "make_agent", lambda m, *a: FakeAgent([t.id for t in m.targets]))
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        f"robot: {{plugin: scripted}}\ndetector: {{plugin: near}}\noutput: {tmp_path / 'out'}\n"
+        "targets: [{id: cup}]\narea: {bounds: {min: [0, 0, 0], max: [3, 3, 1.5]}}\n"
+        "search: {camera: {fov_deg: 1.05}}\n"
+    )
+    assert cli.main(["run", str(path), "--quiet"]) == 0
+    assert "m.yaml: warning: search.camera.fov_deg: 1.05 deg" in capsys.readouterr().err
