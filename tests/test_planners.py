@@ -7,6 +7,8 @@ of 8 nodes and its views. Beliefs are concentrated by hand so the right answer i
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from scipy.stats import chisquare
@@ -262,3 +264,13 @@ def test_random_looks_toward_a_target_sampled_from_the_belief(scene):
         planner.plan(ctx)
         looks.add(ctx.stats["look_view"])
     assert len(looks) > 10
+
+
+def test_pouct_planning_time_is_a_hard_cap_even_with_num_sims_set(scene):
+    # pomdp-py plans by num_sims whenever it is set and ignored planning_time (2 s gave 43.8 s)
+    capped = PlannerConfig(kind="pouct", num_sims=10**8, max_depth=8, planning_time=0.3)
+    ctx = scene.context([scene.belief_at(in_current_view(scene), 0.5)])
+    t0 = time.monotonic()
+    POUCTPlanner(capped).plan(ctx)
+    assert time.monotonic() - t0 < 1.5
+    assert 0 < ctx.stats["num_sims"] < 10**8 and ctx.stats["planning_time"] >= 0.3

@@ -13,12 +13,14 @@ by name. All randomness comes from the generators they are given.
 
 from __future__ import annotations
 
+import functools
 import random
 from dataclasses import dataclass, field
 
 import numpy as np
 import pomdp_py
 
+from genmos.bounded_pouct import bounded_plan
 from genmos.local3d.config import PlannerConfig
 from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
 from genmos.local3d.octree_belief import OctreeBelief
@@ -68,10 +70,10 @@ class POUCTPlanner:
             blackbox_model=MosModel(ctx.tables, rng=py_rng),
         )
         cfg = self.config
-        planner = pomdp_py.POUCT(
+        make_pouct = functools.partial(
+            pomdp_py.POUCT,
             max_depth=cfg.max_depth,
-            planning_time=cfg.planning_time,
-            num_sims=cfg.num_sims,
+            planning_time=-1.0,
             discount_factor=cfg.discount,
             exploration_const=cfg.exploration_const,
             rollout_policy=policy,
@@ -88,12 +90,13 @@ class POUCTPlanner:
         saved = random.getstate()
         random.seed(seed)
         try:
-            action = planner.plan(agent)
+            # one simulation at a time: planning_time is a hard cap, a deadline or cancel stops it
+            action, sims, seconds = bounded_plan(make_pouct, agent, cfg.num_sims, cfg.planning_time)
         finally:
             random.setstate(saved)
             ctx.tables.belief_looks = None
-        ctx.stats["num_sims"] = planner.last_num_sims
-        ctx.stats["planning_time"] = planner.last_planning_time
+        ctx.stats["num_sims"] = sims
+        ctx.stats["planning_time"] = seconds
         return action
 
 
