@@ -13,7 +13,9 @@ Config (YAML mapping)::
     grid: 8                  # voxels per side at level 0
     region: [[0, 0, 0], [4, 4, 2]]   # world box [lo, hi] of the grid (m)
     region_every: 0          # every k-th plan() is a RegionRequest (0: never)
-    plan_delay_s: 0.0        # sleep in plan(), to test that robots do not block each other
+    plan_delay_s: 0.0        # "think" this long in plan() (to test that robots do not block
+                             # each other): stops early, like a real plan, at the deadline or
+                             # cancel of the genmos.interrupt token
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from genmos import interrupt
 from genmos.agent import (
     Action,
     BeliefSummary,
@@ -37,6 +40,19 @@ from genmos.agent import (
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.config import PlannerConfig
 from genmos.local3d.observation import UpdateReport
+
+
+def _think(seconds: float) -> None:
+    """Wait ``seconds`` in 10 ms slices, checking the current token as a planner does."""
+    token = interrupt.current()
+    end = time.monotonic() + seconds
+    while (now := time.monotonic()) < end:
+        token.check()
+        if token.expired():
+            return
+        time.sleep(min(0.01, end - now))
+    token.check()
+
 
 _KEYS = {"targets", "seed", "grid", "region", "region_every", "plan_delay_s"}
 
@@ -117,7 +133,7 @@ class EchoAgent:
         if self._pending is not None:
             raise RuntimeError(f"action {self._pending.action_id} was not reported")
         if self.config.plan_delay_s:
-            time.sleep(self.config.plan_delay_s)
+            _think(self.config.plan_delay_s)
         self._steps += 1
         action_id = f"{self.config.seed}-{next(self._ids)}"
         if self._seen and any(t not in self._found for t in self._seen):

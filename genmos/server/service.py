@@ -25,12 +25,14 @@ import numpy as np
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
+from genmos import interrupt
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.proto import convert
 from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
 from genmos.proto.convert import WireError
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
+from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
 
 log = logging.getLogger("genmos.server")
@@ -50,8 +52,10 @@ def _rpc(reply_cls):
                     reply = fn(self, request, context)
                     if reply.status == pb.STATUS_UNSPECIFIED:
                         reply.status = pb.SUCCESSFUL
-                except (SessionError, WireError) as exc:
+                except (SessionError, WireError, Busy) as exc:
                     reply = reply_cls(status=pb.FAILED, message=str(exc))
+                except interrupt.Cancelled as exc:
+                    reply = reply_cls(status=pb.FAILED, message=f"{fn.__name__} stopped: {exc}")
                 except Exception as exc:  # an agent's error must not take the server down
                     if not isinstance(exc, ValueError | KeyError | RuntimeError | TypeError):
                         log.exception("%s failed for robot %r", fn.__name__, request.robot_id)
@@ -84,8 +88,10 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         lock_timeout_s: float = 60.0,
         listen_wake_s: float = 5.0,
         max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+        plan_slots: PlanSlots | None = None,
     ):
         self.builder = builder
+        self.plan_slots = plan_slots or PlanSlots(default_plan_slots(), 8, lock_timeout_s)
         self.registry = registry or SessionRegistry()
         self.lock_timeout_s = lock_timeout_s
         self.listen_wake_s = listen_wake_s  # safety net only: close() wakes a stream at once
@@ -203,9 +209,15 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                     f"the last planned action {p.action_id!r} ({_action_kind(p)}) has not been reported finished: "
                     f"send ProcessObservation with action_id={p.action_id!r} (action_finished unset or true) first"
                 )
-            t0 = time.perf_counter()
-            action = agent.plan()
-            dt = time.perf_counter() - t0
+            token = self._call_token(context)
+            session.plan_token = token  # Reset and server stop cancel it
+            try:
+                with self.plan_slots.slot(token), interrupt.scope(token):
+                    t0 = time.perf_counter()
+                    action = agent.plan()
+                    dt = time.perf_counter() - t0
+            finally:
+                session.plan_token = None
             reply = pb.PlanActionReply(planning_time_s=dt)
             convert.action_into_pb(action, reply)
             session.pending = action
@@ -363,6 +375,20 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     # -- helpers ---------------------------------------------------------------------------
     @staticmethod
+    def _call_token(context) -> interrupt.CancelToken:
+        """A token cancelled when the call ends early (client cancel, deadline, disconnect), with
+        a deadline a little before the client's so that the reply still reaches it in time."""
+        remaining = context.time_remaining() if context is not None else None
+        if remaining is not None and remaining < 1e7:
+            remaining -= min(0.25, 0.1 * remaining)
+        else:
+            remaining = None
+        token = interrupt.CancelToken.after(remaining)
+        if context is not None:
+            context.add_callback(lambda: token.cancel("the client cancelled the call"))
+        return token
+
+    @staticmethod
     def _parse(fn) -> Any:
         try:
             return fn()
@@ -444,6 +470,8 @@ class GenMOSServer:
         max_listeners: int | None = None,
         max_sessions: int = 256,
         lock_timeout_s: float = 60.0,
+        max_plans: int | None = None,
+        max_plan_queue: int | None = None,
     ):
         if isinstance(agent, str):
             if agent not in BUILDERS:
@@ -459,8 +487,17 @@ class GenMOSServer:
             )
         self.host, self.port = host, port
         self.registry = SessionRegistry(max_sessions=max_sessions, max_listeners=max_listeners)
+        # Unary calls admitted at once: the pool less the open streams, less one worker kept free
+        # so that health checks are always answered.
+        self.admission = AdmissionInterceptor(max_workers - 1, lambda: self.registry.listeners)
+        max_plans = default_plan_slots() if max_plans is None else max_plans
+        queue = self.admission.max_in_flight if max_plan_queue is None else max_plan_queue
         self.service = GenMOSService(
-            agent, self.registry, lock_timeout_s=lock_timeout_s, max_message_bytes=max_message_bytes
+            agent,
+            self.registry,
+            lock_timeout_s=lock_timeout_s,
+            max_message_bytes=max_message_bytes,
+            plan_slots=PlanSlots(max_plans, queue, lock_timeout_s),
         )
         self.max_workers = max_workers
         self.max_message_bytes = max_message_bytes
@@ -483,6 +520,7 @@ class GenMOSServer:
                 max_workers=self.max_workers, thread_name_prefix="genmos-rpc"
             ),
             options=options,
+            interceptors=[self.admission],
             maximum_concurrent_rpcs=self.max_workers * 4,
         )
         pb_grpc.add_GenMOSServicer_to_server(self.service, server)

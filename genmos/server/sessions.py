@@ -21,6 +21,7 @@ from typing import Any
 
 from genmos.agent import Action, SearchAgent
 from genmos.geometry import Pose
+from genmos.interrupt import CancelToken
 
 ROBOT_ID = re.compile(r"^[A-Za-z0-9_.:@/-]{1,128}$")
 
@@ -83,6 +84,7 @@ class Session:
     pose: Pose | None = None
     announced: set[str] = field(default_factory=set)  # found targets already streamed
     closed: bool = False
+    plan_token: CancelToken | None = None  # the running plan's, set while planning
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _subs: list[Subscription] = field(default_factory=list, repr=False)
     _subs_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
@@ -182,6 +184,9 @@ class SessionRegistry:
         return session
 
     def _retire(self, session: Session, why: str, timeout: float = 30.0) -> None:
+        token = session.plan_token
+        if token is not None:  # stop a running plan: its result would be thrown away
+            token.cancel(why)
         got = session._lock.acquire(timeout=timeout)
         session.closed = True
         if got:
