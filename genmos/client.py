@@ -26,6 +26,7 @@ import grpc
 import numpy as np
 import yaml
 
+from genmos import interrupt
 from genmos.agent import Action, BeliefSummary, FoundObject, Observation
 from genmos.geometry import Box3D, Pose
 from genmos.local3d.observation import UpdateReport
@@ -203,8 +204,20 @@ class GenMOSClient:
             ) from None
 
     def _call(self, name: str, request, *, allow=(pb.SUCCESSFUL,)):
+        # The current genmos.interrupt token (a mission's budget left) bounds the call: its
+        # deadline becomes the call's, and a cancel cancels the call (the server's work stops).
+        token = interrupt.current()
+        timeout = min(self.timeout_s, token.remaining())
         try:
-            reply = getattr(self._stub, name)(request, timeout=self.timeout_s)
+            future = getattr(self._stub, name).future(request, timeout=timeout)
+            while True:
+                try:
+                    reply = future.result(timeout=0.05)
+                    break
+                except grpc.FutureTimeoutError:
+                    if token.cancelled:
+                        future.cancel()
+                        token.check()
         except grpc.RpcError as exc:
             raise GenMOSError(name, exc.details() or str(exc), exc.code()) from None
         if reply.status not in allow:

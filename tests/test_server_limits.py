@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
+from genmos.agent import Observation
 from genmos.client import GenMOSClient, GenMOSError
 from genmos.geometry import Pose
 from genmos.proto import genmos_pb2 as pb
@@ -216,3 +217,24 @@ def test_sigterm_and_sigint_stop_serve_mid_plan():
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+
+
+def test_the_client_carries_the_current_deadline_and_cancel_to_the_server(server):
+    from genmos import interrupt
+
+    with GenMOSClient(server.address, timeout_s=30) as c:
+        build(c, "tok")
+        t0 = time.monotonic()
+        with interrupt.scope(interrupt.CancelToken.after(0.6)):
+            # a mission's budget left: the plan stops in time, with an action
+            action = c.plan_action("tok").action
+        assert time.monotonic() - t0 < 1.0
+        c.process_observation("tok", Observation(POSE, action_id=action.action_id))
+        token = interrupt.CancelToken()
+        threading.Timer(0.3, token.cancel, args=("the mission stopped",)).start()
+        t0 = time.monotonic()
+        with interrupt.scope(token), pytest.raises(interrupt.Cancelled, match="mission stopped"):
+            c.plan_action("tok")
+        assert time.monotonic() - t0 < 1.0
+        wait_until(lambda: server.service.plan_slots.running == 0, 2.0)
+        c.reset("tok")

@@ -24,6 +24,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from genmos import interrupt
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D
 from genmos.local3d.observation import Detection
@@ -337,14 +338,27 @@ class Plan(AsyncBehaviour):
 
     def prepare(self):
         agent = self.bb.agent
-        self.bb.stats.in_step = True
+        stats = self.bb.stats
+        stats.in_step = True
+        # The time budget left is the plan's deadline: the planner stops there with its best
+        # action (SearchFinished then ends the search); a preempted plan is cancelled.
+        self.token = token = interrupt.CancelToken.after(
+            self.bb.mission.budget.time_s - stats.used_s
+        )
 
         def call():
             t0 = time.perf_counter()
-            action = agent.plan()
+            with interrupt.scope(token):
+                action = agent.plan()
             return action, time.perf_counter() - t0
 
         return call
+
+    def terminate(self, new_status: Status) -> None:
+        token = getattr(self, "token", None)
+        if new_status is Status.INVALID and token is not None:
+            token.cancel("the mission stopped")
+        super().terminate(new_status)
 
     def finish(self, value) -> Status:
         action, dt = value
