@@ -18,6 +18,11 @@ POINT_DTYPE = np.dtype("<f4")
 PROB_DTYPE = np.dtype("<f8")
 # A 2D (footprint) detection box labels its whole column: this tall, clipped to the octree.
 COLUMN_HEIGHT = 1.0e4
+# No search area is larger: a coordinate (pose, point, box) beyond this many metres from the
+# origin is a unit or frame mistake, refused at the door (1e300 broke every later plan).
+MAX_COORD_M = 1.0e5
+# A rotation quaternion's norm before it is normalised: near 1 from any real client.
+QUATERNION_NORM = (1.0e-6, 1.0e6)
 
 
 class WireError(ValueError):
@@ -43,8 +48,30 @@ def pose_to_pb(pose: Pose) -> pb.Pose:
     )
 
 
+def _check_coords(values, field: str, what: str) -> None:
+    arr = np.asarray(values, dtype=np.float64)
+    if not np.isfinite(arr).all():
+        raise WireError(f"{field}: {what} must be finite (no NaN or inf), got {values}")
+    if np.abs(arr).max(initial=0.0) > MAX_COORD_M:
+        raise WireError(
+            f"{field}: {what} {values} is more than {MAX_COORD_M:g} m from the origin: send "
+            "metres in the search area's world frame"
+        )
+
+
 def pose_from_pb(msg: pb.Pose, field: str = "camera_pose") -> Pose:
     q = msg.rotation
+    _check_coords(vec3_from_pb(msg.position), field, "position")
+    quat = np.array([q.x, q.y, q.z, q.w], dtype=np.float64)
+    lo, hi = QUATERNION_NORM
+    with np.errstate(over="ignore", invalid="ignore"):
+        norm = float(np.sqrt(np.sum(quat * quat))) if np.isfinite(quat).all() else np.nan
+    if not lo <= norm <= hi:  # also false for NaN and inf
+        raise WireError(
+            f"{field}: rotation ({q.x:g}, {q.y:g}, {q.z:g}, {q.w:g}) is not a rotation quaternion "
+            f"x, y, z, w: expected finite values with a norm in [{lo:g}, {hi:g}] (a unit "
+            "quaternion; (0, 0, 0, 1) is no rotation)"
+        )
     try:
         return Pose(vec3_from_pb(msg.position), (q.x, q.y, q.z, q.w))
     except ValueError as exc:
@@ -64,6 +91,8 @@ def box3d_to_pb(box: Box3D) -> pb.Box3D:
 
 
 def box3d_from_pb(msg: pb.Box3D, field: str) -> Box3D:
+    _check_coords(vec3_from_pb(msg.center), field, "center")
+    _check_coords(vec3_from_pb(msg.size), field, "size")
     try:
         return Box3D(vec3_from_pb(msg.center), vec3_from_pb(msg.size))
     except ValueError as exc:
@@ -78,6 +107,7 @@ def box2d_to_column(msg: pb.Box2D, field: str) -> Box3D:
         raise WireError(
             f"{field}: expected finite x_min < x_max and y_min < y_max, got {msg}".strip()
         )
+    _check_coords([*lo, *hi], field, "corners")
     centre = [*((lo + hi) / 2), 0.0]
     return Box3D(centre, [*(hi - lo), COLUMN_HEIGHT])
 
@@ -111,6 +141,14 @@ def points_from_bytes(data: bytes, field: str = "point_cloud.xyz") -> np.ndarray
         raise WireError(
             f"{field}: {int(bad.sum())} of {len(pts)} points are not finite (NaN or inf; first at "
             f"index {first}): drop them before sending"
+        )
+    far = np.abs(pts).max(axis=1) > MAX_COORD_M
+    if far.any():
+        first = int(np.flatnonzero(far)[0])
+        raise WireError(
+            f"{field}: {int(far.sum())} of {len(pts)} points are more than {MAX_COORD_M:g} m from "
+            f"the origin (first at index {first}: {pts[first].tolist()}): send metres in the "
+            "search area's world frame"
         )
     return pts.astype(np.float64)
 
