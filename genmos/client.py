@@ -165,6 +165,51 @@ def _event_from_pb(msg: pb.ServerMessage) -> ServerEvent:
     return ServerEvent(msg.robot_id, msg.seq, kind, msg.message, msg.action_id, box, found)
 
 
+@dataclass(frozen=True)
+class Credentials:
+    """How a client proves itself to a server started with TLS and/or ``--token-file``.
+
+    ``tls_ca``: the CA file that signed the server's certificate (TLS on); ``tls_cert`` and
+    ``tls_key``: this client's certificate and key (servers with ``--tls-client-ca``);
+    ``token_file``: a file whose first token line is sent as ``authorization: Bearer``.
+    """
+
+    tls_ca: str | None = None
+    tls_cert: str | None = None
+    tls_key: str | None = None
+    token_file: str | None = None
+
+    def channel_credentials(self) -> grpc.ChannelCredentials | None:
+        if self.tls_ca is None and self.tls_cert is None:
+            return None
+        if (self.tls_cert is None) != (self.tls_key is None):
+            raise ValueError("tls_cert and tls_key: give both (the client certificate and its key)")
+        return grpc.ssl_channel_credentials(
+            root_certificates=None if self.tls_ca is None else _read_file(self.tls_ca, "tls_ca"),
+            private_key=None if self.tls_key is None else _read_file(self.tls_key, "tls_key"),
+            certificate_chain=None
+            if self.tls_cert is None
+            else _read_file(self.tls_cert, "tls_cert"),
+        )
+
+    def metadata(self) -> tuple[tuple[str, str], ...]:
+        if self.token_file is None:
+            return ()
+        text = _read_file(self.token_file, "token_file").decode("utf-8", "replace")
+        lines = [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
+        if not lines:
+            raise ValueError(f"token_file {self.token_file}: no token in it")
+        return (("authorization", f"Bearer {lines[0]}"),)
+
+
+def _read_file(path: str, what: str) -> bytes:
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as exc:
+        raise ValueError(f"{what} {path}: cannot read it ({exc.strerror})") from None
+
+
 class GenMOSClient:
     """One channel to a GenMOS server; every method is one RPC. Thread-safe (gRPC channels are)."""
 
@@ -174,15 +219,21 @@ class GenMOSClient:
         *,
         timeout_s: float = 120.0,
         max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+        credentials: Credentials | None = None,
     ):
         self.address = address
         self.timeout_s = timeout_s
-        self._channel = grpc.insecure_channel(
-            address,
-            options=[
-                ("grpc.max_receive_message_length", max_message_bytes),
-                ("grpc.max_send_message_length", max_message_bytes),
-            ],
+        credentials = credentials or Credentials()
+        self._metadata = credentials.metadata()
+        options = [
+            ("grpc.max_receive_message_length", max_message_bytes),
+            ("grpc.max_send_message_length", max_message_bytes),
+        ]
+        tls = credentials.channel_credentials()
+        self._channel = (
+            grpc.insecure_channel(address, options=options)
+            if tls is None
+            else grpc.secure_channel(address, tls, options=options)
         )
         self._stub = pb_grpc.GenMOSStub(self._channel)
 
@@ -209,7 +260,9 @@ class GenMOSClient:
         token = interrupt.current()
         timeout = min(self.timeout_s, token.remaining())
         try:
-            future = getattr(self._stub, name).future(request, timeout=timeout)
+            future = getattr(self._stub, name).future(
+                request, timeout=timeout, metadata=self._metadata
+            )
             while True:
                 try:
                     reply = future.result(timeout=0.05)
@@ -321,7 +374,8 @@ class GenMOSClient:
 
     def listen(self, robot_id: str) -> ServerStream:
         """Open the robot's ListenServer stream (no deadline: it lives until cancelled or reset)."""
-        return ServerStream(self._stub.ListenServer(pb.ListenServerRequest(robot_id=robot_id)))
+        request = pb.ListenServerRequest(robot_id=robot_id)
+        return ServerStream(self._stub.ListenServer(request, metadata=self._metadata))
 
     def reset(self, robot_id: str) -> str:
         return self._call("Reset", pb.ResetRequest(robot_id=robot_id)).message
@@ -354,9 +408,14 @@ class RemoteSearchAgent:
         planner: Mapping[str, Any] | None = None,
         replace: bool = False,
         timeout_s: float = 120.0,
+        credentials: Credentials | None = None,
     ):
         self._owns = not isinstance(server, GenMOSClient)
-        self.client = GenMOSClient(server, timeout_s=timeout_s) if self._owns else server
+        self.client = (
+            GenMOSClient(server, timeout_s=timeout_s, credentials=credentials)
+            if self._owns
+            else server
+        )
         self.robot_id = robot_id
         self._done: bool | None = None
         try:

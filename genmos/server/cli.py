@@ -36,6 +36,31 @@ def register(subparsers) -> None:
     p.add_argument(
         "--max-robots", type=int, default=256, help="robot sessions at once (default 256)"
     )
+    p.add_argument(
+        "--max-plans",
+        type=int,
+        default=None,
+        help="plans computed at once; more wait in a bounded queue (default: number of cores)",
+    )
+    sec = p.add_argument_group("security (needed to bind an address other machines reach)")
+    sec.add_argument("--tls-cert", metavar="PEM", help="serve TLS with this certificate chain")
+    sec.add_argument("--tls-key", metavar="PEM", help="the private key of --tls-cert")
+    sec.add_argument(
+        "--tls-client-ca",
+        metavar="PEM",
+        help="mutual TLS: clients must present a certificate signed by this CA",
+    )
+    sec.add_argument(
+        "--token-file",
+        metavar="FILE",
+        help="bearer tokens, one per line: calls must send 'authorization: Bearer <token>' "
+        "(health checks stay open); each token owns the sessions it creates",
+    )
+    sec.add_argument(
+        "--insecure",
+        action="store_true",
+        help="allow a non-loopback --host without TLS and a token (anyone reaching it can use it)",
+    )
     p.set_defaults(func=main)
 
 
@@ -46,6 +71,25 @@ def _is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def _security(args: argparse.Namespace):
+    """(server credentials or None, tokens or None) from the TLS and token options."""
+    from genmos.server.auth import load_tokens, server_credentials
+
+    if (args.tls_cert is None) != (args.tls_key is None):
+        raise ValueError("--tls-cert and --tls-key: give both (the certificate and its key)")
+    if args.tls_client_ca is not None and args.tls_cert is None:
+        raise ValueError("--tls-client-ca: needs --tls-cert and --tls-key (mutual TLS is TLS)")
+    if args.max_plans is not None and args.max_plans < 1:
+        raise ValueError(f"--max-plans: expected >= 1, got {args.max_plans}")
+    tls = (
+        None
+        if args.tls_cert is None
+        else server_credentials(args.tls_cert, args.tls_key, args.tls_client_ca)
+    )
+    tokens = None if args.token_file is None else load_tokens(args.token_file)
+    return tls, tokens
 
 
 def main(args: argparse.Namespace) -> int:
@@ -61,10 +105,25 @@ def main(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    if not _is_loopback(args.host):
+    try:
+        tls, tokens = _security(args)
+    except ValueError as exc:
+        print(f"genmos serve: {exc}", file=sys.stderr)
+        return 2
+    if not _is_loopback(args.host) and (tls is None or not tokens):
+        missing = " and ".join(
+            w for w, gone in (("TLS", tls is None), ("a token", not tokens)) if gone
+        )
+        if not args.insecure:
+            print(
+                f"genmos serve: --host {args.host} is reachable from other machines but the server "
+                f"would have no {missing}: give --tls-cert/--tls-key and --token-file, or "
+                "--insecure to serve it anyway",
+                file=sys.stderr,
+            )
+            return 2
         print(
-            f"genmos serve: warning: binding {args.host}, reachable from other machines; "
-            "the server has no authentication or TLS",
+            f"genmos serve: warning: binding {args.host} without {missing} (--insecure)",
             file=sys.stderr,
         )
     try:
@@ -75,13 +134,19 @@ def main(args: argparse.Namespace) -> int:
             max_workers=args.max_workers,
             max_message_bytes=int(args.max_message_mb * (1 << 20)),
             max_sessions=args.max_robots,
+            max_plans=args.max_plans,
+            tls=tls,
+            tokens=tokens,
         )
         server.start()
     except (ValueError, RuntimeError) as exc:
         print(f"genmos serve: {exc}", file=sys.stderr)
         return 1
+    extras = "".join(
+        f", {w}" for w, on in (("TLS", tls is not None), ("tokens", bool(tokens))) if on
+    )
     print(
-        f"genmos serve: listening on {server.address} (agent: {args.agent}); Ctrl-C to stop",
+        f"genmos serve: listening on {server.address} (agent: {args.agent}{extras}); Ctrl-C to stop",
         flush=True,
     )
     stop = threading.Event()

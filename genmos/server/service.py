@@ -17,6 +17,7 @@ import functools
 import logging
 import threading
 import time
+from collections.abc import Sequence
 from concurrent import futures
 from typing import Any
 
@@ -32,6 +33,7 @@ from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
 from genmos.proto.convert import WireError
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
+from genmos.server.auth import TokenInterceptor, principal
 from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
 
@@ -89,8 +91,10 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         listen_wake_s: float = 5.0,
         max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
         plan_slots: PlanSlots | None = None,
+        tokens_checked: bool = False,
     ):
         self.builder = builder
+        self.tokens_checked = tokens_checked  # a call's bearer token names its principal
         self.plan_slots = plan_slots or PlanSlots(default_plan_slots(), 8, lock_timeout_s)
         self.registry = registry or SessionRegistry()
         self.lock_timeout_s = lock_timeout_s
@@ -120,20 +124,20 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     def CreateAgent(self, request, context):
         self.registry.check_robot_id(request.robot_id)
         parsed = self._parse(lambda: self.builder.parse(load_yaml_mapping(request.config)))
-        self.registry.create(request.robot_id, parsed)
+        self.registry.create(request.robot_id, parsed, owner=self._owner(context))
         return pb.CreateAgentReply(
             message="config accepted: the agent is built on the first UpdateSearchRegion (send the point cloud)"
         )
 
     @_rpc(pb.GetAgentCreationStatusReply)
     def GetAgentCreationStatus(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         status = {"pending": pb.PENDING, "ready": pb.SUCCESSFUL, "failed": pb.FAILED}[session.state]
         return pb.GetAgentCreationStatusReply(status=status, message=session.message)
 
     @_rpc(pb.UpdateSearchRegionReply)
     def UpdateSearchRegion(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         pose = convert.required_pose(request)
         points = convert.points_from_bytes(request.point_cloud.xyz, "point_cloud.xyz")
         region = (
@@ -180,7 +184,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     @_rpc(pb.CreatePlannerReply)
     def CreatePlanner(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         planner = self._parse(lambda: planner_from_dict(load_yaml_mapping(request.config)))
         with session.locked(self.lock_timeout_s):
             if session.agent is None:
@@ -200,7 +204,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     # -- the search loop -------------------------------------------------------------------
     @_rpc(pb.PlanActionReply)
     def PlanAction(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         with session.locked(self.lock_timeout_s):
             agent = session.require_agent()
             if session.pending is not None:
@@ -235,7 +239,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     @_rpc(pb.ProcessObservationReply)
     def ProcessObservation(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         pose = convert.required_pose(request)
         detections = [convert.detection_from_pb(d, i) for i, d in enumerate(request.detections)]
         points = convert.points_from_bytes(request.point_cloud.xyz, "point_cloud.xyz")
@@ -272,7 +276,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     # -- read-only views -------------------------------------------------------------------
     @_rpc(pb.GetObjectBeliefsReply)
     def GetObjectBeliefs(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         with session.locked(self.lock_timeout_s):
             agent = session.require_agent()
             summaries = agent.beliefs()
@@ -321,7 +325,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     @_rpc(pb.GetRobotBeliefReply)
     def GetRobotBelief(self, request, context):
-        session = self.registry.get(request.robot_id)
+        session = self.registry.get(request.robot_id, self._owner(context))
         with session.locked(self.lock_timeout_s):
             agent = session.require_agent()
             reply = pb.GetRobotBeliefReply(done=bool(agent.done))
@@ -334,7 +338,9 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     @_rpc(pb.ResetReply)
     def Reset(self, request, context):
-        self.registry.remove(request.robot_id, timeout=self.lock_timeout_s)
+        self.registry.remove(
+            request.robot_id, timeout=self.lock_timeout_s, owner=self._owner(context)
+        )
         return pb.ResetReply(
             message=f"robot_id {request.robot_id!r} reset: its agent and streams are gone"
         )
@@ -343,7 +349,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     def ListenServer(self, request, context):
         robot_id = request.robot_id
         try:
-            session = self.registry.get(robot_id)
+            session = self.registry.get(robot_id, self._owner(context))
             sub = self.registry.subscribe(session)
         except SessionError as exc:
             yield pb.ServerMessage(robot_id=robot_id, seq=1, status=pb.FAILED, message=str(exc))
@@ -374,6 +380,10 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                     self.streams -= 1
 
     # -- helpers ---------------------------------------------------------------------------
+    def _owner(self, context) -> str:
+        """The principal of this call: sessions belong to the one that created them."""
+        return principal(context, self.tokens_checked)
+
     @staticmethod
     def _call_token(context) -> interrupt.CancelToken:
         """A token cancelled when the call ends early (client cancel, deadline, disconnect), with
@@ -472,6 +482,8 @@ class GenMOSServer:
         lock_timeout_s: float = 60.0,
         max_plans: int | None = None,
         max_plan_queue: int | None = None,
+        tls: grpc.ServerCredentials | None = None,
+        tokens: Sequence[str] | None = None,
     ):
         if isinstance(agent, str):
             if agent not in BUILDERS:
@@ -498,7 +510,12 @@ class GenMOSServer:
             lock_timeout_s=lock_timeout_s,
             max_message_bytes=max_message_bytes,
             plan_slots=PlanSlots(max_plans, queue, lock_timeout_s),
+            tokens_checked=bool(tokens),
         )
+        self.tls = tls
+        self.interceptors: list[grpc.ServerInterceptor] = [self.admission]
+        if tokens:  # first: an unauthenticated call is refused before it is counted
+            self.interceptors.insert(0, TokenInterceptor(tokens))
         self.max_workers = max_workers
         self.max_message_bytes = max_message_bytes
         self.health = health.HealthServicer()
@@ -520,7 +537,7 @@ class GenMOSServer:
                 max_workers=self.max_workers, thread_name_prefix="genmos-rpc"
             ),
             options=options,
-            interceptors=[self.admission],
+            interceptors=self.interceptors,
             maximum_concurrent_rpcs=self.max_workers * 4,
         )
         pb_grpc.add_GenMOSServicer_to_server(self.service, server)
@@ -530,7 +547,10 @@ class GenMOSServer:
         )
         host = f"[{self.host}]" if ":" in self.host else self.host
         try:
-            port = server.add_insecure_port(f"{host}:{self.port}")
+            if self.tls is None:
+                port = server.add_insecure_port(f"{host}:{self.port}")
+            else:
+                port = server.add_secure_port(f"{host}:{self.port}", self.tls)
         except RuntimeError as exc:
             raise RuntimeError(f"cannot listen on {self.host}:{self.port}: {exc}") from None
         if port == 0:

@@ -12,6 +12,7 @@ listener from growing memory (the oldest events are dropped and counted).
 from __future__ import annotations
 
 import contextlib
+import hmac
 import re
 import threading
 from collections import deque
@@ -77,6 +78,7 @@ class Session:
 
     robot_id: str
     parsed: Any
+    owner: str = ""  # the principal (genmos.server.auth) that created it; only it may use it
     agent: SearchAgent | None = None
     state: str = "pending"  # pending | ready | failed
     message: str = "config accepted: waiting for the first UpdateSearchRegion"
@@ -147,11 +149,13 @@ class SessionRegistry:
             )
         return robot_id
 
-    def create(self, robot_id: str, parsed: Any) -> Session:
+    def create(self, robot_id: str, parsed: Any, owner: str = "") -> Session:
         """A new pending session; replaces a pending or failed one, refuses a live agent."""
         self.check_robot_id(robot_id)
         with self._lock:
             old = self._sessions.get(robot_id)
+            if old is not None:
+                self._check_owner(old, owner)
             if old is not None and old.state == "ready":
                 raise SessionError(
                     f"robot_id {robot_id!r} already has an agent: call Reset first to replace it"
@@ -160,23 +164,34 @@ class SessionRegistry:
                 raise SessionError(
                     f"the server already serves {self.max_sessions} robots: Reset one or start another server"
                 )
-            session = Session(robot_id, parsed)
+            session = Session(robot_id, parsed, owner=owner)
             self._sessions[robot_id] = session
         if old is not None:
             self._retire(old, "the robot's config was replaced by a new CreateAgent")
         return session
 
-    def get(self, robot_id: str) -> Session:
+    def get(self, robot_id: str, owner: str | None = None) -> Session:
+        """The robot's session; with ``owner``, only if that principal created it."""
         self.check_robot_id(robot_id)
         with self._lock:
             session = self._sessions.get(robot_id)
         if session is None:
             raise SessionError(f"robot_id {robot_id!r} is unknown: call CreateAgent first")
+        if owner is not None:
+            self._check_owner(session, owner)
         return session
 
-    def remove(self, robot_id: str, timeout: float) -> Session:
+    @staticmethod
+    def _check_owner(session: Session, owner: str) -> None:
+        if not hmac.compare_digest(session.owner, owner):
+            raise SessionError(
+                f"robot_id {session.robot_id!r} belongs to another client's credential: use "
+                "the token or certificate that created it, or another robot_id"
+            )
+
+    def remove(self, robot_id: str, timeout: float, owner: str | None = None) -> Session:
         """Forget the robot, wait for its in-flight call, end its streams."""
-        session = self.get(robot_id)
+        session = self.get(robot_id, owner)
         with self._lock:
             if self._sessions.get(robot_id) is session:
                 del self._sessions[robot_id]
