@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -85,6 +86,9 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
 class EchoBuilder:
     """Builds :class:`genmos.server.echo.EchoAgent` (protocol tests, overhead benchmarks)."""
 
+    def __init__(self, data_dir: Path | None = None):
+        self.data_dir = data_dir  # the echo agent reads no files
+
     def parse(self, config: dict[str, Any]) -> Any:
         from genmos.server.echo import EchoConfig
 
@@ -113,7 +117,12 @@ class GenmosConfig:
 
 class GenmosBuilder:
     """The real agents: a mission file's agent sections (targets, search, area, seed) ->
-    LocalSearchAgent (``search.mode: local``) or HierarchicalSearch (``hierarchical``)."""
+    LocalSearchAgent (``search.mode: local``) or HierarchicalSearch (``hierarchical``).
+
+    ``data_dir``: the only folder whose files a config may name (None: no files at all)."""
+
+    def __init__(self, data_dir: Path | None = None):
+        self.data_dir = data_dir
 
     def parse(self, config: dict[str, Any]) -> GenmosConfig:
         try:
@@ -123,7 +132,9 @@ class GenmosBuilder:
                 f"config: this server cannot parse agent configs ({exc.name} is not available); "
                 "start it with `genmos serve --agent echo` for protocol tests"
             ) from None
-        return GenmosConfig(agent_spec_from_dict(config))
+        from genmos.server.files import confine_prior_paths
+
+        return GenmosConfig(confine_prior_paths(agent_spec_from_dict(config), self.data_dir))
 
     def with_planner(self, parsed: GenmosConfig, planner: PlannerConfig) -> GenmosConfig:
         return dataclasses.replace(parsed, planner=planner)
@@ -144,4 +155,4 @@ class GenmosBuilder:
         return agent_for(spec, config, point_cloud, camera_pose)
 
 
-BUILDERS: dict[str, Callable[[], AgentBuilder]] = {"genmos": GenmosBuilder, "echo": EchoBuilder}
+BUILDERS: dict[str, Callable[..., AgentBuilder]] = {"genmos": GenmosBuilder, "echo": EchoBuilder}

@@ -8,6 +8,7 @@ import logging
 import signal
 import sys
 import threading
+from pathlib import Path
 
 from genmos.server.agents import BUILDERS
 
@@ -57,6 +58,12 @@ def register(subparsers) -> None:
         "(health checks stay open); each token owns the sessions it creates",
     )
     sec.add_argument(
+        "--data-dir",
+        metavar="DIR",
+        help="the only folder whose files a client's config may name (from-file priors); "
+        "default: none",
+    )
+    sec.add_argument(
         "--insecure",
         action="store_true",
         help="allow a non-loopback --host without TLS and a token (anyone reaching it can use it)",
@@ -81,6 +88,8 @@ def _security(args: argparse.Namespace):
         raise ValueError("--tls-cert and --tls-key: give both (the certificate and its key)")
     if args.tls_client_ca is not None and args.tls_cert is None:
         raise ValueError("--tls-client-ca: needs --tls-cert and --tls-key (mutual TLS is TLS)")
+    if args.data_dir is not None and not Path(args.data_dir).is_dir():
+        raise ValueError(f"--data-dir {args.data_dir}: not a folder")
     if args.max_plans is not None and args.max_plans < 1:
         raise ValueError(f"--max-plans: expected >= 1, got {args.max_plans}")
     tls = (
@@ -137,6 +146,7 @@ def main(args: argparse.Namespace) -> int:
             max_plans=args.max_plans,
             tls=tls,
             tokens=tokens,
+            data_dir=args.data_dir,
         )
         server.start()
     except (ValueError, RuntimeError) as exc:

@@ -18,6 +18,7 @@ import logging
 import threading
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from concurrent import futures
 from typing import Any
 
@@ -484,11 +485,12 @@ class GenMOSServer:
         max_plan_queue: int | None = None,
         tls: grpc.ServerCredentials | None = None,
         tokens: Sequence[str] | None = None,
+        data_dir: str | Path | None = None,
     ):
         if isinstance(agent, str):
             if agent not in BUILDERS:
                 raise ValueError(f"agent: expected one of {sorted(BUILDERS)}, got {agent!r}")
-            agent = BUILDERS[agent]()
+            agent = BUILDERS[agent](data_dir=None if data_dir is None else Path(data_dir))
         if max_workers < 4:
             raise ValueError(f"max_workers: expected >= 4, got {max_workers}")
         # Each open ListenServer stream holds a worker thread (sync gRPC): keep half the pool free.
