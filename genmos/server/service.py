@@ -18,8 +18,8 @@ import logging
 import threading
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from concurrent import futures
+from pathlib import Path
 from typing import Any
 
 import grpc
