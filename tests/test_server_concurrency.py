@@ -1,5 +1,5 @@
-"""Many robots at once: 8 x 50 steps with no error and no cross-talk, per-robot locks, and no
-thread or stream left behind (or spinning) once clients go away."""
+"""Many robots at once: 8 x 50 and 32 x 15 steps with no error and no cross-talk, per-robot
+locks, and no thread or stream left behind (or spinning) once clients go away."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def drive(step_fn, i: int, steps: int) -> list:
             pose = action.viewpoint
         dets = []
         if k % 5 == 4:  # see one of this robot's targets now and then, somewhere robot-specific
-            centre = [0.5 + 0.3 * i, 1.0 + 0.1 * (k % 2), 0.5]
+            centre = [0.5 + 0.3 * (i % 8), 1.0 + 0.1 * (k % 2), 0.5]  # inside the 4 m grid
             dets = [Detection(f"t{i}{'ab'[k % 2]}", Box3D(centre, [0.1, 0.1, 0.1]))]
         obs = Observation(pose, dets, action_id=action.action_id, elapsed_s=0.5)
         trace.append(sorted(step_fn("update", obs).items()))
@@ -68,11 +68,20 @@ def server():
         yield s
 
 
-def test_eight_robots_fifty_steps_no_cross_talk(server):
+@pytest.mark.parametrize("robots, steps", [(ROBOTS, STEPS), (32, 15)])
+def test_robots_no_cross_talk(robots, steps):
+    # each robot holds a ListenServer stream (a worker each) and makes unary calls beside it
+    with GenMOSServer(
+        port=0, agent="echo", max_workers=2 * robots + 8, max_listeners=robots + 2
+    ) as server:
+        _robots_no_cross_talk(server, robots, steps)
+
+
+def _robots_no_cross_talk(server, robots: int, steps: int):
     traces: dict[int, list] = {}
     errors: list[BaseException] = []
-    events: dict[int, list] = {i: [] for i in range(ROBOTS)}
-    start = threading.Barrier(ROBOTS)
+    events: dict[int, list] = {i: [] for i in range(robots)}
+    start = threading.Barrier(robots)
 
     def robot(i: int):
         rid = f"robot-{i}"
@@ -94,7 +103,7 @@ def test_eight_robots_fifty_steps_no_cross_talk(server):
                         )
                     return c.process_observation(rid, obs).report.labelled
 
-                trace = drive(step, i, STEPS)
+                trace = drive(step, i, steps)
                 beliefs = c.object_beliefs(rid, level=1)
                 assert set(beliefs) == set(robot_config(i)["targets"])
                 traces[i] = trace + [sorted(c.robot_belief(rid).found)]
@@ -103,7 +112,7 @@ def test_eight_robots_fifty_steps_no_cross_talk(server):
         except BaseException as exc:  # reported below with the robot's number
             errors.append(exc)
 
-    threads = [threading.Thread(target=robot, args=(i,)) for i in range(ROBOTS)]
+    threads = [threading.Thread(target=robot, args=(i,)) for i in range(robots)]
     t0 = time.monotonic()
     for t in threads:
         t.start()
@@ -111,8 +120,8 @@ def test_eight_robots_fifty_steps_no_cross_talk(server):
         t.join(60)
     assert not errors, errors
     assert time.monotonic() - t0 < 60
-    for i in range(ROBOTS):
-        assert traces[i] == in_process_trace(i, STEPS), (
+    for i in range(robots):
+        assert traces[i] == in_process_trace(i, steps), (
             f"robot {i} diverged from its in-process twin"
         )
         assert traces[i][-1], f"robot {i} found nothing"

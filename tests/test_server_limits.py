@@ -141,8 +141,9 @@ def test_k_plans_at_once_a_bounded_queue_then_busy_and_health_answers(server):
 
 
 def test_unary_calls_beyond_the_pool_are_refused_and_health_still_answers():
-    # 4 workers: 3 unary calls admitted (one worker kept free), the 4th refused at once.
-    with GenMOSServer(port=0, agent="echo", max_workers=4, max_plans=3) as server:
+    # 5 workers: 3 unary calls admitted (one worker kept for health, one for Reset), the 4th
+    # refused at once; a Reset still gets through and stops its robot's plan.
+    with GenMOSServer(port=0, agent="echo", max_workers=5, max_plans=3) as server:
         with GenMOSClient(server.address, timeout_s=30) as c:
             for i in range(4):
                 build(c, f"p{i}")
@@ -153,6 +154,9 @@ def test_unary_calls_beyond_the_pool_are_refused_and_health_still_answers():
             assert busy.value.code == grpc.StatusCode.RESOURCE_EXHAUSTED
             assert "the server is busy" in str(busy.value)
             assert health(server.address) == health_pb2.HealthCheckResponse.SERVING
+            c.reset("p0")
+            runs[0][0].join(5)
+            assert "stopped: the session was reset" in str(runs[0][1]["error"])
         t0 = time.monotonic()
     assert time.monotonic() - t0 < 3  # stop() cancelled the three plans
     for thread, out in runs:
@@ -238,3 +242,29 @@ def test_the_client_carries_the_current_deadline_and_cancel_to_the_server(server
         assert time.monotonic() - t0 < 1.0
         wait_until(lambda: server.service.plan_slots.running == 0, 2.0)
         c.reset("tok")
+
+
+def test_thirty_two_long_plans_do_not_freeze_the_server():
+    # issue 20: 32 PlanAction calls with num_sims 1e8 froze the server, health check included
+    with GenMOSServer(port=0, agent="echo", max_workers=32, max_plans=2) as server:
+        with GenMOSClient(server.address, timeout_s=30) as c:
+            ids = [f"long-{i}" for i in range(32)]
+            for rid in ids:
+                build(c, rid)
+            runs = [plan_in_thread(server.address, rid) for rid in ids]
+            slots = server.service.plan_slots
+            wait_until(lambda: slots.running == 2 and sum("error" in o for _, o in runs) > 0)
+            for _ in range(5):
+                t0 = time.monotonic()
+                assert health(server.address) == health_pb2.HealthCheckResponse.SERVING
+                assert time.monotonic() - t0 < 1.0
+            refused = [o["error"] for _, o in runs if "error" in o]
+            assert all("busy" in str(e) for e in refused)
+            t0 = time.monotonic()
+            for rid in ids:
+                c.reset(rid)
+            for thread, _ in runs:
+                thread.join(5)
+            assert time.monotonic() - t0 < 5
+            assert slots.running == 0 and slots.waiting == 0
+            assert all("error" in o for _, o in runs)  # every plan stopped or refused

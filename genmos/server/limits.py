@@ -3,7 +3,8 @@
 - :class:`AdmissionInterceptor` admits GenMOS unary calls while they and the open ListenServer
   streams leave a worker thread free (a call may wait for a robot's lock or a plan slot,
   holding its worker); one more is refused at once with RESOURCE_EXHAUSTED and a message
-  saying so. Health checks are never counted, so they always find a free worker.
+  saying so. Health checks are never counted, so they always find a free worker; one more
+  worker is kept for Reset, which stops a robot's plan and so must get through a busy server.
 - :class:`PlanSlots` lets at most ``max_running`` plans compute at once (default: the number
   of cores: more would only share them); others wait in a bounded queue, and give up when
   their call is cancelled or its deadline passes.
@@ -89,8 +90,10 @@ class AdmissionInterceptor(grpc.ServerInterceptor):
         max_in_flight: int,
         streams: Callable[[], int] = lambda: 0,
         service_prefix: str = "/genmos.v1.GenMOS/",
+        priority: tuple[str, ...] = ("Reset",),
     ):
         self.max_in_flight = max_in_flight
+        self.priority = tuple(service_prefix + m for m in priority)
         self.streams = streams
         self.prefix = service_prefix
         self._lock = threading.Lock()
@@ -105,9 +108,10 @@ class AdmissionInterceptor(grpc.ServerInterceptor):
         ):
             return handler
         inner = handler.unary_unary
+        reserve = 0 if handler_call_details.method in self.priority else 1
 
         def admitted(request, context):
-            limit = self.max_in_flight - self.streams()
+            limit = self.max_in_flight - reserve - self.streams()
             with self._lock:
                 full = self.in_flight >= limit
                 if not full:
@@ -116,7 +120,8 @@ class AdmissionInterceptor(grpc.ServerInterceptor):
                 context.abort(
                     grpc.StatusCode.RESOURCE_EXHAUSTED,
                     f"the server is busy: {self.in_flight} calls in progress and "
-                    f"{self.max_in_flight - limit} streams open (the most it allows at once); "
+                    f"{self.max_in_flight - reserve - limit} streams open (the most it allows "
+                    "at once); "
                     "retry later",
                 )
             try:
