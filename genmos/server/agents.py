@@ -33,6 +33,9 @@ class AgentBuilder(Protocol):
     def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
         """The parsed config with its planner replaced."""
 
+    def estimate_bytes(self, parsed: Any) -> int:
+        """The memory the agent of this config will take, about (genmos.server.memory)."""
+
     def build(
         self,
         parsed: Any,
@@ -94,6 +97,9 @@ class EchoBuilder:
 
         return EchoConfig.from_dict(config)
 
+    def estimate_bytes(self, parsed: Any) -> int:
+        return (1 << 20) + 8 * parsed.grid**3 * (len(parsed.targets) + 1)
+
     def with_planner(self, parsed: Any, planner: PlannerConfig) -> Any:
         return dataclasses.replace(parsed, planner=planner)
 
@@ -138,6 +144,11 @@ class GenmosBuilder:
 
     def with_planner(self, parsed: GenmosConfig, planner: PlannerConfig) -> GenmosConfig:
         return dataclasses.replace(parsed, planner=planner)
+
+    def estimate_bytes(self, parsed: GenmosConfig) -> int:
+        from genmos.server.memory import agent_spec_bytes
+
+        return agent_spec_bytes(parsed.spec)
 
     def build(self, parsed: GenmosConfig, point_cloud, camera_pose, region_box) -> SearchAgent:
         # One place builds agents from agent sections: the mission runner's agent_for.

@@ -11,6 +11,7 @@ import threading
 from pathlib import Path
 
 from genmos.server.agents import BUILDERS
+from genmos.server.memory import DEFAULT_SESSION_MB
 
 
 def register(subparsers) -> None:
@@ -42,6 +43,19 @@ def register(subparsers) -> None:
         type=int,
         default=None,
         help="plans computed at once; more wait in a bounded queue (default: number of cores)",
+    )
+    p.add_argument(
+        "--max-session-mb",
+        type=float,
+        default=DEFAULT_SESSION_MB,
+        help="memory one robot's agent may need (estimated from its config at CreateAgent; "
+        f"default {DEFAULT_SESSION_MB})",
+    )
+    p.add_argument(
+        "--max-total-mb",
+        type=float,
+        default=None,
+        help="memory all robots' agents may need together (default: 3/4 of this machine's)",
     )
     sec = p.add_argument_group("security (needed to bind an address other machines reach)")
     sec.add_argument("--tls-cert", metavar="PEM", help="serve TLS with this certificate chain")
@@ -147,6 +161,8 @@ def main(args: argparse.Namespace) -> int:
             tls=tls,
             tokens=tokens,
             data_dir=args.data_dir,
+            max_session_mb=args.max_session_mb,
+            max_total_mb=args.max_total_mb,
         )
         server.start()
     except (ValueError, RuntimeError) as exc:

@@ -36,6 +36,7 @@ from genmos.proto.convert import WireError
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
 from genmos.server.auth import TokenInterceptor, principal
 from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
+from genmos.server.memory import DEFAULT_SESSION_MB, MIB, check_session_bytes, default_total_mb
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
 
 log = logging.getLogger("genmos.server")
@@ -93,9 +94,11 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
         plan_slots: PlanSlots | None = None,
         tokens_checked: bool = False,
+        max_session_bytes: int = DEFAULT_SESSION_MB * MIB,
     ):
         self.builder = builder
         self.tokens_checked = tokens_checked  # a call's bearer token names its principal
+        self.max_session_bytes = max_session_bytes
         self.plan_slots = plan_slots or PlanSlots(default_plan_slots(), 8, lock_timeout_s)
         self.registry = registry or SessionRegistry()
         self.lock_timeout_s = lock_timeout_s
@@ -125,7 +128,11 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     def CreateAgent(self, request, context):
         self.registry.check_robot_id(request.robot_id)
         parsed = self._parse(lambda: self.builder.parse(load_yaml_mapping(request.config)))
-        self.registry.create(request.robot_id, parsed, owner=self._owner(context))
+        estimate = self.builder.estimate_bytes(parsed)
+        self._parse(lambda: check_session_bytes(estimate, self.max_session_bytes))
+        self.registry.create(
+            request.robot_id, parsed, owner=self._owner(context), memory_bytes=estimate
+        )
         return pb.CreateAgentReply(
             message="config accepted: the agent is built on the first UpdateSearchRegion (send the point cloud)"
         )
@@ -486,6 +493,8 @@ class GenMOSServer:
         tls: grpc.ServerCredentials | None = None,
         tokens: Sequence[str] | None = None,
         data_dir: str | Path | None = None,
+        max_session_mb: float = DEFAULT_SESSION_MB,
+        max_total_mb: float | None = None,
     ):
         if isinstance(agent, str):
             if agent not in BUILDERS:
@@ -500,7 +509,16 @@ class GenMOSServer:
                 f"max_listeners: expected 0..{max_workers - 2} for {max_workers} workers"
             )
         self.host, self.port = host, port
-        self.registry = SessionRegistry(max_sessions=max_sessions, max_listeners=max_listeners)
+        if not (0 < max_session_mb and (max_total_mb is None or 0 < max_total_mb)):
+            raise ValueError(
+                f"max_session_mb and max_total_mb: expected > 0, got {max_session_mb}, {max_total_mb}"
+            )
+        total_mb = default_total_mb() if max_total_mb is None else max_total_mb
+        self.registry = SessionRegistry(
+            max_sessions=max_sessions,
+            max_listeners=max_listeners,
+            max_total_bytes=int(total_mb * MIB),
+        )
         # Unary calls admitted at once: the pool less the open streams, less one worker kept free
         # so that health checks are always answered.
         self.admission = AdmissionInterceptor(max_workers - 1, lambda: self.registry.listeners)
@@ -513,6 +531,7 @@ class GenMOSServer:
             max_message_bytes=max_message_bytes,
             plan_slots=PlanSlots(max_plans, queue, lock_timeout_s),
             tokens_checked=bool(tokens),
+            max_session_bytes=int(max_session_mb * MIB),
         )
         self.tls = tls
         self.interceptors: list[grpc.ServerInterceptor] = [self.admission]

@@ -79,6 +79,7 @@ class Session:
     robot_id: str
     parsed: Any
     owner: str = ""  # the principal (genmos.server.auth) that created it; only it may use it
+    memory_bytes: int = 0  # the estimate of its agent (genmos.server.memory)
     agent: SearchAgent | None = None
     state: str = "pending"  # pending | ready | failed
     message: str = "config accepted: waiting for the first UpdateSearchRegion"
@@ -130,9 +131,14 @@ class SessionRegistry:
     """robot_id -> Session, with bounds on robots and on open ListenServer streams."""
 
     def __init__(
-        self, max_sessions: int = 256, max_listeners: int = 16, max_listeners_per_robot: int = 4
+        self,
+        max_sessions: int = 256,
+        max_listeners: int = 16,
+        max_listeners_per_robot: int = 4,
+        max_total_bytes: int | None = None,
     ):
         self._lock = threading.Lock()
+        self.max_total_bytes = max_total_bytes
         self._sessions: dict[str, Session] = {}
         self.max_sessions = max_sessions
         self.max_listeners = max_listeners
@@ -149,7 +155,7 @@ class SessionRegistry:
             )
         return robot_id
 
-    def create(self, robot_id: str, parsed: Any, owner: str = "") -> Session:
+    def create(self, robot_id: str, parsed: Any, owner: str = "", memory_bytes: int = 0) -> Session:
         """A new pending session; replaces a pending or failed one, refuses a live agent."""
         self.check_robot_id(robot_id)
         with self._lock:
@@ -164,7 +170,17 @@ class SessionRegistry:
                 raise SessionError(
                     f"the server already serves {self.max_sessions} robots: Reset one or start another server"
                 )
-            session = Session(robot_id, parsed, owner=owner)
+            if self.max_total_bytes is not None:
+                others = sum(s.memory_bytes for s in self._sessions.values() if s is not old)
+                if others + memory_bytes > self.max_total_bytes:
+                    mib = 1 << 20
+                    raise SessionError(
+                        f"the server's robots would need about {(others + memory_bytes) / mib:,.0f} "
+                        f"MiB together ({memory_bytes / mib:,.0f} MiB for this one), more than its "
+                        f"{self.max_total_bytes / mib:,.0f} MiB for all sessions (--max-total-mb): "
+                        "Reset a robot, use a smaller octree, or use another server"
+                    )
+            session = Session(robot_id, parsed, owner=owner, memory_bytes=memory_bytes)
             self._sessions[robot_id] = session
         if old is not None:
             self._retire(old, "the robot's config was replaced by a new CreateAgent")
