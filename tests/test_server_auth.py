@@ -189,3 +189,43 @@ def test_serve_refuses_unsafe_or_incomplete_security(pki, args, words, capsys):
     ]
     rc = main(["serve", "--agent", "echo", "--port", "0", *args])
     assert rc == 2 and words in capsys.readouterr().err
+
+
+def test_a_server_mission_takes_the_same_options(pki, tmp_path):
+    from genmos.local3d.camera import FrustumCamera
+    from genmos.mission.build import _remote_agent, resolve_paths
+    from genmos.mission.schema import Mission, MissionError, parse
+
+    (tmp_path / "a.token").write_text(TOKEN_A)
+    creds = server_credentials(pki["server_cert"], pki["server_key"], pki["ca"])
+    tokens = load_tokens(pki["tokens"])
+    with GenMOSServer(port=0, agent="genmos", max_workers=8, tls=creds, tokens=tokens) as server:
+        data = {
+            "robot": {"plugin": "sim"},
+            "detector": {"plugin": "sim"},
+            "targets": [{"id": "cup"}],
+            "search": {"octree_size": 16, "resolution": 0.2, "planner": {"kind": "greedy"}},
+            "area": {"bounds": {"min": [0, 0, 0], "max": [3.2, 3.2, 3.2]}, "point_cloud": "none"},
+            "server": f"localhost:{server.port}",
+            "server_auth": {
+                "tls_ca": pki["ca"],
+                "tls_cert": pki["alice"][0],
+                "tls_key": pki["alice"][1],
+                "token_file": "a.token",  # relative to the mission file
+            },
+        }
+        mission = resolve_paths(parse(data, Mission), tmp_path)
+        assert mission.server_auth.token_file == str(tmp_path / "a.token")
+        agent = _remote_agent(mission, None, Pose([0.3, 0.3, 1.0]), FrustumCamera())
+        try:
+            assert agent.plan() is not None
+            assert len(server.registry.robot_ids()) == 1
+        finally:
+            agent.close()
+        assert server.registry.robot_ids() == []
+        without = {**data, "server_auth": None}
+        with pytest.raises(GenMOSError) as e:
+            _remote_agent(parse(without, Mission), None, Pose([0.3, 0.3, 1.0]), FrustumCamera())
+        assert e.value.code == grpc.StatusCode.UNAVAILABLE  # no TLS: no handshake
+    with pytest.raises(MissionError, match="server_auth.tls_cert: give tls_cert and tls_key"):
+        parse({**data, "server_auth": {"tls_cert": "c.pem"}}, Mission)

@@ -241,7 +241,11 @@ def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
             params = {**t.prior.params, "path": path}
             t = t.model_copy(update={"prior": t.prior.model_copy(update={"params": params})})
         targets.append(t)
-    return mission.model_copy(update={"area": area, "targets": targets})
+    update: dict = {"area": area, "targets": targets}
+    if mission.server_auth is not None:
+        files = {k: absolute(v) for k, v in mission.server_auth.model_dump().items() if v}
+        update["server_auth"] = mission.server_auth.model_copy(update=files)
+    return mission.model_copy(update=update)
 
 
 def check_mission(mission: Mission, registry: PluginRegistry) -> list[str]:
@@ -391,6 +395,12 @@ def _remote_agent(mission: Mission, point_cloud, camera_pose, camera):
                 f"server: remote mode needs the genmos client, which is not available ({exc}); remove server:"
             ]
         ) from None
+    auth = mission.server_auth
+    credentials = None if auth is None else client.Credentials(**auth.model_dump())
     return client.remote_agent(
-        mission.server, agent_yaml(mission, camera), point_cloud, camera_pose
+        mission.server,
+        agent_yaml(mission, camera),
+        point_cloud,
+        camera_pose,
+        credentials=credentials,
     )

@@ -482,6 +482,22 @@ class AgentSpec(_Section):
         return self
 
 
+class ServerAuth(_Section):
+    """How ``genmos run`` proves itself to a ``server:`` started with TLS and/or tokens (the
+    options of ``genmos serve``; paths are relative to the mission file)."""
+
+    tls_ca: str | None = Field(None, description="CA file that signed the server's certificate")
+    tls_cert: str | None = Field(None, description="this client's certificate (mutual TLS)")
+    tls_key: str | None = Field(None, description="the private key of tls_cert")
+    token_file: str | None = Field(None, description="file with the bearer token")
+
+    @model_validator(mode="after")
+    def _pair(self) -> ServerAuth:
+        if (self.tls_cert is None) != (self.tls_key is None):
+            raise FieldProblem(("tls_cert",), "give tls_cert and tls_key together")
+        return self
+
+
 class Mission(AgentSpec):
     """A whole mission file."""
 
@@ -494,6 +510,9 @@ class Mission(AgentSpec):
     )
     server: Annotated[str | None, BeforeValidator(_address)] = Field(
         None, description="host:port of a genmos server to run the agent on (remote mode)"
+    )
+    server_auth: ServerAuth | None = Field(
+        None, description="TLS files and token file for server: (remote mode)"
     )
 
 
