@@ -394,6 +394,7 @@ class RemoteSearchAgent:
         region_box: optional search-region box overriding the config's.
         planner: optional planner mapping sent with CreatePlanner before the agent is built.
         replace: Reset an existing session of ``robot_id`` first.
+        credentials: TLS files and token file for a server started with them.
     """
 
     def __init__(
