@@ -42,13 +42,6 @@ def peak_rss_mb(pid: int) -> float:
     return float("nan")
 
 
-@pytest.mark.xfail(
-    reason="needs hmission's bounded YAML loading (aliases, quoted-value bounds) from issue 20, "
-    "not on main yet: without it the bomb's expansion is printed in the error message and the "
-    "call stalls past the client's deadline (reproduced: both agents, 6 s timeouts). Not run "
-    "while expected to fail (it would cost ~15 s of CI); remove this mark once it is merged",
-    run=False,
-)
 @pytest.mark.parametrize("agent", ["genmos", "echo"])
 def test_an_alias_bomb_neither_kills_nor_stalls_the_server(agent):
     bomb = alias_bomb(targets="[cup]" if agent == "echo" else "[{id: cup}]")
