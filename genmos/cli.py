@@ -1,9 +1,58 @@
-"""The ``genmos`` command line: one sub-command per job, each in its own module."""
+"""The ``genmos`` command line: the top-level parser, ``--version``, and ``bench``.
+
+Each other sub-command registers itself from its own module (``run`` and ``validate`` from
+``genmos.mission.cli``, ``plugins`` from ``genmos.plugins.cli``, ``serve`` from
+``genmos.server.cli``). The help texts are written for users: what a command does and an
+example.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+
+DESCRIPTION = """\
+genmos searches for objects in 3D with a robot's movable camera: it keeps a belief over
+where each target is, plans the next viewpoint, and says when a target is found and where.
+
+A search is described by a mission file (the robot, the detector, the targets, the area and a
+time budget). Run it on a robot or in the built-in pybullet simulation, or serve the search
+over gRPC to a robot program written in any language."""
+
+EPILOG = """\
+examples:
+  genmos run missions/lobby.yaml            search the simulated lobby for the toy cat
+  genmos validate missions/kitchen.yaml     check a mission file without running it
+  genmos plugins                            list the robot drivers, detectors and priors
+  genmos serve                              serve searches over gRPC on 127.0.0.1:50051
+  genmos bench core                         time the belief engine
+
+"genmos COMMAND --help" says more about each command. Documentation: README.md and docs/
+(missions.md, plugins.md, protocol.md) in the source tree."""
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Fills description paragraphs to the terminal; keeps an ``example(s):`` block as written."""
+
+    def _fill_text(self, text, width, indent):
+        if text.lstrip().startswith(("example:", "examples:")):
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        paragraphs = [p for p in text.split("\n\n") if p.strip()]
+        fill = super()._fill_text
+        return "\n\n".join(fill(p, width, indent) for p in paragraphs)
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: genmos, Python and the key libraries, computed only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, **kw):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from genmos.versions import version_text
+
+        print(version_text())
+        parser.exit(0)
 
 
 def _bench(args) -> int:
@@ -28,12 +77,29 @@ def _bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="genmos", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(
+        prog="genmos",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument(
+        "--version",
+        action=_VersionAction,
+        help="print the versions of genmos, Python and the key libraries, and exit",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     bench = sub.add_parser(
         "bench",
-        help="run a benchmark (core: belief engine, paper: Table I, hier: lobby, grpc: call overhead)",
+        help="measure speed and search success (belief engine, the paper's Table I, ...)",
+        description="Run one of the benchmarks whose figures the README reports: core (belief "
+        "updates, sampling and inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded "
+        "trials per prior, resolution and planner), hier (the hierarchical search in the lobby), "
+        "grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
+        epilog="examples:\n  genmos bench core --json core.json\n"
+        "  genmos bench paper --only occupancy-32-pouct --trials 5",
+        formatter_class=HelpFormatter,
     )
     bench.add_argument("which", choices=["core", "paper", "hier", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

@@ -8,14 +8,22 @@ from pathlib import Path
 
 
 def register(subparsers) -> None:
+    from genmos.cli import HelpFormatter
+
     run = subparsers.add_parser(
         "run",
-        help="run a mission file",
-        description="Run a mission: connect the robot, search until every target is found or the "
-        "budget ends, write the report folder (report.json first). SIGINT (Ctrl-C), SIGTERM and "
-        "SIGHUP stop the run cleanly: the report is written and the robot released. Exit status: "
-        "0 success, 1 partial or failed, 2 invalid mission, 128 + the signal's number when "
-        "stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).",
+        help="search: run a mission file on its robot (or in simulation)",
+        description="Run a mission: connect the robot the mission names, search until every target "
+        "is found or the budget ends, and write the report folder (report.json first, then the "
+        "pictures). SIGINT (Ctrl-C), SIGTERM and SIGHUP stop the run cleanly: the report is "
+        "written and the robot released. Exit status: 0 every target found, 1 partial or failed, "
+        "2 invalid mission, 128 + the signal's number when stopped (130 Ctrl-C, 143 SIGTERM, "
+        "129 SIGHUP).",
+        epilog="examples:\n"
+        "  genmos run missions/lobby.yaml       the simulated lobby; report in reports/lobby\n"
+        "  genmos run missions/kitchen.yaml --seed 3 --report /tmp/k3\n"
+        "mission files: docs/missions.md",
+        formatter_class=HelpFormatter,
     )
     run.add_argument("mission", help="the mission YAML file")
     run.add_argument(
@@ -33,8 +41,12 @@ def register(subparsers) -> None:
 
     validate = subparsers.add_parser(
         "validate",
-        help="check a mission file",
-        description="Check a mission file: schema, plugin names and params, files. Exit 1 on error.",
+        help="check a mission file without running it",
+        description="Check a mission file without moving anything: every key and value, the robot "
+        "and detector plugin names and their params, and the files it names. Prints every problem "
+        "with its line; exit 1 on error.",
+        epilog="example:\n  genmos validate missions/kitchen.yaml",
+        formatter_class=HelpFormatter,
     )
     validate.add_argument("mission", help="the mission YAML file")
     validate.add_argument("--no-plugins", action="store_true", help="check the schema only")

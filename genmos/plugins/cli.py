@@ -8,11 +8,17 @@ import sys
 
 
 def register(subparsers) -> None:
+    from genmos.cli import HelpFormatter
+
     p = subparsers.add_parser(
         "plugins",
-        help="list installed robot drivers, detectors and priors",
-        description="List the plugins found through the 'genmos' entry-point group. "
-        "Exits 1 if a plugin failed to load or two plugins claim one name.",
+        help="list the installed robot drivers, detectors and priors",
+        description="List the robot drivers, detectors and priors a mission can name (its "
+        "robot.plugin, detector.plugin and prior), with the distribution that provides each. "
+        "Install more with pip (see docs/plugins.md). Exits 1 if a plugin failed to load or two "
+        "plugins claim one name.",
+        epilog="examples:\n  genmos plugins\n  pip install plugins/spot && genmos plugins",
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=run)

@@ -4,18 +4,34 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
-import logging
 import signal
 import sys
 import threading
 from pathlib import Path
 
+from genmos.server import logs
 from genmos.server.agents import BUILDERS
 from genmos.server.memory import DEFAULT_SESSION_MB
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("serve", help="run the GenMOS gRPC server (genmos.v1.GenMOS)")
+    from genmos.cli import HelpFormatter
+
+    p = subparsers.add_parser(
+        "serve",
+        help="serve searches over gRPC to robot programs in any language",
+        description="Run the genmos gRPC server (service genmos.v1.GenMOS): a robot program "
+        "creates a search agent, sends its point cloud, then asks for the next viewpoint and "
+        "reports what it saw, until every target is found. One agent per robot id; many robots "
+        "at once. Logs one line per call on stderr. Runs until Ctrl-C or SIGTERM.",
+        epilog="examples:\n"
+        "  genmos serve                          127.0.0.1:50051, this machine only\n"
+        "  genmos serve --port 0 --agent echo    any free port; a computation-free agent for "
+        "protocol tests\n"
+        "  genmos serve --log-json --log-level warning   only failed calls, as JSON lines\n"
+        "protocol and how to drive it from your robot: docs/protocol.md",
+        formatter_class=HelpFormatter,
+    )
     p.add_argument(
         "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
     )
@@ -82,6 +98,7 @@ def register(subparsers) -> None:
         action="store_true",
         help="allow a non-loopback --host without TLS and a token (anyone reaching it can use it)",
     )
+    logs.add_arguments(p)
     p.set_defaults(func=main)
 
 
@@ -118,7 +135,7 @@ def _security(args: argparse.Namespace):
 def main(args: argparse.Namespace) -> int:
     from genmos.server.service import GenMOSServer
 
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logs.configure(args.log_level, args.log_json)
     if not 0 <= args.port <= 65535:
         print(f"genmos serve: --port: expected 0..65535, got {args.port}", file=sys.stderr)
         return 2

@@ -37,6 +37,7 @@ from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, plan
 from genmos.server.auth import TokenInterceptor, principal
 from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
 from genmos.server.memory import DEFAULT_SESSION_MB, MIB, check_session_bytes, default_total_mb
+from genmos.server.logs import RequestLogInterceptor
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
 
 log = logging.getLogger("genmos.server")
@@ -495,6 +496,7 @@ class GenMOSServer:
         data_dir: str | Path | None = None,
         max_session_mb: float = DEFAULT_SESSION_MB,
         max_total_mb: float | None = None,
+        request_log: bool = True,
     ):
         if isinstance(agent, str):
             if agent not in BUILDERS:
@@ -534,9 +536,13 @@ class GenMOSServer:
             max_session_bytes=int(max_session_mb * MIB),
         )
         self.tls = tls
+        # The request log outermost, so that it also logs the calls an inner interceptor refuses;
+        # then the token check, so an unauthenticated call is refused before it is counted.
         self.interceptors: list[grpc.ServerInterceptor] = [self.admission]
-        if tokens:  # first: an unauthenticated call is refused before it is counted
+        if tokens:
             self.interceptors.insert(0, TokenInterceptor(tokens))
+        if request_log:
+            self.interceptors.insert(0, RequestLogInterceptor())
         self.max_workers = max_workers
         self.max_message_bytes = max_message_bytes
         self.health = health.HealthServicer()
