@@ -26,7 +26,8 @@ from genmos.server.agents import EchoBuilder
 from genmos.server.service import SERVICE_NAME, GenMOSServer
 
 POSE = Pose([0.5, 0.5, 1.0])
-CLOUD = np.random.default_rng(0).random((200, 3)) * 4
+# inside the echo agent's area (its default region [0, 0, 0] .. [4, 4, 2] m): nothing is cropped
+CLOUD = np.random.default_rng(0).random((200, 3)) * [4, 4, 2]
 
 
 @pytest.fixture(scope="module")

@@ -94,15 +94,31 @@ class CreateAgentRequest(_message.Message):
     config: bytes
     def __init__(self, robot_id: _Optional[str] = ..., config: _Optional[bytes] = ...) -> None: ...
 
+class CameraModel(_message.Message):
+    __slots__ = ("fov_deg", "aspect", "near", "far")
+    FOV_DEG_FIELD_NUMBER: _ClassVar[int]
+    ASPECT_FIELD_NUMBER: _ClassVar[int]
+    NEAR_FIELD_NUMBER: _ClassVar[int]
+    FAR_FIELD_NUMBER: _ClassVar[int]
+    fov_deg: float
+    aspect: float
+    near: float
+    far: float
+    def __init__(self, fov_deg: _Optional[float] = ..., aspect: _Optional[float] = ..., near: _Optional[float] = ..., far: _Optional[float] = ...) -> None: ...
+
 class CreateAgentReply(_message.Message):
-    __slots__ = ("status", "message", "robot_id")
+    __slots__ = ("status", "message", "robot_id", "camera", "camera_default")
     STATUS_FIELD_NUMBER: _ClassVar[int]
     MESSAGE_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
+    CAMERA_FIELD_NUMBER: _ClassVar[int]
+    CAMERA_DEFAULT_FIELD_NUMBER: _ClassVar[int]
     status: Status
     message: str
     robot_id: str
-    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ...) -> None: ...
+    camera: CameraModel
+    camera_default: bool
+    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., camera: _Optional[_Union[CameraModel, _Mapping]] = ..., camera_default: _Optional[bool] = ...) -> None: ...
 
 class GetAgentCreationStatusRequest(_message.Message):
     __slots__ = ("robot_id",)
@@ -135,16 +151,20 @@ class UpdateSearchRegionRequest(_message.Message):
     def __init__(self, robot_id: _Optional[str] = ..., camera_pose: _Optional[_Union[Pose, _Mapping]] = ..., point_cloud: _Optional[_Union[PointCloud, _Mapping]] = ..., region_box: _Optional[_Union[Box3D, _Mapping]] = ..., action_id: _Optional[str] = ...) -> None: ...
 
 class UpdateSearchRegionReply(_message.Message):
-    __slots__ = ("status", "message", "robot_id", "num_points")
+    __slots__ = ("status", "message", "robot_id", "num_points", "points_dropped", "area")
     STATUS_FIELD_NUMBER: _ClassVar[int]
     MESSAGE_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
     NUM_POINTS_FIELD_NUMBER: _ClassVar[int]
+    POINTS_DROPPED_FIELD_NUMBER: _ClassVar[int]
+    AREA_FIELD_NUMBER: _ClassVar[int]
     status: Status
     message: str
     robot_id: str
     num_points: int
-    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., num_points: _Optional[int] = ...) -> None: ...
+    points_dropped: int
+    area: Box3D
+    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., num_points: _Optional[int] = ..., points_dropped: _Optional[int] = ..., area: _Optional[_Union[Box3D, _Mapping]] = ...) -> None: ...
 
 class ProcessObservationRequest(_message.Message):
     __slots__ = ("robot_id", "camera_pose", "detections", "point_cloud", "action_id", "action_finished", "elapsed_s")
@@ -183,7 +203,7 @@ class FoundObject(_message.Message):
     def __init__(self, object_id: _Optional[str] = ..., position: _Optional[_Union[Vec3, _Mapping]] = ..., time_s: _Optional[float] = ...) -> None: ...
 
 class ProcessObservationReply(_message.Message):
-    __slots__ = ("status", "message", "robot_id", "visible", "labelled", "ignored", "found", "done")
+    __slots__ = ("status", "message", "robot_id", "visible", "labelled", "ignored", "found", "done", "points_dropped")
     class LabelledEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -199,6 +219,7 @@ class ProcessObservationReply(_message.Message):
     IGNORED_FIELD_NUMBER: _ClassVar[int]
     FOUND_FIELD_NUMBER: _ClassVar[int]
     DONE_FIELD_NUMBER: _ClassVar[int]
+    POINTS_DROPPED_FIELD_NUMBER: _ClassVar[int]
     status: Status
     message: str
     robot_id: str
@@ -207,7 +228,8 @@ class ProcessObservationReply(_message.Message):
     ignored: _containers.RepeatedCompositeFieldContainer[IgnoredDetection]
     found: _containers.RepeatedCompositeFieldContainer[FoundObject]
     done: bool
-    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., visible: _Optional[int] = ..., labelled: _Optional[_Mapping[str, int]] = ..., ignored: _Optional[_Iterable[_Union[IgnoredDetection, _Mapping]]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ...) -> None: ...
+    points_dropped: int
+    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., visible: _Optional[int] = ..., labelled: _Optional[_Mapping[str, int]] = ..., ignored: _Optional[_Iterable[_Union[IgnoredDetection, _Mapping]]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ..., points_dropped: _Optional[int] = ...) -> None: ...
 
 class GetObjectBeliefsRequest(_message.Message):
     __slots__ = ("robot_id", "object_ids", "level", "summary_only")

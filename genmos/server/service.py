@@ -33,6 +33,7 @@ from genmos.proto import convert
 from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
 from genmos.proto.convert import WireError
+from genmos.server import area
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
 from genmos.server.auth import TokenInterceptor, principal
 from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
@@ -74,6 +75,10 @@ def _rpc(reply_cls):
         return wrapper
 
     return deco
+
+
+def _dropped_text(dropped: int) -> str:
+    return f"; {dropped} points outside the search area dropped" if dropped else ""
 
 
 def _action_kind(action) -> str:
@@ -134,9 +139,24 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         self.registry.create(
             request.robot_id, parsed, owner=self._owner(context), memory_bytes=estimate
         )
-        return pb.CreateAgentReply(
+        reply = pb.CreateAgentReply(
             message="config accepted: the agent is built on the first UpdateSearchRegion (send the point cloud)"
         )
+        camera, default = area.agent_camera(parsed)
+        if camera is not None:
+            reply.camera.CopyFrom(
+                pb.CameraModel(
+                    fov_deg=camera.fov, aspect=camera.aspect, near=camera.near, far=camera.far
+                )
+            )
+            reply.camera_default = default
+            if default:
+                reply.message += (
+                    f"; no search.camera in the config: planning with the default camera "
+                    f"(fov {camera.fov:g} deg, aspect {camera.aspect:g}, {camera.near:g}-{camera.far:g} m); "
+                    "send your robot's camera in search.camera"
+                )
+        return reply
 
     @_rpc(pb.GetAgentCreationStatusReply)
     def GetAgentCreationStatus(self, request, context):
@@ -154,13 +174,20 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             if request.HasField("region_box")
             else None
         )
-        n = 0 if points is None else len(points)
         with session.locked(self.lock_timeout_s):
             if session.agent is None:
                 if request.action_id:
                     raise WireError(
                         "action_id: must be empty on the call that builds the agent (nothing was planned yet)"
                     )
+                the_area = area.configured_area(session.parsed, region)
+                points, dropped = area.crop(points, the_area)
+                if dropped and points is not None and not len(points):
+                    raise WireError(
+                        f"point_cloud.xyz: none of the {dropped} points is inside the search area "
+                        f"{area.describe(the_area)}: send world-frame points (see docs/protocol.md)"
+                    )
+                n = 0 if points is None else len(points)
                 try:
                     agent = self.builder.build(session.parsed, points, pose, region)
                 except Exception as exc:
@@ -170,13 +197,23 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                         f"{session.message} (fix it and send UpdateSearchRegion again)"
                     ) from None
                 session.agent, session.state, session.pose = agent, "ready", pose
-                session.message = f"agent built from {n} points"
-                return pb.UpdateSearchRegionReply(message=session.message, num_points=n)
+                session.area = the_area or area.bounding_box(points)
+                session.message = f"agent built from {n} points" + _dropped_text(dropped)
+                if the_area is None:
+                    session.message += "; the config has no area.bounds: the search area is these points' bounding box"
+                reply = pb.UpdateSearchRegionReply(
+                    message=session.message, num_points=n, points_dropped=dropped
+                )
+                if session.area is not None:
+                    reply.area.CopyFrom(convert.box3d_to_pb(session.area))
+                return reply
             if region is not None:
                 raise WireError(
                     "region_box: only allowed on the call that builds the agent; Reset to change the region"
                 )
             action_id = self._check_action_id(session, request.action_id)
+            points, dropped = area.crop(points, session.area)
+            n = 0 if points is None else len(points)
             add_region = getattr(session.agent, "update_search_region", None)
             if action_id is None and callable(add_region):
                 add_region(points, pose)  # a map piece only: no camera frame to fold in
@@ -187,9 +224,14 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             if action_id is not None:
                 session.pending = None
             self._announce_found(session)
-            return pb.UpdateSearchRegionReply(
-                message=f"search region updated with {n} points", num_points=n
+            reply = pb.UpdateSearchRegionReply(
+                message=f"search region updated with {n} points" + _dropped_text(dropped),
+                num_points=n,
+                points_dropped=dropped,
             )
+            if session.area is not None:
+                reply.area.CopyFrom(convert.box3d_to_pb(session.area))
+            return reply
 
     @_rpc(pb.CreatePlannerReply)
     def CreatePlanner(self, request, context):
@@ -258,6 +300,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         with session.locked(self.lock_timeout_s):
             agent = session.require_agent()
             action_id = self._check_action_id(session, request.action_id)
+            points, dropped = area.crop(points, session.area)
             observation = Observation(
                 camera_pose=pose,
                 detections=detections,
@@ -271,7 +314,9 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             if action_id is not None and finished:
                 session.pending = None
             found = self._announce_found(session)
-            reply = pb.ProcessObservationReply(visible=int(report.visible), done=bool(agent.done))
+            reply = pb.ProcessObservationReply(
+                visible=int(report.visible), done=bool(agent.done), points_dropped=dropped
+            )
             for oid, count in report.labelled.items():
                 reply.labelled[oid] = int(count)
             for det, reason in report.ignored:
@@ -279,6 +324,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             reply.found.extend(convert.found_to_pb(f) for f in found.values())
             reply.message = (
                 f"belief updated ({len(detections)} detections, {report.visible} voxels in view)"
+                + _dropped_text(dropped)
             )
             return reply
 

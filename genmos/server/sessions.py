@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from genmos.agent import Action, SearchAgent
-from genmos.geometry import Pose
+from genmos.geometry import Box3D, Pose
 from genmos.interrupt import CancelToken
 
 ROBOT_ID = re.compile(r"^[A-Za-z0-9_.:@/-]{1,128}$")
@@ -85,6 +85,7 @@ class Session:
     message: str = "config accepted: waiting for the first UpdateSearchRegion"
     pending: Action | None = None  # planned, not yet reported finished
     pose: Pose | None = None
+    area: Box3D | None = None  # what incoming clouds are cropped to (genmos.server.area)
     announced: set[str] = field(default_factory=set)  # found targets already streamed
     closed: bool = False
     plan_token: CancelToken | None = None  # the running plan's, set while planning
