@@ -138,23 +138,44 @@ def test_health_checks_log_at_debug(server, caplog):
     assert rec.rpc["rpc"] == "Check" and rec.levelno == logging.DEBUG
 
 
-def test_json_formatter_one_object_per_line():
+@pytest.fixture()
+def restore_logging():
+    root, genmos_log = logging.getLogger(), logging.getLogger("genmos")
+    saved = (list(root.handlers), root.level, genmos_log.level)
+    yield
+    for h in list(root.handlers):
+        root.removeHandler(h)
+    for h in saved[0]:
+        root.addHandler(h)
+    root.setLevel(saved[1])
+    genmos_log.setLevel(saved[2])
+
+
+def test_json_formatter_one_object_per_line(restore_logging):
     out = io.StringIO()
-    handler = logs.configure("info", as_json=True, stream=out)
-    try:
-        logging.getLogger("genmos.server.rpc").info(
-            "x", extra={"rpc": {"rpc": "PlanAction", "robot_id": "a\nb", "ms": 1.5, "status": None}}
-        )
-        logging.getLogger("genmos.server").debug("hidden at info")
-        logging.getLogger("genmos.server").warning('plain "text"')
-    finally:
-        logging.getLogger().removeHandler(handler)
+    logs.configure("info", as_json=True, stream=out)
+    logging.getLogger("genmos.server.rpc").info(
+        "x", extra={"rpc": {"rpc": "PlanAction", "robot_id": "a\nb", "ms": 1.5, "status": None}}
+    )
+    logging.getLogger("genmos.server").debug("hidden at info")
+    logging.getLogger("genmos.server").warning('plain "text"')
     lines = out.getvalue().splitlines()
     assert len(lines) == 2
     first, second = map(json.loads, lines)
     assert first["rpc"] == "PlanAction" and first["robot_id"] == "a\nb" and first["ms"] == 1.5
     assert "status" not in first and first["level"] == "info"
     assert second == {**second, "msg": 'plain "text"', "level": "warning"}
+
+
+def test_debug_is_genmos_debug_not_every_librarys(restore_logging):
+    out = io.StringIO()
+    logs.configure("debug", stream=out)
+    logging.getLogger("genmos.server.rpc").debug("mine")
+    logging.getLogger("numba.core.ssa").debug("not mine")
+    logging.getLogger("numba.core.ssa").warning("a library's warning")
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2 and lines[0].endswith("genmos.server.rpc mine"), lines
+    assert lines[1].endswith("a library's warning")
 
 
 def test_serve_log_json_and_level_from_the_command_line():

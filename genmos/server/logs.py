@@ -212,12 +212,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def configure(level: str = "info", as_json: bool = False, stream=None) -> logging.Handler:
-    """Route every log record of the process to ``stream`` (default stderr) at ``level``."""
+    """Route the process's log records to ``stream`` (default stderr): genmos's from ``level``
+    up, other libraries' (numba, grpc, ...) from WARNING up, so that ``debug`` shows genmos's
+    details without a compiler's."""
     handler = logging.StreamHandler(stream or sys.stderr)
     handler.setFormatter(JsonFormatter() if as_json else logging.Formatter(TEXT_FORMAT))
     root = logging.getLogger()
     for old in list(root.handlers):
         root.removeHandler(old)
     root.addHandler(handler)
-    root.setLevel(getattr(logging, level.upper()))
+    value = getattr(logging, level.upper())
+    logging.getLogger("genmos").setLevel(value)
+    root.setLevel(max(value, logging.WARNING))
     return handler
