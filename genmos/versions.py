@@ -46,10 +46,25 @@ def versions() -> dict[str, str | None]:
     return out
 
 
+def plugin_distributions() -> dict[str, str]:
+    """``{distribution: version}`` of every installed distribution with a ``genmos`` entry point
+    (genmos itself included: its built-in plugins are registered the same way)."""
+    out: dict[str, str] = {}
+    for ep in metadata.entry_points(group="genmos"):
+        dist = getattr(ep, "dist", None)
+        if dist is not None:
+            out[dist.metadata["Name"]] = dist.version
+    return dict(sorted(out.items()))
+
+
 def version_text() -> str:
-    """``genmos 0.1.0 (Python 3.11.7 on Linux x86_64)`` and one ``  dist version`` line each."""
+    """``genmos 0.1.0 (Python 3.11.7 on Linux x86_64)``, one ``  dist version`` line per key
+    library, and the installed plugin distributions."""
     v = versions()
     head = f"genmos {v.pop('genmos')} (Python {v.pop('python')} on {platform.system()} {platform.machine()})"
     width = max(map(len, v))
     lines = [f"  {name:<{width}}  {version or 'not installed'}" for name, version in v.items()]
-    return "\n".join([head, *lines])
+    plugins = plugin_distributions()
+    plugins.pop("genmos", None)
+    listed = ", ".join(f"{name} {version}" for name, version in plugins.items()) or "none"
+    return "\n".join([head, *lines, f"plugins: {listed}"])

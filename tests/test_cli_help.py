@@ -55,9 +55,17 @@ def test_version_names_genmos_python_and_the_key_libraries():
     assert out.returncode == 0, out.stderr
     import genmos
 
-    first, *rest = out.stdout.splitlines()
+    first, *rest, plugins = out.stdout.splitlines()
     assert first.startswith(f"genmos {genmos.__version__} (Python {platform.python_version()} ")
     table = dict(line.split() for line in rest)
+    installed = {
+        ep.dist.metadata["Name"]: ep.dist.version
+        for ep in metadata.entry_points(group="genmos")
+        if ep.dist.metadata["Name"] != "genmos"
+    }
+    assert plugins == "plugins: " + (
+        ", ".join(f"{n} {v}" for n, v in sorted(installed.items())) or "none"
+    )
     for dist in ("numpy", "numba", "pomdp-py", "grpcio", "protobuf", "pybullet"):
         assert table[dist] == metadata.version(dist)
     o3d = "open3d-cpu" if "open3d-cpu" in table else "open3d"
