@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -91,8 +92,9 @@ def test_the_example_driver_implements_exactly_the_required_methods():
 @pytest.mark.slow
 def test_pip_installing_the_example_makes_genmos_list_it(tmp_path):
     target = tmp_path / "site"
+    source = shutil.copytree(EXAMPLE, tmp_path / "minimal_plugin")  # the build writes beside it
     pip = [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target)]
-    out = subprocess.run([*pip, str(EXAMPLE)], capture_output=True, text=True, timeout=600)
+    out = subprocess.run([*pip, str(source)], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     env = {**os.environ, "PYTHONPATH": str(target)}
     listed = subprocess.run(
