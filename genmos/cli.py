@@ -2,7 +2,7 @@
 
 Each other sub-command registers itself from its own module (``run`` and ``validate`` from
 ``genmos.mission.cli``, ``plugins`` from ``genmos.plugins.cli``, ``serve`` from
-``genmos.server.cli``). The help texts are written for users: what a command does and an
+``genmos.server.cli``, ``sweep`` from ``genmos.sweep.cli``). The help texts are written for users: what a command does and an
 example.
 """
 
@@ -26,6 +26,7 @@ examples:
   genmos plugins                            list the robot drivers, detectors and priors
   genmos serve                              serve searches over gRPC on 127.0.0.1:50051
   genmos bench core                         time the belief engine
+  genmos sweep sweeps/paper-sims.yaml       run a parameter sweep (locally or on Ray)
 
 "genmos COMMAND --help" says more about each command. Documentation: README.md and docs/
 (missions.md, plugins.md, protocol.md) in the source tree."""

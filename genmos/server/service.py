@@ -37,8 +37,8 @@ from genmos.server import area
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
 from genmos.server.auth import TokenInterceptor, principal
 from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
-from genmos.server.memory import DEFAULT_SESSION_MB, MIB, check_session_bytes, default_total_mb
 from genmos.server.logs import RequestLogInterceptor
+from genmos.server.memory import DEFAULT_SESSION_MB, MIB, check_session_bytes, default_total_mb
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
 
 log = logging.getLogger("genmos.server")

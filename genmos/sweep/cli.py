@@ -9,6 +9,7 @@ from pathlib import Path
 
 def register(subparsers) -> None:
     from genmos.bench.executor import add_arguments
+    from genmos.cli import HelpFormatter
 
     p = subparsers.add_parser(
         "sweep",
@@ -17,6 +18,11 @@ def register(subparsers) -> None:
         "a CSV as it finishes; cells already in the CSV are skipped, so an interrupted sweep "
         "resumes. Then print success and time per setting with 95% intervals and plot them. "
         "Exit status: 0 all cells ran, 1 some failed, 2 invalid sweep, 130 interrupted.",
+        epilog="examples:\n"
+        "  genmos sweep sweeps/paper-sims.yaml --dry-run      list the cells, run nothing\n"
+        "  genmos sweep sweeps/paper-sims.yaml --workers 2    run them on a local Ray\n"
+        "sweep files and clusters: docs/sweeps.md",
+        formatter_class=HelpFormatter,
     )
     p.add_argument("sweep", help="the sweep YAML file")
     p.add_argument("--out", metavar="CSV", help="results file (default: the sweep's output)")
