@@ -243,7 +243,8 @@ def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
         targets.append(t)
     update: dict = {"area": area, "targets": targets}
     if mission.server_auth is not None:
-        files = {k: absolute(v) for k, v in mission.server_auth.model_dump().items() if v}
+        auth = mission.server_auth.model_dump().items()
+        files = {k: absolute(v, f"server_auth.{k}") for k, v in auth if v}
         update["server_auth"] = mission.server_auth.model_copy(update=files)
     return mission.model_copy(update=update)
 
