@@ -47,9 +47,14 @@ class DenseBelief:
             self.logv[self._block(level, c)] += np.log(f)
 
     def set_values(self, level, coords, values):
-        for c, v in zip(coords, values, strict=True):
-            with np.errstate(divide="ignore"):
-                self.logv[self._block(level, c)] = np.log(v) - level * LN8
+        """Each node's value over its non-zero cells (zeros stay zero); the last value wins."""
+        last = {tuple(int(x) for x in c): v for c, v in zip(coords, values, strict=True)}
+        for c, v in last.items():
+            block = self.logv[self._block(level, c)]
+            alive = np.isfinite(block)
+            if alive.any():
+                with np.errstate(divide="ignore"):
+                    block[alive] = np.log(v) - np.log(alive.sum())
 
     def log_value(self, level):
         s, k = self.size >> level, 1 << level
@@ -117,6 +122,22 @@ def test_set_values_gives_the_initial_value_and_parents_sum_children(leaf_invari
     assert np.exp(belief.log_value(2, np.array([0, 1, 1]))[0]) == pytest.approx(100 + 7 * 8)
     assert np.exp(belief.log_normalizer) == pytest.approx(512 - 8 + 100)
     leaf_invariants(belief.tree)
+
+
+def test_set_values_on_a_node_partly_outside_the_region_leaves_zero_mass_outside():
+    """A prior node cut by the region's edge gives its value to its in-region voxels only."""
+    from genmos.local3d.prior import region_belief
+
+    mask = np.zeros((8, 8, 8), bool)
+    mask[:5] = True  # the region ends inside the level-1 nodes with x in 4..5
+    belief = region_belief(mask)
+    belief.set_values(1, np.array([[2, 1, 1], [3, 0, 0]]), 50.0)
+    dense = belief.dense(0)
+    assert dense[~mask].sum() == 0.0
+    assert np.exp(belief.log_value(1, np.array([2, 1, 1]))[0]) == pytest.approx(50.0)
+    assert np.exp(belief.log_value(1, np.array([3, 0, 0]))[0]) == 0.0  # wholly outside: stays 0
+    # the node's value is shared by its 4 in-region voxels
+    assert np.allclose(np.exp(belief.log_value(0, np.array([[4, 2, 2], [4, 3, 3]]))), 12.5)
 
 
 def test_setting_a_node_back_to_its_default_prunes_it():

@@ -26,7 +26,7 @@ from functools import lru_cache
 import numpy as np
 
 from genmos.local3d import morton
-from genmos.local3d.octree import LinearOctree, _morton_order
+from genmos.local3d.octree import LinearOctree, _last_of_each, _morton_order
 
 # An updated belief whose leaves take more bytes per ground voxel than this is kept dense (one
 # float64 per voxel, 8 bytes). A leaf takes 17 bytes, so this is about a quarter of the voxels as
@@ -180,20 +180,40 @@ class OctreeBelief:
 
     # ----------------------------------------------------------------------------- editing
     def set_values(self, level: int, coords: np.ndarray, values: np.ndarray | float) -> None:
-        """Insert nodes with initial values Val_1 (each spread evenly over its ground cells).
+        """Insert nodes with initial values Val_1, each spread evenly over the node's ground cells
+        that have a value now (a voxel of value 0 is outside the search region and stays so: a
+        node partly outside the region gives all its value to its in-region part, and a node
+        wholly outside stays 0). For a repeated node the last value wins.
 
         A value of 0 excludes the node from the search space. Raises ValueError (and changes
         nothing) if the values would leave no voxel with a non-zero value.
         """
-        values = np.broadcast_to(np.asarray(values, dtype=np.float64), (len(_as_coords(coords)),))
+        coords = _as_coords(coords)
+        values = np.broadcast_to(np.asarray(values, dtype=np.float64), (len(coords),))
         if not np.all(np.isfinite(values) & (values >= 0)):
             raise ValueError("values must be finite and >= 0")
-        codes = self.tree.node_codes(level, _as_coords(coords))
-        with np.errstate(divide="ignore"):
-            logd = np.log(values) - level * np.log(8.0) - self._log_scale
+        codes, last = _last_of_each(self.tree.node_codes(level, coords))
+        values = values[last]
+        zero_leaves = ~np.isfinite(self.tree.logd)
+        if zero_leaves.any():
+            # log of the number of in-region ground cells of each node
+            support = self.tree.copy()
+            support.logd = np.where(zero_leaves, -np.inf, 0.0)
+            log_cells = support.log_mass(level, codes)
+        else:
+            log_cells = np.full(codes.shape, level * np.log(8.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logd = np.where(
+                np.isfinite(log_cells), np.log(values) - log_cells - self._log_scale, -np.inf
+            )
         # Only zeros can empty the belief; keep the old leaves then, so a refused call is a no-op.
-        backup = self.tree.copy() if np.any(values == 0) else None
+        backup = self.tree.copy() if np.any(values == 0) or zero_leaves.any() else None
         self.tree.assign_log(level, codes, logd)
+        if zero_leaves.any():  # the voxels that were 0 inside the nodes are 0 again
+            zl, zs = backup.levels[zero_leaves], backup.starts[zero_leaves]
+            for lv in np.unique(zl):
+                at = zl == lv
+                self.tree.assign_log(int(lv), zs[at] >> (3 * int(lv)), -np.inf)
         if backup is not None and not np.isfinite(self.tree.logd).any():
             self.tree.starts, self.tree.levels, self.tree.logd = (
                 backup.starts,
