@@ -15,11 +15,14 @@ from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
 from genmos.local3d.mos import FIND, MosModel, MosState
-from genmos.local3d.observation import Detection
+from genmos.local3d.observation import Detection, DetectorModel
 from genmos.local3d.views import DIRECTIONS_PER_NODE as D
 from genmos.scene import boxes_points, table
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
+# scripted detections out of view count too (the paper's rule would ignore them): for the Find
+# tests, which are about what Find declares, not what a frame labels
+WHOLE_BOX = DetectorModel(box_labels="whole-box")
 FURNITURE = table(1.2, 1.6, 1.0, 0.8, 0.7) + [((2.4, 0.2, 0.0), (2.9, 0.7, 0.5))]
 POINTS = boxes_points(FURNITURE, spacing=0.05)
 TARGETS = {
@@ -114,7 +117,9 @@ def test_a_mismatched_action_id_is_refused_and_changes_nothing():
 def test_find_after_a_detection_declares_the_target_at_the_detection_centre():
     # scripted detections need not be in view here: no Find cone
     agent = LocalSearchAgent(
-        config(kind="greedy", targets=("cup", "book"), find_angle_deg=180.0), POINTS, START
+        config(kind="greedy", targets=("cup", "book"), find_angle_deg=180.0, detector=WHOLE_BOX),
+        POINTS,
+        START,
     )
     agent.update(Observation(START, [cup_detection()], elapsed_s=2.0))
     find = agent.plan()
@@ -138,7 +143,7 @@ def test_find_after_a_detection_declares_the_target_at_the_detection_centre():
 
 
 def test_find_declares_only_what_its_own_frame_detects():
-    agent = LocalSearchAgent(config(kind="greedy"), POINTS, START)
+    agent = LocalSearchAgent(config(kind="greedy", detector=WHOLE_BOX), POINTS, START)
     agent.update(Observation(START, [cup_detection()]))
     find = agent.plan()
     assert isinstance(find, FindAction)
@@ -379,7 +384,9 @@ def test_find_counts_only_detections_near_the_view_axis():
     axis_target = START.position + 1.0 * START.rotation[:, 2]  # straight ahead
     off_axis = START.transform(np.array([[0.8, 0.0, 1.0]]))[0]  # 38.7 deg off the axis
     for where, expect in ((axis_target, True), (off_axis, False)):
-        agent = LocalSearchAgent(config(kind="greedy", find_angle_deg=30.0), POINTS, START)
+        agent = LocalSearchAgent(
+            config(kind="greedy", find_angle_deg=30.0, detector=WHOLE_BOX), POINTS, START
+        )
         agent.update(Observation(START, [cup_detection(where)]))
         find = agent.plan()
         assert isinstance(find, FindAction)

@@ -1,5 +1,6 @@
-"""update_beliefs against a brute-force dense update: alpha on labelled voxels, beta on the other
-visible ones, occluded voxels untouched, bad detections reported and without effect."""
+"""update_beliefs against a brute-force dense update: alpha on labelled voxels (a box's voxels in
+the visible volume, the paper's rule), beta on the other visible ones, occluded voxels untouched,
+bad detections reported and without effect."""
 
 from __future__ import annotations
 
@@ -83,6 +84,7 @@ def test_box_detection_multiplies_box_voxels_by_alpha_and_other_visible_by_beta(
     report = update_beliefs(beliefs, volume, [Detection("book", box)], MODEL)
     seen, in_box = visible_dense(volume, 16), brute_box_mask(box)
     assert in_box.sum() == 8  # x in [0.45, 0.59], y in [0.73, 0.81], z in [0.28, 0.38]: 2 x 2 x 2
+    assert np.all(seen[in_box]), "the box must be in view for this test"
     assert_log_equal(log_values(beliefs["book"]), expected_after(before["book"], in_box, seen))
     assert_log_equal(
         log_values(beliefs["cup"]), expected_after(before["cup"], np.zeros_like(seen), seen)
@@ -94,15 +96,48 @@ def test_box_detection_multiplies_box_voxels_by_alpha_and_other_visible_by_beta(
     assert beliefs["book"].dense(0)[in_box].sum() > 1 - 1e-5  # 8e8 against < 4096 others
 
 
-def test_box_voxels_are_labelled_even_where_hidden_by_the_objects_own_surface(volume):
-    # A box straddling the wall: its voxels behind the wall are not visible, still labelled.
+def test_a_box_labels_only_its_voxels_in_the_visible_volume(volume):
+    # A box straddling the wall: its voxels behind the wall are not in V and keep their value
+    # (the paper labels only voxels in V).
     beliefs = fresh_beliefs()
     before = log_values(beliefs["book"])
     box = Box3D([0.95, 0.8, 0.3], [0.25, 0.2, 0.2])
     seen, in_box = visible_dense(volume, 16), brute_box_mask(box)
     assert (in_box & ~seen).any() and (in_box & seen).any()
-    update_beliefs(beliefs, volume, [Detection("book", box)], MODEL)
+    report = update_beliefs(beliefs, volume, [Detection("book", box)], MODEL)
+    assert_log_equal(log_values(beliefs["book"]), expected_after(before, in_box & seen, seen))
+    assert report.labelled["book"] == (in_box & seen).sum()
+
+
+def test_the_whole_box_option_labels_voxels_hidden_by_the_objects_own_surface(volume):
+    beliefs = fresh_beliefs()
+    before = log_values(beliefs["book"])
+    box = Box3D([0.95, 0.8, 0.3], [0.25, 0.2, 0.2])
+    seen, in_box = visible_dense(volume, 16), brute_box_mask(box)
+    model = DetectorModel(alpha=MODEL.alpha, beta=MODEL.beta, box_labels="whole-box")
+    update_beliefs(beliefs, volume, [Detection("book", box)], model)
     assert_log_equal(log_values(beliefs["book"]), expected_after(before, in_box, seen))
+
+
+def test_a_box_out_of_view_labels_nothing_and_is_reported(volume):
+    """A box above the frustum (inside the octree) raises no unseen voxel: it is ignored, and
+    its reason does not say "outside" (the octree holds it)."""
+    reference = fresh_beliefs()
+    update_beliefs(reference, volume, [], MODEL)
+    beliefs = fresh_beliefs()
+    box = Box3D([0.05, 0.1, 1.45], [0.08, 0.15, 0.15])  # beside the camera, out of view
+    assert not (brute_box_mask(box) & visible_dense(volume, 16)).any()
+    det = Detection("book", box)
+    report = update_beliefs(beliefs, volume, [det], MODEL)
+    assert [d for d, _ in report.ignored] == [det]
+    assert "not in view" in report.ignored[0][1] and "outside" not in report.ignored[0][1]
+    for oid in beliefs:
+        assert np.array_equal(log_values(beliefs[oid]), log_values(reference[oid]))
+
+
+def test_box_labels_must_be_a_known_rule():
+    with pytest.raises(ValueError, match="box_labels"):
+        DetectorModel(box_labels="everything")
 
 
 def test_label_only_detection_multiplies_every_visible_voxel_by_alpha(volume):
@@ -165,10 +200,9 @@ def test_two_boxes_and_a_partly_outside_box_label_their_union_once(volume):
     )
     union = brute_box_mask(a) | brute_box_mask(b) | brute_box_mask(c)
     assert (brute_box_mask(a) & brute_box_mask(b)).any()
-    assert_log_equal(
-        log_values(beliefs["book"]), expected_after(before, union, visible_dense(volume, 16))
-    )
-    assert report.labelled["book"] == union.sum()
+    seen = visible_dense(volume, 16)
+    assert_log_equal(log_values(beliefs["book"]), expected_after(before, union & seen, seen))
+    assert report.labelled["book"] == (union & seen).sum()
 
 
 def test_label_only_and_box_together_label_the_union(volume):
@@ -179,7 +213,7 @@ def test_label_only_and_box_together_label_the_union(volume):
     seen = visible_dense(volume, 16)
     in_box = brute_box_mask(box)
     assert not (in_box & seen).any()
-    assert_log_equal(log_values(beliefs["cup"]), expected_after(before, seen | in_box, seen))
+    assert_log_equal(log_values(beliefs["cup"]), expected_after(before, seen, seen))
 
 
 def test_update_at_level_1_multiplies_whole_nodes():
@@ -191,7 +225,7 @@ def test_update_at_level_1_multiplies_whole_nodes():
     update_beliefs(beliefs, volume, [Detection("book", box)], MODEL)
     seen = visible_dense(volume, 8)
     in_box = brute_box_mask(box, level=1)
-    assert_log_equal(log_values(beliefs["book"], 1), expected_after(before, in_box, seen))
+    assert_log_equal(log_values(beliefs["book"], 1), expected_after(before, in_box & seen, seen))
     # every ground voxel of a node got the node's factor: ground values stay uniform per node
     ground = log_values(beliefs["book"], 0).reshape(8, 2, 8, 2, 8, 2)
     assert np.all(ground.max(axis=(1, 3, 5)) == ground.min(axis=(1, 3, 5)))

@@ -4,10 +4,11 @@ The paper's observation model: within the visible volume V every voxel is labell
 object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). For target i,
 ``Val(v) *= alpha`` where v is labelled i and ``Val(v) *= beta`` where v is labelled FREE;
 UNKNOWN voxels keep their value; a voxel seen only at a grazing angle gets
-``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels
-overlapping the box (seen or hidden by the object's own surface); a label-only detection labels
-all of V; no detection leaves all of V FREE for that target. One visible volume serves every
-target.
+``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels of
+V overlapping the box (the paper's rule: a voxel nobody saw is UNKNOWN, whatever the box says;
+``DetectorModel.box_labels = "whole-box"`` labels the whole box, hidden voxels included); a
+label-only detection labels all of V; no detection leaves all of V FREE for that target. One
+visible volume serves every target.
 """
 
 from __future__ import annotations
@@ -33,6 +34,9 @@ class Detection:
     score: float = 1.0
 
 
+BOX_LABELS = ("visible", "whole-box")
+
+
 @dataclass(frozen=True)
 class DetectorModel:
     """Detector quality: ``alpha`` scales voxels labelled the object, ``beta`` free ones."""
@@ -47,6 +51,9 @@ class DetectorModel:
     # (44.3 s against 39.7 s) and cut `bench hier` to 65% from 85% (200 local simulations):
     # 1 stays the default. The local 3D search's option; the 2D fold-back uses plain beta.
     grazing: float = 1.0
+    # Which voxels a box labels: "visible" (the box's voxels in V, the paper's rule) or
+    # "whole-box" (every voxel of the box, seen or not).
+    box_labels: str = "visible"
 
     def __post_init__(self):
         if not (
@@ -57,6 +64,10 @@ class DetectorModel:
             )
         if not (np.isfinite(self.grazing) and 0.0 <= self.grazing <= 1.0):
             raise ValueError(f"detector grazing must be in [0, 1], got {self.grazing}")
+        if self.box_labels not in BOX_LABELS:
+            raise ValueError(
+                f"detector box_labels: expected one of {list(BOX_LABELS)}, got {self.box_labels!r}"
+            )
 
 
 @dataclass
@@ -68,12 +79,26 @@ class UpdateReport:
     ignored: list[tuple[Detection, str]] = field(default_factory=list)
 
 
-def labelled_codes(volume: VisibleVolume, detection: Detection) -> np.ndarray:
-    """Sorted Morton codes (at the volume's level) of the voxels a detection labels."""
+def box_codes(volume: VisibleVolume, box: Box3D) -> np.ndarray:
+    """Sorted Morton codes (at the volume's level) of the grid's voxels overlapping ``box``."""
+    coords = volume.grid.box_voxels(box.min, box.max, volume.level)
+    return unique_sorted(morton.encode_xyz(coords))
+
+
+def labelled_codes(
+    volume: VisibleVolume, detection: Detection, box_labels: str = "visible"
+) -> np.ndarray:
+    """Sorted Morton codes (at the volume's level) of the voxels a detection labels: all of V
+    for a label-only detection, else the box's voxels in V (``"whole-box"``: all of them)."""
     if detection.box is None:
         return volume.codes
-    coords = volume.grid.box_voxels(detection.box.min, detection.box.max, volume.level)
-    return unique_sorted(morton.encode_xyz(coords))
+    codes = box_codes(volume, detection.box)
+    if box_labels == "whole-box":
+        return codes
+    seen = volume.codes
+    if codes.size == 0 or seen.size == 0:
+        return codes[:0]
+    return codes[seen[np.minimum(np.searchsorted(seen, codes), seen.size - 1)] == codes]
 
 
 def update_beliefs(
@@ -92,9 +117,12 @@ def update_beliefs(
                 (det, f"object_id {det.object_id!r} is not a target of this search")
             )
             continue
-        codes = labelled_codes(volume, det)
-        if codes.size == 0:
+        if det.box is not None and box_codes(volume, det.box).size == 0:
             report.ignored.append((det, "its box lies outside the search region's octree"))
+            continue
+        codes = labelled_codes(volume, det, model.box_labels)
+        if codes.size == 0:
+            report.ignored.append((det, "its box is not in view (no voxel of it was seen)"))
             continue
         per_target[det.object_id].append(codes)
     for oid, belief in beliefs.items():
