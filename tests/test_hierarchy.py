@@ -1,6 +1,6 @@
 """HierarchicalSearch in the benchmark lobby: the Stay hand-over (a local agent whose belief
 marginal is the 2D belief of its region), 3D fields of view folded into the 2D belief by the seen
-fraction of each column, local beliefs kept and reused, and a seeded end-to-end search."""
+fraction of each column, local searches kept and resumed, and a seeded end-to-end search."""
 
 from __future__ import annotations
 
@@ -117,8 +117,8 @@ def test_stay_hands_over_a_local_agent_with_the_2d_marginal(world):
     answer(hs, world, action)
     agent = hs.active
     assert isinstance(agent, LocalSearchAgent) and agent in hs.local_agents.values()
-    for oid, p in before.items():  # the hand-over itself does not touch the 2D belief
-        assert np.array_equal(hs.beliefs2d[oid].prob, p)
+    for oid, p in before.items():  # the hand-over itself does not change the 2D belief
+        assert np.allclose(hs.beliefs2d[oid].prob, p, rtol=1e-12, atol=1e-18)
     check_hand_over(hs, agent)
     # and control now runs through the local agent
     local = hs.plan()
@@ -127,17 +127,21 @@ def test_stay_hands_over_a_local_agent_with_the_2d_marginal(world):
 
 
 def test_hand_over_with_an_occupancy_prior_keeps_the_marginal(world):
-    """The occupancy prior only shares each cell's mass out within its columns."""
+    """The occupancy prior (the area's, on the map grid) shares each cell's mass out within its
+    columns, and the local belief is its slice."""
     target = TargetSpec("cat", (0.1,) * 3, prior="occupancy")
     hs = make_search(world, targets=(target,))
     hs.update(Observation(START, world.detect(START)))  # a non-uniform 2D belief
     box = Box3D([2.8, 1.9, 0.75], [3.2, 3.2, 1.5])
     agent = hs._create_local(box, points_in(world, box))
     check_hand_over(hs, agent)
-    # within a full cell, voxels in occupied 4^3 blocks get the prior's weight of 100 x the others
+    # within a full cell, voxels in occupied 4^3 blocks of the map get the prior's weight of
+    # 100 x the others
     dense = agent.octree_beliefs["cat"].dense(0)
-    blocks = agent.occupancy.dense(2)
-    boosted = np.repeat(np.repeat(np.repeat(blocks, 4, 0), 4, 1), 4, 2) & agent.region
+    blocks = hs.map_occ.dense(2)
+    on_map = np.repeat(np.repeat(np.repeat(blocks, 4, 0), 4, 1), 4, 2)
+    off, m = np.array(agent.grid.offset) - np.array(hs.map_grid.offset), agent.grid.size
+    boosted = on_map[tuple(slice(o, o + m) for o in off)] & agent.region
     cm = ColumnMap(hs.region, agent.grid, agent.region)
     mixed = [
         c
@@ -206,22 +210,6 @@ def test_a_3d_view_lowers_each_cell_by_the_seen_fraction_of_its_column(world):
     assert np.all(ratio > beta + 0.04)
 
 
-def test_a_detection_raises_the_cells_under_its_box(world):
-    hs = make_search(world)
-    p0 = hs.beliefs2d["cat"].prob
-    pose = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))
-    f = visible_fraction(hs, pose)
-    center = np.array([3.05, 2.85, 0.3])  # a 0.1 m box inside one cell, in view
-    hs.update(Observation(pose, [Detection("cat", Box3D(center, [0.1] * 3))]))
-    det = config(SEED).local.detector
-    cell, _ = hs.region.cell_of(center[None])
-    factors = (1 - f) + f * det.beta
-    factors[tuple(cell[0])] = det.alpha
-    want = p0 * factors
-    want /= want.sum()
-    assert np.allclose(hs.beliefs2d["cat"].prob, want, rtol=1e-9, atol=1e-15)
-
-
 class ScriptedPlanner:
     """Returns the given global choices in turn (callables get the planning context)."""
 
@@ -238,7 +226,7 @@ def far_node(ctx) -> Move:
     return Move(int(np.argmax(np.linalg.norm(ctx.graph.positions - here, axis=1))))
 
 
-def test_a_local_belief_is_kept_and_reused_on_return(world):
+def test_a_local_search_is_kept_and_resumed_on_return(world):
     hs = make_search(world, local_max_steps=1)
     hs.planner = ScriptedPlanner([STAY, far_node, STAY, STAY])
     hs.update(Observation(START, world.detect(START)))
@@ -248,17 +236,14 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
     agent = hs.active
     assert isinstance(agent, LocalSearchAgent)
     step(hs, world, hs.plan())  # one local step
-    # Mark the local belief with a detection only the local agent hears (an unsolicited frame,
-    # not through the hierarchy): no fresh spread of the 2D belief can hold this peak. (Without
-    # a mark, the 2D fold-back of the same frames can spread back into the same 3D belief.)
+    # Mark the local belief with a detection the local search hears (an unsolicited frame):
+    # what it learns goes into the record, and a resume starts from there.
     seen = agent.camera.visible_volume(hs.camera_pose, agent.grid, agent.occupancy).coords
     seen = seen[agent.region[tuple(seen.T)]]
     mark = agent.grid.center(seen[len(seen) // 2][None], 0)[0]
-    agent.update(Observation(hs.camera_pose, [Detection("cat", Box3D(mark, (0.05,) * 3))]))
+    hs.update(Observation(hs.camera_pose, [Detection("cat", Box3D(mark, (0.05,) * 3))]))
     peak = agent.beliefs()["cat"].peak_position
     assert np.linalg.norm(np.subtract(peak, mark)) < 0.1
-    objects = dict(agent.octree_beliefs)
-    kept = {oid: b.dense(0) for oid, b in agent.octree_beliefs.items()}
     away = hs.plan()  # the step budget is spent: back to the global planner, which moves away
     assert hs.active is None and isinstance(away, MoveAction) and away.action_id.startswith("g")
     assert np.linalg.norm(away.viewpoint.position[:2] - START.position[:2]) > 1.5
@@ -275,16 +260,11 @@ def test_a_local_belief_is_kept_and_reused_on_return(world):
     )
     assert hs.active is agent and len(hs.local_agents) == 2
     assert isinstance(resumed, MoveAction | FindAction) and not resumed.action_id.startswith("g")
-    # its belief is the one it built (and kept up to date with the frames taken since), not a
-    # fresh spread of the 2D belief
-    fresh = hs._create_local(request.box, points_in(world, request.box))
-    for oid, dense in kept.items():
-        assert agent.octree_beliefs[oid] is objects[oid]
-        now = agent.octree_beliefs[oid].dense(0)
-        assert not np.allclose(now, fresh.octree_beliefs[oid].dense(0))
-        assert np.allclose(now.sum(), dense.sum())
-    assert agent.beliefs()["cat"].peak_position == peak  # the mark is still there
-    assert np.linalg.norm(np.subtract(fresh.beliefs()["cat"].peak_position, mark)) > 0.1
+    # its belief is the record's slice (what it learnt, and the frames taken since): the mark is
+    # still there
+    want = hs.area_belief.slice("cat", agent.grid, agent.region).dense(0)
+    assert np.allclose(agent.octree_beliefs["cat"].dense(0), want, rtol=1e-9, atol=1e-15)
+    assert agent.beliefs()["cat"].peak_position == peak
 
 
 def test_a_resumed_local_search_skips_targets_found_since(world):

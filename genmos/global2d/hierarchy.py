@@ -11,12 +11,11 @@ so a return visit reuses the belief built there. The loop is the same as for a l
             in-region voxels of its column), and it plans until its region's mass drops below
             a fraction of what it was, its targets are found, or its step budget ends.
 
-Under the 2D belief lies one 3D belief per target over the whole area on the coarse map (0.1 m
-voxels: the prior, times beta for every time a voxel was seen). The 2D belief is its column
-marginal, so every camera frame, wherever it comes from, lowers a cell by the share of its
-column's mass that was seen free, and seeing the same voxels again lowers only them again.
-A hand-over shares each cell's mass out within its column by the local prior times what that
-3D belief has seen at each height.
+Under the 2D belief lies the belief of record (:class:`~genmos.global2d.area_belief.AreaBelief`):
+one 3D belief per target over the whole area on the coarse map (0.1 m voxels). The 2D belief is
+its column marginal; a local search's belief is a slice of it, taken at hand-over and again at
+every resume, and the frames the local search takes are written back into it, so the 2D and the
+local beliefs agree over the local box. Local octrees sit on the map grid by whole voxels.
 
 The global planner's model is the 3D-MOS one in 2D, with three changes that made it work in
 the lobby (`genmos bench hier`): a view detects a target in a cell with the probability that it
@@ -28,6 +27,7 @@ robot, the one with the most mass.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
@@ -43,6 +43,7 @@ from genmos.agent import (
     check_can_plan,
 )
 from genmos.geometry import Box3D, Pose
+from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
@@ -55,7 +56,7 @@ from genmos.local3d.mos import Find, Stay, Tables
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
 from genmos.local3d.planners import PlanningContext, make_planner
-from genmos.local3d.prior import region_mask
+from genmos.local3d.prior import region_belief, region_mask
 from genmos.local3d.views import most_mass_views
 
 BOX_MARGIN = 0.3  # a local box holds the robot at least this far (m) from its edges
@@ -65,15 +66,16 @@ GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
 
 
 def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float) -> VoxelGrid:
-    """The smallest power-of-two cube (<= 128 a side, coarser if needed) covering the area."""
+    """The smallest power-of-two cube (<= 128 a side, its voxels doubled if needed, so local
+    octrees still sit on it by whole voxels) covering the area."""
     extent = float(np.max(hi - lo))
     res = resolution
     size = 1
     while size * res < extent:
-        size *= 2
-        if size > 128:
-            size, res = 128, extent / 128
-            break
+        if size < 128:
+            size *= 2
+        else:
+            res *= 2
     return VoxelGrid((lo[0], lo[1], lo[2]), res, size)
 
 
@@ -84,12 +86,21 @@ class HierarchicalSearch:
         config: the hierarchical configuration.
         point_cloud: (N, 3) world points of the whole area (floor, furniture).
         camera_pose: the camera pose now.
+        prior_plugins: prior objects by name (from installed plugins) for targets that name them.
     """
 
-    def __init__(self, config: HierarchicalConfig, point_cloud, camera_pose: Pose):
+    def __init__(
+        self,
+        config: HierarchicalConfig,
+        point_cloud,
+        camera_pose: Pose,
+        *,
+        prior_plugins: Mapping | None = None,
+    ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
         self.config = config
+        self.prior_plugins = dict(prior_plugins or {})
         self.targets = list(config.targets)
         self.camera = config.local.camera
         self.detector = config.local.detector
@@ -113,6 +124,14 @@ class HierarchicalSearch:
             config.robot_radius,
         )
         self.map_grid = _map_grid(lo, hi, config.map_resolution)
+        try:  # local octrees sit on the map grid by whole voxels: refuse what cannot
+            VoxelGrid.on(self.map_grid, lo, config.local.octree_size, config.local.resolution)
+        except ValueError as e:
+            raise ValueError(
+                f"map_resolution / local resolution: the area's map voxels "
+                f"({self.map_grid.resolution} m) must be the local voxels "
+                f"({config.local.resolution} m) times 1, 2, 4...; {e}"
+            ) from None
         self.map_occ = OccupancyOctree(self.map_grid)
         self.map_occ.add_points(self.points)
         map_mask = region_mask(self.map_grid, (lo, hi))
@@ -120,22 +139,22 @@ class HierarchicalSearch:
         search = self.region.search.ravel() & self.columns.cells_with_voxels()
         cell = self.columns.voxel_cell
         in_search = (cell >= 0) & search[np.maximum(cell, 0)]
-        # One 3D belief per target over the whole area on the coarse map, kept as log values:
-        # the 2D belief is its column marginal, so repeated views of the same voxels lower a
-        # cell only as much as they lower what is really left there (a per-frame "seen fraction"
-        # would compound and clear a cell whose upper half was never seen).
-        self._log3d: dict[str, np.ndarray] = {}
-        self._log_seen: dict[str, np.ndarray] = {}  # the observations' part of it
-        self.beliefs2d: dict[str, GridBelief] = {}
-        for t in self.targets:
-            with np.errstate(divide="ignore"):
-                log_w = np.log(self._map_prior(t, map_mask))
-            self._log3d[t.object_id] = np.where(in_search, log_w, -np.inf)
-            self._log_seen[t.object_id] = np.zeros_like(log_w)
-            self.beliefs2d[t.object_id] = self._marginal(t.object_id)
+        # The belief of record: one 3D belief per target over the whole area on the coarse map;
+        # the 2D belief is its column marginal (repeated views of the same voxels lower a cell
+        # only as much as they lower what is really left there).
+        self.area_belief = AreaBelief(
+            self.columns,
+            {t.object_id: self._map_prior(t, map_mask) for t in self.targets},
+            in_search,
+        )
+        self.beliefs2d: dict[str, GridBelief] = {
+            t.object_id: self.area_belief.marginal(t.object_id) for t in self.targets
+        }
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
         self.local_agents: dict[tuple[int, int], LocalSearchAgent] = {}
+        # per local agent (by id): the targets whose belief there is a slice of the record
+        self._recorded: dict[int, set[str]] = {}
         self.active: LocalSearchAgent | None = None
         self._active_key: tuple[int, int] | None = None
         self._local_steps = 0
@@ -143,6 +162,7 @@ class HierarchicalSearch:
         self._found: dict[str, FoundObject] = {}
         self._detected: dict = {}
         self._pending = None
+        self._pending_level: str | None = None  # "global" or "local": who planned _pending
         self._graph: TopoGraph | None = None
         self._views: ViewSet2D | None = None
         self._tables: Tables | None = None
@@ -160,15 +180,17 @@ class HierarchicalSearch:
         self._find_failed = False  # the last global Find found nothing
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
-        """Prior weights of one target over the coarse map: its occupancy or support prior, or
-        equal weights (any other prior is a local matter)."""
-        if target.prior in ("occupancy", "support"):
-            return make_prior(target, map_mask, self.map_grid, self.map_occ).dense(0)
-        return map_mask.astype(float)
-
-    def _marginal(self, object_id: str) -> GridBelief:
-        log_cells = self.columns.cell_log_mass(self._log3d[object_id])
-        return GridBelief.from_log(log_cells.reshape(self.region.shape))
+        """Prior weights of one target over the coarse map, from its named prior (plugin priors
+        included): the local searches take their beliefs from it."""
+        if target.prior == "values":
+            raise ValueError(
+                f"targets[{target.object_id}].prior: 'values' is shaped for one octree; a "
+                "hierarchical search needs a prior over the whole area (from-file with a .npz of "
+                "points and values, or a plugin)"
+            )
+        return make_prior(target, map_mask, self.map_grid, self.map_occ, self.prior_plugins).dense(
+            0
+        )
 
     # ----------------------------------------------------------------------------- facade
     @property
@@ -236,7 +258,7 @@ class HierarchicalSearch:
             self._local_steps += 1
             action = self.active.plan()
             self.last_stats = {"level": "local", **self.active.last_stats}
-            self._pending = action
+            self._pending, self._pending_level = action, "local"
             return action
         t0 = time.perf_counter()
         try:
@@ -244,8 +266,9 @@ class HierarchicalSearch:
             choice = self.planner.plan(ctx)
             self.last_stats = {"level": "global", **ctx.stats}
             self._step += 1
+            level = "global"
             if isinstance(choice, Stay):
-                action = self._stay()
+                action, level = self._stay()
             elif isinstance(choice, Find):
                 action = FindAction(f"g{self._step}-find")
             else:
@@ -253,34 +276,42 @@ class HierarchicalSearch:
                 action = MoveAction(f"g{self._step}-move-{choice.node}", self._views.poses[view])
         finally:
             self._global_planning_s += time.perf_counter() - t0
-        if isinstance(action, MoveAction | FindAction | RegionRequest):
-            self._pending = action
+        self._pending, self._pending_level = action, level
         return action
 
-    def _stay(self):
-        """Start (or resume) a local search around the robot."""
+    def _local_box(self, center_xy) -> Box3D:
+        """The box of a local search centred near ``center_xy``: its corner on the map grid's
+        lattice (whole voxels from the map's origin), from the area's floor up to its top or
+        the octree's height."""
         extent = self.config.local.octree_size * self.config.local.resolution
         lo, hi = self.area
+        corner = np.array([center_xy[0] - extent / 2, center_xy[1] - extent / 2, lo[2]])
+        grid = VoxelGrid.on(
+            self.map_grid, corner, self.config.local.octree_size, self.config.local.resolution
+        )
+        box_lo = grid.lo
+        box_hi = np.array([box_lo[0] + extent, box_lo[1] + extent, min(hi[2], box_lo[2] + extent)])
+        return Box3D((box_lo + box_hi) / 2, box_hi - box_lo)
+
+    def _stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str]:
+        """Start (or resume) a local search around the robot: the action and its level."""
         center = self._box_center(self.camera_pose.position[:2])
         key = self._region_key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
         kept = self.local_agents.get(key)
         if kept is not None:
-            # Targets found since it last ran are not searched (nor Found) again. It holds every
-            # target unfound when it was made, so one is left while the search goes on.
-            for oid, f in self._found.items():
-                if oid in kept.octree_beliefs and oid not in kept.found():
-                    kept.mark_found(f)
+            # Resumed with its slice of the record (what was seen meanwhile included); targets
+            # found since it last ran are not searched (nor Found) again. It holds every target
+            # unfound when it was made, so one is left while the search goes on.
+            recorded = self._recorded[id(kept)] - set(self._found)
+            beliefs = {oid: self.area_belief.slice(oid, kept.grid, kept.region) for oid in recorded}
+            kept.resume(self.camera_pose, beliefs, self._found)
             self._activate(key, kept)
             self._local_steps = 1
             action = self.active.plan()
             self.last_stats = {"level": "local", **self.active.last_stats}
-            return action
-        box_lo = np.array([center[0] - extent / 2, center[1] - extent / 2, lo[2]])
-        box_hi = np.array(
-            [center[0] + extent / 2, center[1] + extent / 2, min(hi[2], lo[2] + extent)]
-        )
-        return RegionRequest(f"g{self._step}-stay", Box3D((box_lo + box_hi) / 2, box_hi - box_lo))
+            return action, "local"
+        return RegionRequest(f"g{self._step}-stay", self._local_box(center)), "global"
 
     def _unfound_mass(self) -> np.ndarray:
         """Flat 2D mass of the unfound targets (the search cells when all are found)."""
@@ -413,9 +444,7 @@ class HierarchicalSearch:
         w = np.zeros(cell.size)
         for t in self.targets:
             if t.object_id not in self._found:
-                log3d = self._log3d[t.object_id].ravel()
-                e = np.exp(log3d - log3d.max())
-                w += e / e.sum()
+                w += self.area_belief.normalised(t.object_id).ravel()
         valid = cell >= 0
         column = np.bincount(cell[valid], weights=w[valid], minlength=self.columns.n_cells)
         # one weighted bincount over (view, cell) pairs for all views at once
@@ -463,55 +492,41 @@ class HierarchicalSearch:
         return self._local_mass(agent) < self.config.local_mass_threshold * self._local_mass0
 
     def _activate(self, key, agent: LocalSearchAgent) -> None:
-        agent.camera_pose = self.camera_pose
         self.active, self._active_key = agent, key
         self._local_mass0 = max(self._local_mass(agent), 1e-12)
 
     def _create_local(self, box: Box3D, points: np.ndarray | None) -> LocalSearchAgent:
+        """A local search over ``box`` (its octree on the map grid), its beliefs the record's
+        slices there. A target with no mass in the box gets a uniform belief over it, kept out
+        of the record (the record says it is not there)."""
         unfound = tuple(t for t in self.targets if t.object_id not in self._found)
-        lo, hi = box.min, box.max
+        local = self.config.local
+        # on the map grid by whole voxels: a point's voxel is the same in both
+        grid = VoxelGrid.on(self.map_grid, box.min, local.octree_size, local.resolution)
+        lo, hi = grid.lo, grid.lo + (box.max - box.min)
         cfg = replace(
-            self.config.local,
+            local,
             targets=unfound,
-            origin=(lo[0], lo[1], lo[2]),
+            origin=tuple(grid.origin),
             region_box=(tuple(lo), tuple(hi)),
             seed=int(self.rng.integers(2**31)),
         )
         if points is None or len(points) == 0:
             inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
             points = self.points[inside]
-        agent = LocalSearchAgent(cfg, points, self.camera_pose)
-        columns = ColumnMap(self.region, agent.grid, agent.region)
-        # where each local voxel's centre falls on the coarse map of the area
-        m = agent.grid.size
-        centers = agent.grid.center(np.argwhere(np.ones((m, m, m), dtype=bool)))
-        map_voxel, on_map = self.map_grid.to_voxel(centers)
+        occupancy = OccupancyOctree(grid)
+        occupancy.add_points(points)
+        region = region_mask(grid, cfg.region_box, occupancy, cfg.occupancy_fill_height)
+        beliefs, recorded = {}, set()
         for t in unfound:
-            p2d = self.beliefs2d[t.object_id].prob.ravel()
-            # each cell's mass is shared out within its column by the target's own prior on the
-            # local grid (occupancy, support...), times what the area's 3D belief has seen at
-            # each height (so a column seen low but not high hands over its mass high)
-            seen = self._log_seen[t.object_id][tuple(map_voxel[on_map].T)]
-            factor = np.zeros(len(centers))
-            factor[on_map] = np.exp(seen - seen.max())
-            weights = agent.octree_beliefs[t.object_id].dense(0) * factor.reshape(m, m, m)
-            values = columns.spread(p2d, weights)
-            # A cell cut by the box edge keeps only the share of its mass that lies inside:
-            # its inside voxels get the density a whole cell would give them.
-            full = self.columns.counts * (self.map_grid.resolution / agent.grid.resolution) ** 3
-            inside = np.divide(columns.counts, full, out=np.zeros_like(full), where=full > 0).clip(
-                0, 1
-            )
-            valid = columns.voxel_cell >= 0
-            values[valid] *= inside[columns.voxel_cell[valid]]
-            if values.sum() <= 0:  # no 2D mass here: fall back to uniform over the local region
-                values = agent.region.astype(float)
-            from genmos.local3d.octree import LinearOctree
-            from genmos.local3d.octree_belief import OctreeBelief
-
-            with np.errstate(divide="ignore"):
-                tree = LinearOctree.from_dense(np.log(values))
-            agent.octree_beliefs[t.object_id] = OctreeBelief(agent.grid.size, tree=tree)
+            b = self.area_belief.slice(t.object_id, grid, region) if region.any() else None
+            if b is not None:
+                beliefs[t.object_id] = b
+                recorded.add(t.object_id)
+            elif region.any():
+                beliefs[t.object_id] = region_belief(region)
+        agent = LocalSearchAgent(cfg, points, self.camera_pose, beliefs=beliefs, grid=grid)
+        self._recorded[id(agent)] = recorded
         return agent
 
     # ----------------------------------------------------------------------------- observations
@@ -527,9 +542,10 @@ class HierarchicalSearch:
             agent = self._create_local(pending.box, points)
             key = self._region_key(pending.box.center[:2])
             self.local_agents[key] = agent
+            self._write_back(agent)
             self._activate(key, agent)
             self._local_steps = 0
-            self._pending = None
+            self._pending = self._pending_level = None
             self._global_update_s += time.perf_counter() - t0
             return UpdateReport()
         pose = observation.camera_pose
@@ -538,25 +554,24 @@ class HierarchicalSearch:
         self.history.append((observation.action_id or "frame", pose))
         report = UpdateReport()
         local_t = 0.0
-        if self.active is not None and (pending is None or not pending.action_id.startswith("g")):
-            # the active local search hears its own actions' frames and unsolicited ones
+        # the active local search hears its own actions' frames and unsolicited ones
+        to_local = self.active is not None and self._pending_level != "global"
+        if to_local:
             l0 = time.perf_counter()
             report = self.active.update(observation)
             local_t = time.perf_counter() - l0
             if any(
                 d.object_id not in self._found and "outside" in why for d, why in report.ignored
             ):
-                self._local_exit = (
-                    True  # a target seen beyond this region: the global level decides
-                )
+                # a target seen beyond this region: the global level decides
+                self._local_exit = True
             for oid, f in self.active.found().items():
                 if oid not in self._found:
                     self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
-        self._fold_into_2d(observation)
-        self._update_kept_agents(observation)
+        self._fold(observation, self.active if to_local else None)
         if (
             isinstance(pending, FindAction)
-            and pending.action_id.startswith("g")
+            and self._pending_level == "global"
             and observation.action_finished
         ):
             for oid, det in self._detected.items():
@@ -569,58 +584,37 @@ class HierarchicalSearch:
         elif isinstance(pending, MoveAction | RegionRequest):
             self._find_failed = False
         if observation.action_finished and observation.action_id is not None:
-            self._pending = None
+            self._pending = self._pending_level = None
         self._global_update_s += time.perf_counter() - t0 - local_t
         return report
 
-    def _update_kept_agents(self, observation: Observation) -> None:
-        """Frames seen near a kept (inactive) local region update its 3D belief too, so a
-        return visit starts from what was seen meanwhile."""
-        reach = self.camera.far + self.config.local.octree_size * self.config.local.resolution
-        for agent in self.local_agents.values():
-            if agent is self.active or agent.done:
-                continue
-            center = agent.grid.lo + agent.grid.extent / 2
-            if np.linalg.norm(observation.camera_pose.position[:2] - center[:2]) <= reach:
-                agent.update(Observation(observation.camera_pose, list(observation.detections)))
-
-    def _fold_into_2d(self, observation: Observation) -> None:
-        """Lower the seen voxels of the area's 3D belief by beta, raise the columns of the
-        detected cells by alpha; the 2D belief is the new column marginal. A cell is lowered in
-        proportion to the share of its column's mass that was seen free."""
+    def _fold(self, observation: Observation, local: LocalSearchAgent | None) -> None:
+        """Fold a frame into the record: on the map grid, except the voxels under ``local`` (the
+        local search that took the frame), which take what it now believes there."""
         volume = self.camera.visible_volume(
             observation.camera_pose, self.map_grid, self.map_occ, surface=True
         )
-        seen = np.zeros((self.map_grid.size,) * 3, dtype=bool)
-        seen[tuple(volume.coords.T)] = True
-        cell = np.maximum(self.columns.voxel_cell, 0)
-        log_beta, log_alpha = np.log(self.detector.beta), np.log(self.detector.alpha)
-        self._detected = {}
-        for t in self.targets:
-            if t.object_id in self._found:
-                continue
-            add = np.where(seen, log_beta, 0.0)
-            for det in observation.detections:
-                if det.object_id != t.object_id:
-                    continue
-                cells = self._box_cells(det).ravel()
-                if cells.any():
-                    add = np.where(cells[cell], log_alpha, add)
-                    self._detected[t.object_id] = det
-            log3d = self._log3d[t.object_id]
-            finite = np.isfinite(log3d)
-            log3d[finite] += add[finite]
-            self._log_seen[t.object_id] += add
-            self.beliefs2d[t.object_id] = self._marginal(t.object_id)
+        unfound = {t.object_id for t in self.targets if t.object_id not in self._found}
+        recorded = unfound & self._recorded[id(local)] if local is not None else set()
+        dets, model = observation.detections, self.detector
+        self._detected = self.area_belief.fold(
+            volume, dets, model, sorted(recorded), skip=None if local is None else local.grid
+        )
+        self._detected.update(
+            self.area_belief.fold(volume, dets, model, sorted(unfound - recorded))
+        )
+        if local is not None:
+            self._write_back(local, recorded)
+        for oid in unfound:
+            self.beliefs2d[oid] = self.area_belief.marginal(oid)
 
-    def _box_cells(self, det) -> np.ndarray:
-        centers = self.region.centers().reshape(self.region.shape + (2,))
-        half = self.region.cell_size / 2
-        if det.box is None:  # label only: the cells in view
-            volume = self.camera.visible_volume(self.camera_pose, self.map_grid, self.map_occ)
-            return self.columns.seen_fraction(volume.coords).reshape(self.region.shape) > 0
-        lo, hi = det.box.min[:2], det.box.max[:2]
-        return np.all((centers + half > lo) & (centers - half < hi), axis=2)
+    def _write_back(self, agent: LocalSearchAgent, object_ids=None) -> None:
+        """The record takes what a local search believes over its box (its unfound targets)."""
+        ids = self._recorded[id(agent)] if object_ids is None else object_ids
+        for oid in ids:
+            if oid not in self._found:
+                self.area_belief.write_back(oid, agent.grid, agent.octree_beliefs[oid])
+                self.beliefs2d[oid] = self.area_belief.marginal(oid)
 
 
 class _CellSampler:

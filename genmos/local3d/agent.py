@@ -173,6 +173,8 @@ class LocalSearchAgent:
         camera_pose: the camera's pose now (world, optical frame).
         beliefs: optional initial beliefs by target id (e.g. from a 2D belief), replacing priors.
         prior_plugins: prior objects by name (from installed plugins) for targets that name them.
+        grid: where the octree sits (e.g. on the map grid of a larger area, by whole voxels);
+            None: placed from the config (:func:`grid_for`).
     """
 
     def __init__(
@@ -183,6 +185,7 @@ class LocalSearchAgent:
         *,
         beliefs: Mapping[str, OctreeBelief] | None = None,
         prior_plugins: Mapping | None = None,
+        grid: VoxelGrid | None = None,
     ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
@@ -193,7 +196,12 @@ class LocalSearchAgent:
         self.camera = config.camera
         self.camera_pose = camera_pose or Pose([0.0, 0.0, 1.0])
         points = None if point_cloud is None else np.asarray(point_cloud, dtype=float)
-        self.grid = grid_for(config, points, camera_pose)
+        self.grid = grid if grid is not None else grid_for(config, points, camera_pose)
+        if self.grid.size != config.octree_size or self.grid.resolution != config.resolution:
+            raise ValueError(
+                f"grid: {self.grid.size} voxels of {self.grid.resolution} m, but the config says "
+                f"octree_size {config.octree_size}, resolution {config.resolution}"
+            )
         self.occupancy = OccupancyOctree(self.grid)
         if points is not None:
             self.occupancy.add_points(points)
@@ -259,6 +267,31 @@ class LocalSearchAgent:
             )
         self._found.setdefault(found.object_id, found)
         self._detected.pop(found.object_id, None)
+
+    def resume(
+        self,
+        camera_pose: Pose,
+        beliefs: Mapping[str, OctreeBelief] | None = None,
+        found: Mapping[str, FoundObject] | None = None,
+    ) -> None:
+        """Take the search up again after a pause (a hierarchical search's return visit): the
+        camera is at ``camera_pose``, ``beliefs`` replace those of their targets (e.g. fresh
+        slices of a belief of record), and the ``found`` targets (found elsewhere meanwhile) are
+        no longer searched for."""
+        for oid, belief in (beliefs or {}).items():
+            if oid not in self.octree_beliefs:
+                raise KeyError(
+                    f"object_id {oid!r} is not a target; targets are {list(self.octree_beliefs)}"
+                )
+            if belief.size != self.grid.size:
+                raise ValueError(
+                    f"beliefs[{oid!r}]: an octree of {belief.size}, this search's is {self.grid.size}"
+                )
+            self.octree_beliefs[oid] = belief
+        for oid, f in (found or {}).items():
+            if oid in self.octree_beliefs and oid not in self._found:
+                self.mark_found(f)
+        self.camera_pose = camera_pose
 
     def beliefs(self) -> dict[str, BeliefSummary]:
         """Belief peak of every target."""

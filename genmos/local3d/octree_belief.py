@@ -157,6 +157,12 @@ class OctreeBelief:
         flat[_morton_order(side)] = _block_log_mass(self._cells, level)
         return np.exp(flat.reshape(side, side, side) - self._log_total)
 
+    def dense_log_value(self, level: int = 0) -> np.ndarray:
+        """log Val of every node at ``level`` as an array indexed [x, y, z] (the paper's values,
+        not normalised: a belief built from values and then updated by factors holds the values
+        times the factors)."""
+        return self.tree.dense_log_mass(level) + self._log_scale
+
     def mode(self, level: int = 0) -> tuple[np.ndarray, float]:
         """The most likely node at ``level`` (coords) and its probability."""
         if level == 0:

@@ -382,7 +382,7 @@ def _hierarchical_agent(
             ]
         ) from None
     config = hierarchical_config(spec, local, point_cloud)
-    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose)
+    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose, prior_plugins=priors)
 
 
 def _remote_agent(mission: Mission, point_cloud, camera_pose, camera):

@@ -1,0 +1,136 @@
+"""AreaBelief: the belief of record of a hierarchical search, and how the other beliefs follow it.
+
+One 3D belief per target over the whole area, on the coarse map grid, kept as log values. The
+2D belief of the global planner is its column marginal; a local search's belief is a slice of it
+(the local octree sits on the map grid by whole voxels, :meth:`VoxelGrid.on`), and what the local
+search learns is written back into the slice. So the 2D belief and a local belief never drift
+apart: over the cells of a local box, the local belief's column marginal is the 2D belief.
+
+A camera frame that no local search takes is folded in on the map grid: the seen voxels are
+multiplied by beta, the seen voxels a detection labels by alpha (a box's seen voxels, or all the
+seen voxels for a label-only detection; a voxel nobody saw keeps its value, as in the paper's
+3D update). Seeing the same voxels again lowers only them again, not the unseen rest of their
+columns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from genmos.global2d.belief2d import GridBelief
+from genmos.global2d.project import ColumnMap
+from genmos.local3d.camera import VisibleVolume
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.observation import Detection, DetectorModel
+from genmos.local3d.octree import LinearOctree
+from genmos.local3d.octree_belief import OctreeBelief
+
+
+class AreaBelief:
+    """Per target, log values over the map grid's voxels (-inf outside the search).
+
+    Args:
+        columns: the map grid's column map (its grid, mask and 2D region).
+        weights: per target id, the prior's weights over the map grid (>= 0, [x, y, z]).
+        search: bool [x, y, z] of the map voxels in the search (the rest stays 0).
+    """
+
+    def __init__(self, columns: ColumnMap, weights: Mapping[str, np.ndarray], search: np.ndarray):
+        self.columns = columns
+        self.grid: VoxelGrid = columns.grid
+        self.log3d: dict[str, np.ndarray] = {}
+        for oid, w in weights.items():
+            with np.errstate(divide="ignore"):
+                self.log3d[oid] = np.where(search, np.log(np.asarray(w, float)), -np.inf)
+
+    def marginal(self, object_id: str) -> GridBelief:
+        """The 2D belief of one target: its 3D belief summed over each cell's columns."""
+        log_cells = self.columns.cell_log_mass(self.log3d[object_id])
+        return GridBelief.from_log(log_cells.reshape(self.columns.region.shape))
+
+    def normalised(self, object_id: str) -> np.ndarray:
+        """The 3D belief of one target as probabilities over the map voxels."""
+        lv = self.log3d[object_id]
+        e = np.exp(lv - lv.max())
+        return e / e.sum()
+
+    # ----------------------------------------------------------------------------- frames
+    def fold(
+        self,
+        volume: VisibleVolume,
+        detections: Sequence[Detection],
+        model: DetectorModel,
+        object_ids: Iterable[str],
+        skip: VoxelGrid | None = None,
+    ) -> dict[str, Detection]:
+        """Fold one frame (its visible volume on the map grid) into the targets ``object_ids``;
+        the voxels under ``skip`` (the active local search's octree, which writes back what it
+        saw there) are left alone. Returns, per target, a detection that labelled a seen voxel of
+        the search."""
+        shape = (self.grid.size,) * 3
+        seen = np.zeros(shape, dtype=bool)
+        seen[tuple(volume.coords.T)] = True
+        log_beta, log_alpha = np.log(model.beta), np.log(model.alpha)
+        keep = np.zeros(shape, dtype=bool)
+        if skip is not None:
+            keep[self._slices(skip)[0]] = True
+        detected = {}
+        for oid in object_ids:
+            log3d = self.log3d[oid]
+            finite = np.isfinite(log3d)
+            labelled = np.zeros(shape, dtype=bool)
+            for det in detections:
+                if det.object_id != oid:
+                    continue
+                if det.box is None:
+                    lab = seen
+                else:
+                    lab = np.zeros(shape, dtype=bool)
+                    lab[tuple(self.grid.box_voxels(det.box.min, det.box.max).T)] = True
+                    lab &= seen
+                if (lab & finite).any():
+                    detected[oid] = det
+                labelled |= lab
+            add = np.where(labelled, log_alpha, np.where(seen, log_beta, 0.0))
+            change = finite & ~keep
+            log3d[change] += add[change]
+        return detected
+
+    # ----------------------------------------------------------------------------- local slices
+    def _level(self, grid: VoxelGrid) -> int:
+        """The level of ``grid`` whose nodes are the map's voxels."""
+        return int(round(np.log2(self.grid.resolution / grid.resolution)))
+
+    def _slices(self, grid: VoxelGrid) -> tuple[tuple[slice, ...], tuple[slice, ...]]:
+        """(map slices, slices of ``grid`` at :meth:`_level`) of the map voxels under ``grid``."""
+        j = self._level(grid)
+        side, n = grid.size >> j, self.grid.size
+        start = (np.asarray(grid.offset) >> j) - np.asarray(self.grid.offset)
+        lo, hi = np.clip(start, 0, n), np.clip(start + side, 0, n)
+        return (
+            tuple(slice(int(a), int(b)) for a, b in zip(lo, hi, strict=True)),
+            tuple(slice(int(a - s), int(b - s)) for a, b, s in zip(lo, hi, start, strict=True)),
+        )
+
+    def slice(self, object_id: str, grid: VoxelGrid, region: np.ndarray) -> OctreeBelief | None:
+        """The belief of one target on a local octree ``grid`` (on the map grid) over its search
+        ``region``: the map's values, each map voxel's shared by its local voxels. None when the
+        region holds none of the target's mass."""
+        j = self._level(grid)
+        k = 1 << j
+        map_sl, local_sl = self._slices(grid)
+        coarse = np.full((grid.size >> j,) * 3, -np.inf)
+        coarse[local_sl] = self.log3d[object_id][map_sl]
+        fine = coarse.repeat(k, 0).repeat(k, 1).repeat(k, 2) - 3 * j * np.log(2.0)
+        fine[~region] = -np.inf
+        if not np.isfinite(fine).any():
+            return None
+        return OctreeBelief(grid.size, tree=LinearOctree.from_dense(fine))
+
+    def write_back(self, object_id: str, grid: VoxelGrid, belief: OctreeBelief) -> None:
+        """Make the map voxels under ``grid`` hold what the local ``belief`` (a slice of this
+        one, updated since) holds there."""
+        map_sl, local_sl = self._slices(grid)
+        self.log3d[object_id][map_sl] = belief.dense_log_value(self._level(grid))[local_sl]
