@@ -2,7 +2,10 @@
 
 Each planner has one method, ``plan(context) -> Move | Find``, over a :class:`PlanningContext`
 (the current tables, beliefs and what the last real frame detected), so the agent can swap them
-by name. All randomness comes from the generators they are given.
+by name. All randomness comes from the generators they are given: never from Python's global
+``random`` (the server plans for several robots on parallel threads). pomdp-py's POUCT draws
+from the ``random`` module it imported; that name is bound to :class:`ThreadRandom`, which hands
+each planning thread the generator its plan set.
 
 - POUCT with the heuristic rollout of :mod:`genmos.local3d.mos`.
 - Random: Find upon detection, else Move to a uniformly chosen view-graph node, looking toward
@@ -15,10 +18,14 @@ from __future__ import annotations
 
 import functools
 import random
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 import pomdp_py
+from pomdp_py.algorithms import po_uct
 
 from genmos.bounded_pouct import bounded_plan
 from genmos.local3d.config import PlannerConfig
@@ -26,6 +33,31 @@ from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Mov
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.view_graph import ViewGraph
 from genmos.local3d.views import ViewSet
+
+
+class ThreadRandom:
+    """Stands in for the ``random`` module inside pomdp-py's POUCT: a thread planning under
+    :func:`thread_generator` draws from its own generator; any other caller gets the module."""
+
+    _local = threading.local()
+
+    def __getattr__(self, name: str):
+        return getattr(getattr(self._local, "rng", None) or random, name)
+
+
+@contextmanager
+def thread_generator(rng: random.Random) -> Iterator[None]:
+    """While planning in this thread, pomdp-py draws from ``rng``."""
+    local = ThreadRandom._local
+    saved = getattr(local, "rng", None)
+    local.rng = rng
+    try:
+        yield
+    finally:
+        local.rng = saved
+
+
+po_uct.random = ThreadRandom()
 
 
 @dataclass
@@ -85,15 +117,15 @@ class POUCTPlanner:
             raise ValueError(
                 f"planner.implicit_look: expected 'target' or 'belief', got {cfg.implicit_look!r}"
             )
-        # pomdp-py draws its own choices from Python's global generator: seed it for this plan
-        # and give the caller's state back afterwards.
-        saved = random.getstate()
-        random.seed(seed)
+        # pomdp-py's own draws: from a generator of this plan (the same stream a global
+        # random.seed(seed) gave), in this thread only
         try:
             # one simulation at a time: planning_time is a hard cap, a deadline or cancel stops it
-            action, sims, seconds = bounded_plan(make_pouct, agent, cfg.num_sims, cfg.planning_time)
+            with thread_generator(random.Random(seed)):
+                action, sims, seconds = bounded_plan(
+                    make_pouct, agent, cfg.num_sims, cfg.planning_time
+                )
         finally:
-            random.setstate(saved)
             ctx.tables.belief_looks = None
         ctx.stats["num_sims"] = sims
         ctx.stats["planning_time"] = seconds
