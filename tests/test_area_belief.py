@@ -25,8 +25,8 @@ from genmos.bench.hier import CAMERA, config
 from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.local3d.config import TargetSpec
-from genmos.local3d.mos import STAY
 from genmos.local3d.observation import Detection
+from genmos.planning.pomdp import STAY
 from genmos.plugins.builtin import FilePrior
 
 POSE = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))

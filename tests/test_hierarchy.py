@@ -16,8 +16,8 @@ from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.global2d.project import ColumnMap
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.config import TargetSpec
-from genmos.local3d.mos import STAY, Move
 from genmos.local3d.observation import Detection
+from genmos.planning.pomdp import STAY, Move
 
 SEED = 1
 START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))

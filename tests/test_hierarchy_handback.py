@@ -7,8 +7,8 @@ from test_hierarchy import START, ScriptedPlanner, answer, make_search, world  #
 
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D
-from genmos.local3d.mos import FIND, STAY, Find
 from genmos.local3d.observation import Detection
+from genmos.planning.pomdp import FIND, STAY, Find
 
 
 def test_a_target_seen_beyond_the_local_region_hands_back_to_the_global_level(world):  # noqa: F811

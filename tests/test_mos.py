@@ -18,7 +18,10 @@ from genmos.geometry import look_at
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import MotionModel
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.mos import (
+from genmos.local3d.occupancy import OccupancyOctree
+from genmos.local3d.view_graph import connect, free_space
+from genmos.local3d.views import DIRECTIONS_PER_NODE, build_views
+from genmos.planning.pomdp import (
     FIND,
     FIND_REWARD,
     LOOK_COST,
@@ -32,9 +35,6 @@ from genmos.local3d.mos import (
     Tables,
     observation,
 )
-from genmos.local3d.occupancy import OccupancyOctree
-from genmos.local3d.view_graph import connect, free_space
-from genmos.local3d.views import DIRECTIONS_PER_NODE, build_views
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
 MOTION = MotionModel(speed=0.5, turn_speed=0.87)

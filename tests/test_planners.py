@@ -17,19 +17,19 @@ from genmos.geometry import look_at
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import MotionModel, PlannerConfig, ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.mos import FIND, Find, MosState, Move, Tables
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
-from genmos.local3d.planners import (
+from genmos.local3d.prior import region_belief, region_mask
+from genmos.local3d.view_graph import sample_view_graph
+from genmos.local3d.views import DIRECTIONS_PER_NODE, build_views
+from genmos.planning.planners import (
     GreedyPlanner,
     PlanningContext,
     POUCTPlanner,
     RandomPlanner,
     make_planner,
 )
-from genmos.local3d.prior import region_belief, region_mask
-from genmos.local3d.view_graph import sample_view_graph
-from genmos.local3d.views import DIRECTIONS_PER_NODE, build_views
+from genmos.planning.pomdp import FIND, Find, MosState, Move, Tables
 from genmos.scene import boxes_points, table
 
 GRID = VoxelGrid((0.0, 0.0, 0.0), 0.2, 16)

@@ -52,12 +52,12 @@ from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import ViewSet2D, best_box_center, build_views_2d, local_box_cells
 from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.mos import Find, Stay, Tables
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
-from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import region_belief, region_mask
 from genmos.local3d.views import most_mass_views
+from genmos.planning.planners import PlanningContext, make_planner
+from genmos.planning.pomdp import Find, Stay, Tables
 
 BOX_MARGIN = 0.3  # a local box holds the robot at least this far (m) from its edges
 REUSE_SHARE = 0.9  # a kept local region is resumed if it holds this share of the best box's mass

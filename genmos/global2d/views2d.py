@@ -1,7 +1,7 @@
 """ViewSet2D: the global views (8 headings per graph node, at one or more tilts) and what each sees.
 
 The 2D twin of :mod:`genmos.local3d.views`, with the same attributes, so the same planning
-tables (:class:`genmos.local3d.mos.Tables`) serve both levels. It also holds, per node, the
+tables (:class:`genmos.planning.pomdp.Tables`) serve both levels. It also holds, per node, the
 cells a local 3D search from there would cover (``local_rows``): what Stay can find.
 """
 

@@ -34,11 +34,9 @@ from genmos.agent import (
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig, TargetSpec
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.mos import FIND, Find, Tables
 from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
-from genmos.local3d.planners import PlanningContext, make_planner
 from genmos.local3d.prior import occupancy_prior, region_belief, region_mask, support_prior
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
@@ -49,6 +47,8 @@ from genmos.local3d.views import (
     near_current,
     planning_level,
 )
+from genmos.planning.planners import PlanningContext, make_planner
+from genmos.planning.pomdp import FIND, Find, Tables
 
 GROUNDTRUTH_MASS = 0.99
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused

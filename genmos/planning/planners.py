@@ -7,7 +7,7 @@ by name. All randomness comes from the generators they are given: never from Pyt
 from the ``random`` module it imported; that name is bound to :class:`ThreadRandom`, which hands
 each planning thread the generator its plan set.
 
-- POUCT with the heuristic rollout of :mod:`genmos.local3d.mos`.
+- POUCT with the heuristic rollout of :mod:`genmos.planning.pomdp`.
 - Random: Find upon detection, else Move to a uniformly chosen view-graph node, looking toward
   a target sampled from the belief.
 - Greedy: Find upon detection, else Move to the node closest to the highest-belief location of
@@ -29,10 +29,10 @@ from pomdp_py.algorithms import po_uct
 
 from genmos.bounded_pouct import bounded_plan
 from genmos.local3d.config import PlannerConfig
-from genmos.local3d.mos import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.view_graph import ViewGraph
 from genmos.local3d.views import ViewSet
+from genmos.planning.pomdp import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
 
 
 class ThreadRandom:
