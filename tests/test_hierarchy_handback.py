@@ -8,7 +8,8 @@ from test_hierarchy import START, ScriptedPlanner, answer, make_search, world  #
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D
 from genmos.local3d.observation import Detection
-from genmos.planning.pomdp import FIND, STAY, Find
+from genmos.planning.model import MosPolicy
+from genmos.planning.pomdp import FIND, STAY, Find, MosState
 
 
 def test_a_target_seen_beyond_the_local_region_hands_back_to_the_global_level(world):  # noqa: F811
@@ -36,13 +37,16 @@ def test_a_global_find_that_found_nothing_is_not_planned_again_from_there(world)
     assert isinstance(find, FindAction)
     hs.update(Observation(START, [], action_id=find.action_id))  # nothing seen
     ctx = hs._context()
-    here = ctx.views.node_of[ctx.current_view]
-    assert not any(isinstance(a, Find) for a in ctx.tables.actions[here])
-    assert any(isinstance(a, Find) for a in ctx.tables.actions[(here + 1) % len(ctx.graph)])
+
+    def actions(view: int):
+        return MosPolicy(ctx.tables).get_all_actions(MosState(view, 0, (0,)))
+
+    assert not any(isinstance(a, Find) for a in actions(ctx.current_view))
+    assert any(isinstance(a, Find) for a in actions(0))  # a node's view: Find is there
     # after a move, Find is back
     move = MoveAction("g99-move", START)
-    hs._pending = move
+    hs._pending, hs._pending_level = move, "global"
     hs.update(Observation(START, [], action_id=move.action_id))
     ctx = hs._context()
-    assert any(isinstance(a, Find) for a in ctx.tables.actions[ctx.views.node_of[ctx.current_view]])
+    assert any(isinstance(a, Find) for a in actions(ctx.current_view))
     assert np.isfinite(hs.elapsed_s)

@@ -16,7 +16,8 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
 from genmos.local3d.observation import Detection, DetectorModel
 from genmos.local3d.views import DIRECTIONS_PER_NODE as D
-from genmos.planning.pomdp import FIND, MosModel, MosState
+from genmos.planning.model import MosModel
+from genmos.planning.pomdp import FIND, MosState
 from genmos.scene import boxes_points, table
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)

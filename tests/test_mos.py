@@ -21,20 +21,19 @@ from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import connect, free_space
 from genmos.local3d.views import DIRECTIONS_PER_NODE, build_views
+from genmos.planning.model import MosModel, MosPolicy
 from genmos.planning.pomdp import (
     FIND,
     FIND_REWARD,
     LOOK_COST,
     Find,
     JointBelief,
-    MosModel,
     MosObservation,
-    MosPolicy,
     MosState,
     Move,
-    Tables,
     observation,
 )
+from genmos.planning.tables import Tables
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
 MOTION = MotionModel(speed=0.5, turn_speed=0.87)

@@ -29,7 +29,8 @@ from genmos.planning.planners import (
     RandomPlanner,
     make_planner,
 )
-from genmos.planning.pomdp import FIND, Find, MosState, Move, Tables
+from genmos.planning.pomdp import FIND, Find, MosState, Move
+from genmos.planning.tables import Tables
 from genmos.scene import boxes_points, table
 
 GRID = VoxelGrid((0.0, 0.0, 0.0), 0.2, 16)

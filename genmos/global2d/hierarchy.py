@@ -1,15 +1,16 @@
 """HierarchicalSearch: a 2D global search whose Stay action hands over to 3D local agents.
 
-It owns the 2D side (region, one :class:`GridBelief` per target, the topological graph and its
-views, a coarse 3D map of the whole area) and the local agents it has created, kept by region
-so a return visit reuses the belief built there. The loop is the same as for a local agent
+It is the global agent: the 2D side (region, one :class:`GridBelief` per target, the
+topological graph and its views, a coarse 3D map of the whole area), the global planner, and
+the routing of actions and frames between the levels; the local searches themselves are
+:class:`~genmos.global2d.handover.LocalSearches`. The loop is the same as for a local agent
 (:mod:`genmos.agent`)::
 
-    Move / Find (global) -> the robot moves or declares; observations update the 2D belief
+    Move / Find (global) -> the robot moves or declares; observations update the beliefs
     Stay -> RegionRequest(box): the robot sends a point cloud of the box; a LocalSearchAgent
-            is made for it, its belief spread from the 2D belief (each cell's mass over the
-            in-region voxels of its column), and it plans until its region's mass drops below
-            a fraction of what it was, its targets are found, or its step budget ends.
+            is made for it (or a kept one resumed), its belief a slice of the record, and it
+            plans until its region's mass drops below a fraction of what it was, its targets
+            are found, or its step budget ends.
 
 Under the 2D belief lies the belief of record (:class:`~genmos.global2d.area_belief.AreaBelief`):
 one 3D belief per target over the whole area on the coarse map (0.1 m voxels). The 2D belief is
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import replace
 
 import numpy as np
 
@@ -47,20 +47,20 @@ from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
+from genmos.global2d.handover import LocalSearches
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import ViewSet2D, best_box_center, build_views_2d, local_box_cells
+from genmos.global2d.views2d import ViewSet2D, build_views_2d
 from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
-from genmos.local3d.prior import region_belief, region_mask
+from genmos.local3d.prior import region_mask
 from genmos.local3d.views import most_mass_views
 from genmos.planning.planners import PlanningContext, make_planner
-from genmos.planning.pomdp import Find, Stay, Tables
+from genmos.planning.pomdp import Find, Stay
+from genmos.planning.tables import Tables
 
-BOX_MARGIN = 0.3  # a local box holds the robot at least this far (m) from its edges
-REUSE_SHARE = 0.9  # a kept local region is resumed if it holds this share of the best box's mass
 # global views look 20 deg down (furniture tops) and 50 deg down (the floor near the robot)
 GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
 
@@ -152,13 +152,9 @@ class HierarchicalSearch:
         }
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)
-        self.local_agents: dict[tuple[int, int], LocalSearchAgent] = {}
-        # per local agent (by id): the targets whose belief there is a slice of the record
-        self._recorded: dict[int, set[str]] = {}
-        self.active: LocalSearchAgent | None = None
-        self._active_key: tuple[int, int] | None = None
-        self._local_steps = 0
-        self._local_mass0 = 1.0
+        self.locals = LocalSearches(
+            config, self.region, self.map_grid, self.area, self.area_belief, self.points
+        )
         self._found: dict[str, FoundObject] = {}
         self._detected: dict = {}
         self._pending = None
@@ -176,7 +172,6 @@ class HierarchicalSearch:
         self.history: list[tuple[str, Pose]] = []
         self.last_stats: dict = {}
         self.local_visits: list[tuple[float, float]] = []
-        self._local_exit = False  # end the active local search at the next plan
         self._find_failed = False  # the last global Find found nothing
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
@@ -193,6 +188,24 @@ class HierarchicalSearch:
         )
 
     # ----------------------------------------------------------------------------- facade
+    @property
+    def active(self) -> LocalSearchAgent | None:
+        """The local search running now (None: the global level plans)."""
+        return self.locals.active
+
+    @active.setter
+    def active(self, agent: LocalSearchAgent | None) -> None:
+        if agent is None:
+            self.locals.end()
+        else:
+            key = next(k for k, a in self.locals.agents.items() if a is agent)
+            self.locals.activate(key, agent, self._local_mass(agent), self.locals.steps)
+
+    @property
+    def local_agents(self) -> dict[tuple[int, int], LocalSearchAgent]:
+        """The local searches made so far, by region."""
+        return self.locals.agents
+
     @property
     def done(self) -> bool:
         return len(self._found) == len(self.targets)
@@ -252,10 +265,12 @@ class HierarchicalSearch:
         check_can_plan(self._pending)
         if self.done:
             raise RuntimeError("all targets are found: nothing to plan")
-        if self.active is not None and self._local_should_end():
-            self.active = None
+        if self.active is not None and self.locals.should_end(
+            self.beliefs2d, self._found, self.targets
+        ):
+            self.locals.end()
         if self.active is not None:
-            self._local_steps += 1
+            self.locals.steps += 1
             action = self.active.plan()
             self.last_stats = {"level": "local", **self.active.last_stats}
             self._pending, self._pending_level = action, "local"
@@ -279,39 +294,20 @@ class HierarchicalSearch:
         self._pending, self._pending_level = action, level
         return action
 
-    def _local_box(self, center_xy) -> Box3D:
-        """The box of a local search centred near ``center_xy``: its corner on the map grid's
-        lattice (whole voxels from the map's origin), from the area's floor up to its top or
-        the octree's height."""
-        extent = self.config.local.octree_size * self.config.local.resolution
-        lo, hi = self.area
-        corner = np.array([center_xy[0] - extent / 2, center_xy[1] - extent / 2, lo[2]])
-        grid = VoxelGrid.on(
-            self.map_grid, corner, self.config.local.octree_size, self.config.local.resolution
-        )
-        box_lo = grid.lo
-        box_hi = np.array([box_lo[0] + extent, box_lo[1] + extent, min(hi[2], box_lo[2] + extent)])
-        return Box3D((box_lo + box_hi) / 2, box_hi - box_lo)
-
     def _stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str]:
         """Start (or resume) a local search around the robot: the action and its level."""
         center = self._box_center(self.camera_pose.position[:2])
-        key = self._region_key(center)
+        key = self.locals.key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
-        kept = self.local_agents.get(key)
-        if kept is not None:
-            # Resumed with its slice of the record (what was seen meanwhile included); targets
-            # found since it last ran are not searched (nor Found) again. It holds every target
-            # unfound when it was made, so one is left while the search goes on.
-            recorded = self._recorded[id(kept)] - set(self._found)
-            beliefs = {oid: self.area_belief.slice(oid, kept.grid, kept.region) for oid in recorded}
-            kept.resume(self.camera_pose, beliefs, self._found)
-            self._activate(key, kept)
-            self._local_steps = 1
-            action = self.active.plan()
-            self.last_stats = {"level": "local", **self.active.last_stats}
+        if key in self.locals.agents:
+            # A kept search holds every target unfound when it was made, so one is left while
+            # the search goes on.
+            agent = self.locals.resume(key, self.camera_pose, self._found)
+            self.locals.activate(key, agent, self._local_mass(agent), steps=1)
+            action = agent.plan()
+            self.last_stats = {"level": "local", **agent.last_stats}
             return action, "local"
-        return RegionRequest(f"g{self._step}-stay", self._local_box(center)), "global"
+        return RegionRequest(f"g{self._step}-stay", self.locals.box(center)), "global"
 
     def _unfound_mass(self) -> np.ndarray:
         """Flat 2D mass of the unfound targets (the search cells when all are found)."""
@@ -320,32 +316,9 @@ class HierarchicalSearch:
         return np.asarray(mass, float).ravel()
 
     def _box_center(self, robot_xy, mass: np.ndarray | None = None) -> np.ndarray:
-        """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
-        most unfound 2D ``mass`` (default: now; :func:`best_box_center`), or a kept region
-        holding the robot whose mass is within REUSE_SHARE of that (its 3D belief knows more
-        than the 2D one)."""
-        extent = self.config.local.octree_size * self.config.local.resolution
-        mass = self._unfound_mass() if mass is None else mass
-        fresh = best_box_center(robot_xy, extent, self.region, mass, *self.area, BOX_MARGIN)
-
-        def held(c) -> float:
-            return float(mass[local_box_cells(self.region, c, extent).ravel()].sum())
-
-        best, best_mass = fresh, held(fresh)
-        reach = extent / 2 - BOX_MARGIN
-        for agent in self.local_agents.values():
-            c = (agent.grid.lo + agent.grid.extent / 2)[:2]
-            if agent.done or np.any(np.abs(np.asarray(robot_xy)[:2] - c) > reach):
-                continue
-            kept = held(c)
-            if kept >= REUSE_SHARE * best_mass:
-                best, best_mass = c, kept / REUSE_SHARE
-        return best
-
-    def _region_key(self, center_xy) -> tuple[int, int]:
-        """Local regions are kept by their box centre, rounded to a quarter of the box."""
-        extent = self.config.local.octree_size * self.config.local.resolution
-        return tuple(np.round(np.asarray(center_xy[:2]) / (extent / 4)).astype(int).tolist())
+        """Where a Stay at ``robot_xy`` puts its local box (for the unfound 2D ``mass``,
+        default: now)."""
+        return self.locals.box_center(robot_xy, self._unfound_mass() if mass is None else mass)
 
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
@@ -362,11 +335,8 @@ class HierarchicalSearch:
                 self.region, mass, self.camera_pose.position, self.config.graph, self.rng
             )
         self._build_views()
-        if self._find_failed:
-            here = self._views.node_of[self._views.current]
-            self._tables.actions[here] = tuple(
-                a for a in self._tables.actions[here] if not isinstance(a, Find)
-            )
+        # no Find from where a Find just found nothing (as the local search does)
+        self._tables.no_find_view = self._views.current if self._find_failed else -1
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
         detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
         beliefs = [_CellSampler(self.beliefs2d[t.object_id]) for t in self.targets]
@@ -467,67 +437,14 @@ class HierarchicalSearch:
 
     # ----------------------------------------------------------------------------- local search
     def _local_mass(self, agent: LocalSearchAgent) -> float:
-        cells = self._local_cells(agent)
         unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
-        return (
-            float(np.mean([self.beliefs2d[o].prob.ravel()[cells].sum() for o in unfound]))
-            if unfound
-            else 0.0
-        )
-
-    def _local_cells(self, agent: LocalSearchAgent) -> np.ndarray:
-        return ColumnMap(self.region, agent.grid, agent.region).cells_with_voxels()
-
-    def _local_should_end(self) -> bool:
-        agent = self.active
-        if self._local_exit:
-            self._local_exit = False
-            return True
-        if all(t.object_id in self._found for t in self.targets):
-            return True
-        if all(t.object_id in agent.found() or t.object_id in self._found for t in agent.targets):
-            return True
-        if self._local_steps >= self.config.local_max_steps:
-            return True
-        return self._local_mass(agent) < self.config.local_mass_threshold * self._local_mass0
-
-    def _activate(self, key, agent: LocalSearchAgent) -> None:
-        self.active, self._active_key = agent, key
-        self._local_mass0 = max(self._local_mass(agent), 1e-12)
+        return self.locals.mass(agent, self.beliefs2d, unfound)
 
     def _create_local(self, box: Box3D, points: np.ndarray | None) -> LocalSearchAgent:
-        """A local search over ``box`` (its octree on the map grid), its beliefs the record's
-        slices there. A target with no mass in the box gets a uniform belief over it, kept out
-        of the record (the record says it is not there)."""
+        """A local search of the unfound targets over ``box`` (see LocalSearches.create)."""
         unfound = tuple(t for t in self.targets if t.object_id not in self._found)
-        local = self.config.local
-        # on the map grid by whole voxels: a point's voxel is the same in both
-        grid = VoxelGrid.on(self.map_grid, box.min, local.octree_size, local.resolution)
-        lo, hi = grid.lo, grid.lo + (box.max - box.min)
-        cfg = replace(
-            local,
-            targets=unfound,
-            origin=tuple(grid.origin),
-            region_box=(tuple(lo), tuple(hi)),
-            seed=int(self.rng.integers(2**31)),
-        )
-        if points is None or len(points) == 0:
-            inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
-            points = self.points[inside]
-        occupancy = OccupancyOctree(grid)
-        occupancy.add_points(points)
-        region = region_mask(grid, cfg.region_box, occupancy, cfg.occupancy_fill_height)
-        beliefs, recorded = {}, set()
-        for t in unfound:
-            b = self.area_belief.slice(t.object_id, grid, region) if region.any() else None
-            if b is not None:
-                beliefs[t.object_id] = b
-                recorded.add(t.object_id)
-            elif region.any():
-                beliefs[t.object_id] = region_belief(region)
-        agent = LocalSearchAgent(cfg, points, self.camera_pose, beliefs=beliefs, grid=grid)
-        self._recorded[id(agent)] = recorded
-        return agent
+        seed = int(self.rng.integers(2**31))
+        return self.locals.create(box, points, unfound, seed, self.camera_pose)
 
     # ----------------------------------------------------------------------------- observations
     def update(self, observation: Observation) -> UpdateReport:
@@ -540,11 +457,10 @@ class HierarchicalSearch:
                 None if observation.point_cloud is None else load_points(observation.point_cloud)
             )
             agent = self._create_local(pending.box, points)
-            key = self._region_key(pending.box.center[:2])
-            self.local_agents[key] = agent
-            self._write_back(agent)
-            self._activate(key, agent)
-            self._local_steps = 0
+            self._refresh_2d(self.locals.write_back(agent, self._found))
+            self.locals.activate(
+                self.locals.key(pending.box.center[:2]), agent, self._local_mass(agent), steps=0
+            )
             self._pending = self._pending_level = None
             self._global_update_s += time.perf_counter() - t0
             return UpdateReport()
@@ -564,7 +480,7 @@ class HierarchicalSearch:
                 d.object_id not in self._found and "outside" in why for d, why in report.ignored
             ):
                 # a target seen beyond this region: the global level decides
-                self._local_exit = True
+                self.locals.exit_requested = True
             for oid, f in self.active.found().items():
                 if oid not in self._found:
                     self._found[oid] = FoundObject(oid, f.position, self.elapsed_s)
@@ -595,7 +511,7 @@ class HierarchicalSearch:
             observation.camera_pose, self.map_grid, self.map_occ, surface=True
         )
         unfound = {t.object_id for t in self.targets if t.object_id not in self._found}
-        recorded = unfound & self._recorded[id(local)] if local is not None else set()
+        recorded = unfound & self.locals.recorded(local) if local is not None else set()
         dets, model = observation.detections, self.detector
         self._detected = self.area_belief.fold(
             volume, dets, model, sorted(recorded), skip=None if local is None else local.grid
@@ -604,17 +520,13 @@ class HierarchicalSearch:
             self.area_belief.fold(volume, dets, model, sorted(unfound - recorded))
         )
         if local is not None:
-            self._write_back(local, recorded)
-        for oid in unfound:
-            self.beliefs2d[oid] = self.area_belief.marginal(oid)
+            self.locals.write_back(local, self._found, recorded)
+        self._refresh_2d(unfound)
 
-    def _write_back(self, agent: LocalSearchAgent, object_ids=None) -> None:
-        """The record takes what a local search believes over its box (its unfound targets)."""
-        ids = self._recorded[id(agent)] if object_ids is None else object_ids
-        for oid in ids:
-            if oid not in self._found:
-                self.area_belief.write_back(oid, agent.grid, agent.octree_beliefs[oid])
-                self.beliefs2d[oid] = self.area_belief.marginal(oid)
+    def _refresh_2d(self, object_ids) -> None:
+        """The 2D beliefs of ``object_ids``: the record's column marginals."""
+        for oid in object_ids:
+            self.beliefs2d[oid] = self.area_belief.marginal(oid)
 
 
 class _CellSampler:

@@ -34,6 +34,7 @@ class ViewSet2D:
     local_rows: list[bytes]
     shape: tuple[int, int]
     find_rows: list[bytes] | None = None  # None: Find counts what ``rows`` shows
+    level: int = 0  # the beliefs are read at their one level (planning.protocols.Views)
 
     def flat_index(self, cells: np.ndarray) -> np.ndarray:
         """Flat cell index of (N, 2) cells."""

@@ -48,7 +48,8 @@ from genmos.local3d.views import (
     planning_level,
 )
 from genmos.planning.planners import PlanningContext, make_planner
-from genmos.planning.pomdp import FIND, Find, Tables
+from genmos.planning.pomdp import FIND, Find
+from genmos.planning.tables import Tables
 
 GROUNDTRUTH_MASS = 0.99
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused

@@ -28,11 +28,10 @@ import pomdp_py
 from pomdp_py.algorithms import po_uct
 
 from genmos.bounded_pouct import bounded_plan
-from genmos.local3d.config import PlannerConfig
-from genmos.local3d.octree_belief import OctreeBelief
-from genmos.local3d.view_graph import ViewGraph
-from genmos.local3d.views import ViewSet
-from genmos.planning.pomdp import FIND, Find, JointBelief, MosModel, MosPolicy, Move, Tables
+from genmos.planning.model import MosModel, MosPolicy
+from genmos.planning.pomdp import FIND, Find, JointBelief, Move
+from genmos.planning.protocols import CellBelief, Graph, PlannerSettings, Views
+from genmos.planning.tables import Tables
 
 
 class ThreadRandom:
@@ -65,9 +64,9 @@ class PlanningContext:
     """What a planner sees: tables and graph, per-target beliefs, found mask, last detections."""
 
     tables: Tables
-    graph: ViewGraph
-    views: ViewSet
-    beliefs: list[OctreeBelief]  # in target order
+    graph: Graph
+    views: Views
+    beliefs: list[CellBelief]  # in target order
     found: int  # bit mask over targets
     detected: int  # bit mask of unfound targets detected in the last real frame
     current_view: int
@@ -79,7 +78,7 @@ class PlanningContext:
 class POUCTPlanner:
     """POUCT from pomdp-py with the paper's heuristic rollout."""
 
-    def __init__(self, config: PlannerConfig, num_samples: int = 2048):
+    def __init__(self, config: PlannerSettings, num_samples: int = 2048):
         self.config = config
         self.num_samples = num_samples
 
@@ -143,7 +142,7 @@ class RandomPlanner:
 
     # (occupancy-32, 20 trials: 100% / 43 s with the most-belief look, 85% / 66 s with this)
 
-    def __init__(self, config: PlannerConfig | None = None):
+    def __init__(self, config: PlannerSettings | None = None):
         self.config = config
 
     def plan(self, ctx: PlanningContext) -> Move | Find:
@@ -173,13 +172,13 @@ class GreedyPlanner:
     #: beliefs within this relative margin of the peak count as tied
     TIE_RTOL = 1e-9
 
-    def __init__(self, config: PlannerConfig | None = None):
+    def __init__(self, config: PlannerSettings | None = None):
         self.config = config
 
     def plan(self, ctx: PlanningContext) -> Move | Find:
         if ctx.detected:
             return FIND
-        level = getattr(ctx.views, "level", 0)  # 2D views have one level
+        level = ctx.views.level
         unfound = [b for k, b in enumerate(ctx.beliefs) if not ctx.found >> k & 1]
         observable = np.max([b.dense(level).ravel() for b in unfound], axis=0)
         if ctx.views.seen_by_nodes.any():
@@ -204,7 +203,7 @@ class GreedyPlanner:
 PLANNERS = {"pouct": POUCTPlanner, "random": RandomPlanner, "greedy": GreedyPlanner}
 
 
-def make_planner(config: PlannerConfig):
+def make_planner(config: PlannerSettings):
     try:
         cls = PLANNERS[config.kind]
     except KeyError:

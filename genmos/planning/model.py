@@ -1,0 +1,121 @@
+"""MosModel and MosPolicy: the search POMDP's blackbox model and its rollout, on the tables.
+
+:class:`MosModel` (a pomdp-py BlackboxModel) does transition, observation and reward in a single
+call; :class:`MosPolicy` gives the actions available in a state and the paper's heuristic
+rollout: Find when a target is in view, Stay when the level has local searches and one covers a
+target, else a uniform choice among the Moves that bring the camera closer to some unfound
+target. Both draw from the ``random.Random`` they are given.
+"""
+
+from __future__ import annotations
+
+import random
+
+import pomdp_py
+
+from genmos.planning.pomdp import _OBS, FIND, FIND_REWARD, STAY, Find, MosState, Stay, observation
+from genmos.planning.tables import Tables
+
+
+class MosModel(pomdp_py.BlackboxModel):
+    """Transition, observation and reward of 3D-MOS in one call: (s', o, r, steps) ~ G(s, a).
+
+    pomdp-py's POUCT unpacks a step count too: 1, or with ``Tables.seconds_per_step`` the
+    action's duration in steps (POUCT discounts by ``discount ** steps``).
+    """
+
+    def __init__(self, tables: Tables, miss_rate: float = 0.0, rng: random.Random | None = None):
+        self.t = tables
+        self.miss_rate = miss_rate
+        self.rng = rng or random.Random(0)
+
+    def sample(self, state: MosState, action):
+        t = self.t
+        if state.found == t.all_found:
+            return state, _OBS[0], 0.0, 1
+        if isinstance(action, Find):
+            seen = t.detected(state.view, state.targets, t.find_rows) & ~state.found
+            if t.fractional:
+                seen &= state.seen  # only what the arrival here really detected
+            if seen:
+                return (
+                    MosState(state.view, state.found | seen, state.targets),
+                    _OBS[0],
+                    FIND_REWARD,
+                    1,
+                )
+            return state, _OBS[0], -FIND_REWARD, 1
+        if isinstance(action, Stay):
+            local = t.local_rows[t.node_of[state.view]]
+            hits = 0
+            for k, tg in enumerate(state.targets):
+                if not state.found >> k & 1 and local[tg] and self.rng.random() < t.local_success:
+                    hits |= 1 << k
+            reward = -t.stay_cost + FIND_REWARD * bin(hits).count("1")
+            return (
+                MosState(state.view, state.found | hits, state.targets),
+                observation(hits),
+                reward,
+                t.stay_steps,
+            )
+        view = t.look_view(action.node, state)
+        bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
+        bits &= ~state.found
+        if bits and self.miss_rate > 0:
+            for k in range(t.n_targets):
+                if bits >> k & 1 and self.rng.random() < self.miss_rate:
+                    bits &= ~(1 << k)
+        return (
+            MosState(view, state.found, state.targets, bits if t.fractional else 0),
+            observation(bits),
+            -t.view_cost[state.view][view],
+            1 if t.view_steps is None else t.view_steps[state.view][view],
+        )
+
+
+class MosPolicy(pomdp_py.RolloutPolicy):
+    """Actions available in a state, and the heuristic rollout of the paper."""
+
+    def __init__(self, tables: Tables, rng: random.Random | None = None):
+        self.t = tables
+        self.rng = rng or random.Random(0)
+
+    def get_all_actions(self, state=None, history=None):
+        t = self.t
+        actions = t.actions[t.node_of[state.view]]
+        if state.view == t.no_find_view:
+            return tuple(a for a in actions if not isinstance(a, Find))
+        return actions
+
+    def rollout(self, state: MosState, history=None):
+        t = self.t
+        unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
+        if state.view == t.no_find_view:
+            pass
+        elif t.fractional:
+            if state.seen & ~state.found:
+                return FIND
+        else:
+            row = t.find_rows[state.view]
+            for tg in unfound:
+                if row[tg]:
+                    return FIND
+        node = t.node_of[state.view]
+        if t.local_rows is not None:
+            local = t.local_rows[node]
+            for tg in unfound:
+                if local[tg]:
+                    return STAY
+        key = (node, *unfound)
+        closer = t.closer_moves.get(key)
+        if closer is None:
+            here = t.node_dist[node]
+            closer = [
+                t.moves[j]
+                for j in t.neighbors[node]
+                if any(t.node_dist[j][tg] < here[tg] for tg in unfound)
+            ]
+            if not closer:
+                closer = [t.moves[j] for j in t.neighbors[node]] or [FIND]
+            t.closer_moves[key] = closer
+        return closer[int(self.rng.random() * len(closer))]

@@ -1,0 +1,153 @@
+"""Tables: the precomputed look-up tables the search model reads, built from a level's views.
+
+One set per view graph: per view its table rows (what it sees, what Find counts), its node, the
+best view at each node for each cell, the cost of going from view to view, and the actions at
+each node (Move to a neighbour or in place, Find, and Stay when the level has local searches).
+Any level that provides :class:`~genmos.planning.protocols.Views` over a
+:class:`~genmos.planning.protocols.Graph` can be planned on.
+"""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+
+from genmos.planning.pomdp import FIND, LOOK_COST, STAY, MosState, Move
+from genmos.planning.protocols import Graph, Motion, Views
+
+
+def _view_cost(graph: Graph, views: Views, motion: Motion, rows) -> np.ndarray:
+    """Cost of going from views ``rows`` to every view: look + travel time + turn time, the
+    turn being the angle between the two view axes."""
+    # The axis angle underrates a heading change with the camera tilted (the simulated robots
+    # charge the rotation angle: 180 deg, not 120, to turn about at 30 deg down). Charging the
+    # rotation angle was measured (40 trials each) and did not help: occupancy-32 31.5 s
+    # against 33.7 s, bench hier 80% against 87.5%.
+    cos = np.clip(views.directions[rows] @ views.directions.T, -1.0, 1.0)
+    travel = graph.path_length[views.node_of[rows]][..., views.node_of] / motion.speed
+    return LOOK_COST + travel + np.arccos(cos) / motion.turn_speed
+
+
+class Tables:
+    """The precomputed look-up tables both models read (one per view graph).
+
+    Works for any level's :class:`~genmos.planning.protocols.Views` (the 3D views of a local
+    octree, the 2D global views of a floor plan). With
+    ``local_rows`` (per node, the cells a local search there would cover) the model gains Stay.
+    """
+
+    def __init__(
+        self,
+        graph: Graph,
+        views: Views,
+        motion: Motion,
+        n_targets: int,
+        voxel_centers: np.ndarray,
+        local_rows: list[bytes] | None = None,
+        stay_cost: float = 25.0,
+        local_success: float = 1.0,
+        turn_in_place: bool = True,
+        fractional_rows: bool = False,
+        seconds_per_step: float | None = None,
+    ):
+        self.n_targets = n_targets
+        self.all_found = (1 << n_targets) - 1
+        self.rows = views.rows
+        # rows hold detection probabilities x 255 (the 2D views: the seen share of a column)
+        self.fractional = fractional_rows
+        # what Find counts from each view (in view and near its axis)
+        self.find_rows = list(views.rows if views.find_rows is None else views.find_rows)
+        self.node_of = views.node_of.tolist()
+        self.best_view = [row.tolist() for row in views.best_view]
+        self.neighbors = graph.neighbors
+        self.moves = [Move(j) for j in range(len(graph))]
+        self.view_cost = _view_cost(graph, views, motion, slice(None)).tolist()
+        # Distance from every node to every planning voxel (for "closer to a target").
+        d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
+        self.node_dist = [row.tolist() for row in d]
+        self.belief_looks: list[int] | None = None  # see look_view
+        # a view from which Find is not offered: the robot's, after a Find there found nothing
+        # (the planning cone judges voxel centres, the real one the object: at the cone's edge
+        # they can disagree, and the planner would Find forever)
+        self.no_find_view = -1
+        self.blocked: set[int] = set()
+        # the rollout's Moves toward the unfound targets, by (node, *targets): the rollout
+        # asked for the same few thousand sampled states over and over
+        self.closer_moves: dict[tuple, list] = {}
+        self.local_rows = local_rows
+        self.stay_cost, self.local_success = stay_cost, local_success
+        # With seconds_per_step, an action counts as (its duration / seconds_per_step) steps for
+        # the discount and the depth (a semi-Markov model): a Stay that runs a whole local search
+        # is then discounted like the many steps it takes, not like one glance.
+        self.seconds_per_step = seconds_per_step
+        self.stay_steps = self.steps_for(stay_cost)
+        # steps_for of every view_cost, looked up rather than computed in each simulation
+        self.view_steps = self._steps_rows(self.view_cost) if seconds_per_step else None
+        extra = (FIND, STAY) if local_rows is not None else (FIND,)
+        here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
+        self.actions = [
+            tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
+            for i in range(len(graph))
+        ]
+
+    def _steps_rows(self, costs: list) -> list:
+        """``steps_for`` of every cost, at once (np.rint rounds half to even, as round does)."""
+        steps = np.maximum(1, np.rint(np.asarray(costs) / self.seconds_per_step))
+        return steps.astype(int).tolist()
+
+    def steps_for(self, seconds: float) -> int:
+        """How many steps an action of ``seconds`` counts for (1 without seconds_per_step)."""
+        if not self.seconds_per_step:
+            return 1
+        return max(1, round(seconds / self.seconds_per_step))
+
+    def block(self, nodes: set[int]) -> None:
+        """Take Moves to ``nodes`` out of every node's actions (the robot could not reach them)."""
+        self.blocked = set(nodes)
+        self.actions = [
+            tuple(a for a in acts if not (isinstance(a, Move) and a.node in self.blocked))
+            for acts in self.actions
+        ]
+        self.neighbors = [tuple(j for j in ns if j not in self.blocked) for ns in self.neighbors]
+        self.closer_moves.clear()
+
+    def refresh_view(self, v: int, graph: Graph, views: Views, motion: Motion) -> None:
+        """Update what depends on view ``v`` (the current camera view) after it changed."""
+        self.rows[v] = views.rows[v]
+        self.find_rows[v] = (views.rows if views.find_rows is None else views.find_rows)[v]
+        self.node_of[v] = int(views.node_of[v])
+        self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
+        if self.view_steps is not None:
+            self.view_steps[v] = self._steps_rows(self.view_cost[v])
+
+    def detected(
+        self,
+        view: int,
+        targets: tuple[int, ...],
+        rows: list[bytes] | None = None,
+        rng: random.Random | None = None,
+    ) -> int:
+        """Bit mask of ``targets`` in ``view``; with ``rng``, a row value r < 255 detects with
+        probability r / 255 (fractional rows)."""
+        row = (rows or self.rows)[view]
+        bits = 0
+        for k, t in enumerate(targets):
+            r = row[t]
+            if r and (rng is None or r >= 255 or rng.random() * 255.0 < r):
+                bits |= 1 << k
+        return bits
+
+    def look_view(self, node: int, state: MosState) -> int:
+        """The view at ``node`` facing the nearest unfound target of ``state`` (the paper's
+        implicit Look), or, when ``belief_looks`` is set, the view the robot will really take."""
+        if self.belief_looks is not None:
+            return self.belief_looks[node]
+        dist = self.node_dist[node]
+        best_t, best_d = -1, float("inf")
+        for k, t in enumerate(state.targets):
+            if not state.found >> k & 1 and dist[t] < best_d:
+                best_t, best_d = t, dist[t]
+        if best_t < 0:
+            return self.best_view[node][state.targets[0]]
+        return self.best_view[node][best_t]
