@@ -56,7 +56,25 @@ class _VersionAction(argparse.Action):
         parser.exit(0)
 
 
+def _seeds(text: str) -> tuple[int, int | None]:
+    """``--seed``: a base seed (``100``) or an inclusive range (``100-119``: 20 trials)."""
+    first, sep, last = text.partition("-")
+    try:
+        a = int(first)
+        b = int(last) if sep else None
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a seed (100) or a range of seeds (100-119), got {text!r}"
+        ) from None
+    if b is not None and b < a:
+        raise argparse.ArgumentTypeError(f"seed range {text!r} ends before it starts")
+    return a, None if b is None else b - a + 1
+
+
 def _bench(args) -> int:
+    args.seed, count = args.seed
+    if count is not None:  # a range of seeds: one trial per seed
+        args.trials = count
     if args.which == "core":
         from genmos.bench import core
 
@@ -106,7 +124,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument("--repeats", type=int, default=7, help="repeats per timing (core)")
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
-    bench.add_argument("--seed", type=int, default=0, help="base seed (paper, hier)")
+    bench.add_argument(
+        "--seed",
+        type=_seeds,
+        default=(0, None),
+        help="base seed, trial i takes seed + i (paper, hier); or a range: 100-119 (its trials)",
+    )
     bench.add_argument("--only", nargs="+", metavar="NAME", help="only these settings (paper)")
     bench.add_argument(
         "--placement",

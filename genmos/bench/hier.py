@@ -154,6 +154,24 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     }
 
 
+def per_spot(results: list[dict]) -> list[dict]:
+    """Per spot (in the order of :func:`spots`): trials, successes and mean total time (s)."""
+    order = [name for name, _ in spots()]
+    out = []
+    for name in order:
+        rs = [r for r in results if r["spot"] == name]
+        if rs:
+            out.append(
+                {
+                    "spot": name,
+                    "trials": len(rs),
+                    "successes": sum(bool(r["success"]) for r in rs),
+                    "mean_s": mean(r["total_s"] for r in rs),
+                }
+            )
+    return out
+
+
 def run(
     trials: int = 20,
     seed: int = 0,
@@ -177,9 +195,11 @@ def run(
         for k in ("success", "total_s", "length_m", "planning_s", "area_covered_m2")
     }
     return {
+        "seeds": [seed, seed + trials - 1],
         "trials": len(results),
         "success_rate": means.pop("success"),
         **means,
+        "per_spot": per_spot(results),
         "per_trial": [
             {"seed": o.args[0], **(o.value or {}), "error": o.error, "meta": o.meta}
             for o in ran.finished
@@ -208,6 +228,14 @@ def main(args) -> int:
         f"{result['area_covered_m2']:.1f}",
     )
     console.print(t)
+    spots_t = Table(title=f"per spot (seeds {args.seed}-{args.seed + args.trials - 1})")
+    for col in ("spot", "trials", "successes", "mean total s"):
+        spots_t.add_column(col, justify="left" if col == "spot" else "right")
+    for row in result["per_spot"]:
+        spots_t.add_row(
+            row["spot"], str(row["trials"]), str(row["successes"]), f"{row['mean_s']:.1f}"
+        )
+    console.print(spots_t)
     bad = print_execution(result["execution"], console)
     if args.json:
         with open(args.json, "w") as f:

@@ -1,0 +1,36 @@
+"""``genmos bench hier``'s per-spot table and ``--seed`` ranges."""
+
+from __future__ import annotations
+
+import pytest
+
+from genmos.bench.hier import per_spot, spots
+from genmos.cli import build_parser
+
+
+def test_per_spot_counts_trials_successes_and_mean_time_in_spot_order():
+    names = [n for n, _ in spots()]
+    results = [
+        {"spot": names[2], "success": True, "total_s": 40.0},
+        {"spot": names[0], "success": False, "total_s": 180.0},
+        {"spot": names[2], "success": False, "total_s": 100.0},
+    ]
+    assert per_spot(results) == [
+        {"spot": names[0], "trials": 1, "successes": 0, "mean_s": 180.0},
+        {"spot": names[2], "trials": 2, "successes": 1, "mean_s": 70.0},
+    ]
+
+
+@pytest.mark.parametrize(
+    "text,seed,count", [("100", 100, None), ("100-119", 100, 20), ("7-7", 7, 1)]
+)
+def test_seed_takes_a_base_or_an_inclusive_range(text, seed, count):
+    args = build_parser().parse_args(["bench", "hier", "--seed", text])
+    assert args.seed == (seed, count)
+
+
+@pytest.mark.parametrize("text", ["x", "10-2", "1-b"])
+def test_a_bad_seed_range_is_a_clear_error(text, capsys):
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["bench", "hier", "--seed", text])
+    assert "seed" in capsys.readouterr().err
