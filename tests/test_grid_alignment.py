@@ -55,3 +55,14 @@ def test_a_local_search_sees_the_map_occupancy_voxel_for_voxel(world):  # noqa: 
     inside[tuple(k[np.all(k < np.array(part.shape), axis=1)].T)] = True
     assert part.sum() > 100
     assert np.array_equal(part, mapped & inside)
+
+
+def test_the_map_grid_is_the_local_voxels_times_a_power_of_two():
+    from genmos.global2d.hierarchy import _map_grid
+
+    lo, hi = np.zeros(3), np.array([5.0, 5.0, 1.5])
+    assert _map_grid(lo, hi, 0.1, 0.1).resolution == 0.1
+    assert _map_grid(lo, hi, 0.1, 0.2).resolution == 0.2  # never finer than the local voxels
+    assert _map_grid(lo, hi, 0.15, 0.1).resolution == 0.2
+    big = _map_grid(lo, np.array([30.0, 30.0, 2.0]), 0.1, 0.1)  # 128 a side at most
+    assert big.size == 128 and big.resolution == pytest.approx(0.4) and big.extent >= 30.0

@@ -32,8 +32,9 @@ class HierarchicalConfig:
         occlusion_band: heights (m) of obstacles that block the 2D planning field of view.
         robot_radius: obstacles are inflated by this much for reachability (m).
         camera_height: height (m) of the camera at global view positions.
-        map_resolution: voxel size (m) of the coarse 3D map of the whole area, used to fold 3D
-            fields of view into the 2D belief.
+        map_resolution: voxel size (m) of the coarse 3D map of the whole area (the belief of
+            record); rounded up to the local voxels times a power of two, so local octrees sit
+            on it by whole voxels.
         local: the template of every 3D local search (octree 32 x 0.1 m by default; its
             targets, seed and region are filled in at hand-over).
         local_mass_threshold: a local search ends when the 2D belief mass of its region (over

@@ -65,11 +65,14 @@ from genmos.planning.tables import Tables
 GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
 
 
-def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float) -> VoxelGrid:
-    """The smallest power-of-two cube (<= 128 a side, its voxels doubled if needed, so local
-    octrees still sit on it by whole voxels) covering the area."""
+def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float, local: float) -> VoxelGrid:
+    """The smallest power-of-two cube (<= 128 a side) covering the area, its voxels the local
+    voxels (``local`` m) times a power of two, at least ``resolution`` (doubled again if the area
+    needs it), so local octrees sit on it by whole voxels."""
     extent = float(np.max(hi - lo))
-    res = resolution
+    res = local
+    while res < resolution * (1 - 1e-9):
+        res *= 2
     size = 1
     while size * res < extent:
         if size < 128:
@@ -123,15 +126,7 @@ class HierarchicalSearch:
             config.occlusion_band,
             config.robot_radius,
         )
-        self.map_grid = _map_grid(lo, hi, config.map_resolution)
-        try:  # local octrees sit on the map grid by whole voxels: refuse what cannot
-            VoxelGrid.on(self.map_grid, lo, config.local.octree_size, config.local.resolution)
-        except ValueError as e:
-            raise ValueError(
-                f"map_resolution / local resolution: the area's map voxels "
-                f"({self.map_grid.resolution} m) must be the local voxels "
-                f"({config.local.resolution} m) times 1, 2, 4...; {e}"
-            ) from None
+        self.map_grid = _map_grid(lo, hi, config.map_resolution, config.local.resolution)
         self.map_occ = OccupancyOctree(self.map_grid)
         self.map_occ.add_points(self.points)
         map_mask = region_mask(self.map_grid, (lo, hi))
