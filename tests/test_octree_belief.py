@@ -487,3 +487,17 @@ def test_a_fragmented_belief_turns_dense_with_the_same_values(monkeypatch):
     assert chisquare(counts, expected).pvalue > 1e-4
     leaf_tree = dense.tree  # asked for its leaves, it gives the pruned tree of the same values
     assert not dense.is_dense and leaf_tree.num_leaves == leaves.num_leaves
+
+
+def test_dense_log_value_is_the_log_value_of_every_node():
+    rng = np.random.default_rng(3)
+    belief = OctreeBelief(8)
+    belief.set_values(0, np.array([[1, 2, 3]]), 0.0)
+    for _ in range(4):
+        belief.update(0, rng.integers(0, 8, (20, 3)), rng.choice([0.1, 3.0, 1e8], 20))
+    for level in range(belief.depth + 1):
+        side = 8 >> level
+        want = belief.log_value(level, all_coords(side)).reshape((side,) * 3)
+        got = belief.dense_log_value(level)
+        assert np.array_equal(got == -np.inf, want == -np.inf)
+        np.testing.assert_allclose(got[np.isfinite(want)], want[np.isfinite(want)], atol=1e-9)

@@ -150,18 +150,21 @@ class OctreeBelief:
 
     def dense(self, level: int = 0) -> np.ndarray:
         """Probability of every node at ``level`` as an array indexed [x, y, z] (sums to 1)."""
-        if self._cells is None:
-            return np.exp(self._tree.dense_log_mass(level) - self._log_total)
-        side = self.size >> level
-        flat = np.empty(side**3, dtype=np.float64)
-        flat[_morton_order(side)] = _block_log_mass(self._cells, level)
-        return np.exp(flat.reshape(side, side, side) - self._log_total)
+        return np.exp(self._dense_log_mass(level) - self._log_total)
 
     def dense_log_value(self, level: int = 0) -> np.ndarray:
         """log Val of every node at ``level`` as an array indexed [x, y, z] (the paper's values,
         not normalised: a belief built from values and then updated by factors holds the values
         times the factors)."""
-        return self.tree.dense_log_mass(level) + self._log_scale
+        return self._dense_log_mass(level) + self._log_scale
+
+    def _dense_log_mass(self, level: int) -> np.ndarray:
+        if self._cells is None:
+            return self._tree.dense_log_mass(level)
+        side = self.size >> level
+        flat = np.empty(side**3, dtype=np.float64)
+        flat[_morton_order(side)] = _block_log_mass(self._cells, level)
+        return flat.reshape(side, side, side)
 
     def mode(self, level: int = 0) -> tuple[np.ndarray, float]:
         """The most likely node at ``level`` (coords) and its probability."""
