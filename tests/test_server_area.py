@@ -247,3 +247,30 @@ def test_the_area_of_each_agent_kind():
     assert configured_area(GenmosBuilder().parse(config(bounds=None))) is None
     override = Box3D([0, 0, 1], [2, 2, 2])
     assert configured_area(real, override) is override
+
+
+def test_a_camera_pose_far_outside_the_area_is_refused_at_the_door(stub):
+    create(stub, "far-pose", config())
+    far = Pose([2.0, 2.0 + 3e3, 1.0])  # 3 km away: kilometres sent as metres, or another frame
+    reply = stub.UpdateSearchRegion(
+        pb.UpdateSearchRegionRequest(
+            robot_id="far-pose",
+            camera_pose=convert.pose_to_pb(far),
+            point_cloud=pb.PointCloud(xyz=np.asarray(ROOM_CLOUD, "<f4").tobytes()),
+        ),
+        timeout=60,
+    )
+    assert reply.status == pb.FAILED
+    assert "camera_pose.position" in reply.message and "outside the search area" in reply.message
+    assert send_cloud(stub, "far-pose", ROOM_CLOUD).status == pb.SUCCESSFUL  # nothing was broken
+    near = Pose([2.0, 2.0 + 9.0, 1.0])  # beyond the walls but within the margin: accepted
+    obs = stub.ProcessObservation(
+        pb.ProcessObservationRequest(robot_id="far-pose", camera_pose=convert.pose_to_pb(near)),
+        timeout=60,
+    )
+    assert obs.status == pb.SUCCESSFUL, obs.message
+    obs = stub.ProcessObservation(
+        pb.ProcessObservationRequest(robot_id="far-pose", camera_pose=convert.pose_to_pb(far)),
+        timeout=60,
+    )
+    assert obs.status == pb.FAILED and "outside the search area" in obs.message

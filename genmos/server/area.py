@@ -49,6 +49,25 @@ def configured_area(parsed: Any, region_box: Box3D | None = None) -> Box3D | Non
     return None
 
 
+def check_pose_near(pose, area: Box3D | None, field: str = "camera_pose") -> None:
+    """Refuse a camera pose far outside the search area (a unit or frame mistake: every later
+    plan would fail). "Far" is more than the area's largest side, and at least 10 m, beyond any
+    face of the box; without an area yet, only the wire's fixed bound applies."""
+    if area is None:
+        return
+    margin = max(10.0, float(np.max(area.size)))
+    position = np.asarray(pose.position, dtype=float)
+    outside = np.maximum(area.min - position, 0.0) + np.maximum(position - area.max, 0.0)
+    if np.linalg.norm(outside) > margin:
+        from genmos.proto.convert import WireError
+
+        raise WireError(
+            f"{field}.position: {np.round(position, 3).tolist()} is {np.linalg.norm(outside):.1f} m "
+            f"outside the search area {describe(area)} (at most {margin:g} m is accepted): send "
+            "the pose in the world frame of the area, in metres"
+        )
+
+
 def bounding_box(points: np.ndarray | None) -> Box3D | None:
     """The smallest box holding ``points`` (a flat cloud gets a 1 mm thickness); None if empty."""
     if points is None or not len(points):

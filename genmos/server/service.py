@@ -181,6 +181,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                         "action_id: must be empty on the call that builds the agent (nothing was planned yet)"
                     )
                 the_area = area.configured_area(session.parsed, region)
+                area.check_pose_near(pose, the_area)
                 points, dropped = area.crop(points, the_area)
                 if dropped and points is not None and not len(points):
                     raise WireError(
@@ -211,6 +212,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 raise WireError(
                     "region_box: only allowed on the call that builds the agent; Reset to change the region"
                 )
+            area.check_pose_near(pose, session.area)
             action_id = self._check_action_id(session, request.action_id)
             points, dropped = area.crop(points, session.area)
             n = 0 if points is None else len(points)
@@ -299,6 +301,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
         finished = request.action_finished if request.HasField("action_finished") else True
         with session.locked(self.lock_timeout_s):
             agent = session.require_agent()
+            area.check_pose_near(pose, session.area)
             action_id = self._check_action_id(session, request.action_id)
             points, dropped = area.crop(points, session.area)
             observation = Observation(
