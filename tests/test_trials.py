@@ -215,6 +215,8 @@ def test_range_grammar_is_parsed_not_evaluated():
     for bad in ("range(0, x)", "range(0, 3); 1", "range(0)", "range(1, 1)", "range(0, 5, 0)"):
         with pytest.raises(ValueError, match="range"):
             parse_values(bad)
+    with pytest.raises(ValueError, match="quote it"):  # {seed: range(0, 3)} splits at the comma
+        parse_values("range(0")
     with pytest.raises(ValueError, match="at least one"):
         parse_values([])
 
@@ -501,3 +503,13 @@ def test_unreachable_cluster_is_a_clear_error(address, message):
 def test_shipped_sweeps_validate(name):
     sweep = load_sweep(Path(__file__).resolve().parent.parent / "sweeps" / f"{name}.yaml")
     assert len(sweep.cells) == {"tables-planner": 40, "paper-sims": 160}[name]
+
+
+def test_a_huge_sweep_is_refused_before_expanding(tmp_path):
+    with pytest.raises(ValueError, match="at most 100,000"):
+        parse_values("range(0, 1000000000)")
+    path = write(
+        tmp_path, "bench: paper\ngrid:\n  num_sims: range(1, 1001)\nseeds: range(0, 1000)\n"
+    )
+    with pytest.raises(SweepError, match="1,000,000 cells; at most 100,000"):
+        load_sweep(path)

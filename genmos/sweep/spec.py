@@ -28,6 +28,7 @@ import difflib
 import hashlib
 import itertools
 import json
+import math
 import re
 import typing
 from dataclasses import dataclass, field
@@ -37,6 +38,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel
 
+MAX_CELLS = 100_000  # a sweep larger than this is most likely a typo in a range
 TOP_KEYS = ("mission", "bench", "grid", "points", "fixed", "seeds", "output", "name")
 
 # bench parameters: name -> (description, check); a check returns an error text or None
@@ -142,13 +144,18 @@ def parse_values(value: Any) -> list:
     if isinstance(value, str) and value.strip().startswith("range"):
         m = _RANGE.fullmatch(value)
         if not m:
+            hint = "; in a {flow mapping} quote it: 'range(0, 20)'" if ")" not in value else ""
             raise ValueError(
-                f"expected range(start, stop) or range(start, stop, step) of whole numbers, got {value!r}"
+                "expected range(start, stop) or range(start, stop, step) of whole numbers, "
+                f"got {value!r}{hint}"
             )
         a, b, step = int(m.group(1)), int(m.group(2)), int(m.group(3) or 1)
         if step == 0:
             raise ValueError(f"range step must not be 0, got {value!r}")
-        out = list(range(a, b, step))
+        span = range(a, b, step)
+        if len(span) > MAX_CELLS:
+            raise ValueError(f"{value!r} has {len(span):,} values; at most {MAX_CELLS:,}")
+        out = list(span)
         if not out:
             raise ValueError(f"{value!r} is empty (stop must be past start)")
         return out
@@ -353,6 +360,15 @@ def parse_sweep(
     if errors:
         raise SweepError(_in_file_order(errors), filename)
 
+    total = (math.prod(len(v) for v in grid.values()) if grid else 0) + len(points)
+    total *= max(1, len(seeds))
+    if total > MAX_CELLS:
+        raise SweepError(
+            [
+                f"{filename}: {total:,} cells; at most {MAX_CELLS:,} (split the sweep in several files)"
+            ],
+            filename,
+        )
     columns = list(dict.fromkeys([*grid, *(k for p in points for k in p), *fixed]))
     if seeds:
         columns.append("seed")
