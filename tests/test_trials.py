@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from genmos.bench import paper
-from genmos.bench.executor import run_trials
+from genmos.bench.executor import print_execution, run_trials
 from genmos.sweep import run as sweep_run
 from genmos.sweep.run import ResultsFile, columns, run_sweep
 from genmos.sweep.spec import (
@@ -513,3 +513,18 @@ def test_a_huge_sweep_is_refused_before_expanding(tmp_path):
     )
     with pytest.raises(SweepError, match="1,000,000 cells; at most 100,000"):
         load_sweep(path)
+
+
+def test_execution_report_says_how_trials_ran():
+    from rich.console import Console
+
+    console = Console(record=True, width=200)
+    r = run_trials(fails_on, [(0, 1), (1, 1)])
+    assert print_execution(r.execution(), console) is True  # a failure
+    text = console.export_text()
+    assert "1 at once" in text and "failed [1, 1] after 2 attempt(s): ValueError" in text
+    crowded = {**r.execution(), "mode": "ray-local", "trials_at_once": 8, "failed": []}
+    crowded["machine_cpus"] = 2
+    assert print_execution(crowded, console) is False
+    text = console.export_text()
+    assert "8 trials at once on 2 CPUs" in text and "one trial per core" in text

@@ -393,6 +393,13 @@ def print_execution(execution: dict, console) -> bool:
         f"({execution['mode']}, {execution['trials_at_once']} at once on "
         f"{execution['machine_cpus']} CPUs here; Ray start-up {execution['startup_s']:.1f} s)"
     )
+    if execution["mode"] != "ray-cluster" and execution["trials_at_once"] > (
+        execution["machine_cpus"] or 1
+    ):
+        console.print(
+            f"  [yellow]{execution['trials_at_once']} trials at once on "
+            f"{execution['machine_cpus']} CPUs[/yellow]: they share cores"
+        )
     if execution["trials_at_once"] > 1:
         console.print(
             "  timing figures are wall time: trials sharing cores inflate them "
