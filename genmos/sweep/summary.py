@@ -88,6 +88,10 @@ def _fmt(x: float, spec: str) -> str:
     return "-" if math.isnan(x) else format(x, spec)
 
 
+def _span(lo: float, hi: float, spec: str) -> str:
+    return "-" if math.isnan(lo) else f"{format(lo, spec)}-{format(hi, spec)}"
+
+
 def print_summary(summaries: list[SettingSummary], console, title: str = "sweep") -> None:
     from rich.table import Table
 
@@ -102,9 +106,9 @@ def print_summary(summaries: list[SettingSummary], console, title: str = "sweep"
             str(s.trials),
             str(s.failed),
             _fmt(s.success_rate, ".0%"),
-            f"{_fmt(lo, '.0%')}-{_fmt(hi, '.0%')}",
+            _span(lo, hi, ".0%"),
             _fmt(m, ".1f"),
-            f"{_fmt(tlo, '.1f')}-{_fmt(thi, '.1f')}",
+            _span(tlo, thi, ".1f"),
         )
     console.print(t)
 
