@@ -528,3 +528,12 @@ def test_execution_report_says_how_trials_ran():
     assert print_execution(crowded, console) is False
     text = console.export_text()
     assert "8 trials at once on 2 CPUs" in text and "one trial per core" in text
+
+
+def test_unreadable_sweep_files_are_clear_errors(tmp_path):
+    (tmp_path / "latin1.yaml").write_bytes("bench: paper\n# caf\xe9\n".encode("latin-1"))
+    (tmp_path / "twice.yaml").write_text("bench: paper\nbench: hier\ngrid: {seed: [0]}\n")
+    for name in ("latin1.yaml", "twice.yaml", "missing.yaml"):
+        with pytest.raises(SweepError) as info:
+            load_sweep(tmp_path / name)
+        assert info.value.errors and "Traceback" not in str(info.value)

@@ -283,11 +283,13 @@ def load_sweep(path: str | Path) -> Sweep:
 
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError([f"cannot read the sweep file: {exc}"], str(path)) from None
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise SweepError(
+            [f"cannot read the sweep file: {exc.strerror or exc}"], str(path)
+        ) from None
     try:
-        data, node = read_yaml(text, path.name)
+        data, node = read_yaml(raw, path.name)  # safe, bounded, no duplicate keys
     except MissionError as exc:
         raise SweepError(exc.errors, path.name) from None
     return parse_sweep(data, path.resolve().parent, node=node, filename=path.name)
@@ -449,7 +451,7 @@ def _read_base(mission: Any, base_dir: Path, filename: str, node) -> dict:
 
     path = base_dir / str(mission)
     try:
-        data, _ = read_yaml(path.read_text(encoding="utf-8"), path.name)
+        data, _ = read_yaml(path.read_bytes(), path.name)
     except OSError as exc:
         line = _line(node, "mission")
         where = f"{filename}:{line}" if line else filename
