@@ -537,3 +537,17 @@ def test_unreadable_sweep_files_are_clear_errors(tmp_path):
         with pytest.raises(SweepError) as info:
             load_sweep(tmp_path / name)
         assert info.value.errors and "Traceback" not in str(info.value)
+
+
+@pytest.mark.slow
+def test_bench_hier_same_serially_and_on_ray(local_ray):
+    from genmos.bench import hier
+
+    jobs = [(seed, 2) for seed in (0, 1)]
+    serial = run_trials(hier.run_trial, jobs, workers=1)
+    on_ray = run_trials(hier.run_trial, jobs, workers=2)
+    assert not serial.failed and not on_ray.failed, (serial.failed, on_ray.failed)
+    fields = ("success", "steps", "length_m", "spot", "local_searches")
+    a = [{k: o.value[k] for k in fields} for o in serial.outcomes]
+    b = [{k: o.value[k] for k in fields} for o in on_ray.outcomes]
+    assert a == b and a[0]["spot"] != a[1]["spot"]
