@@ -193,15 +193,23 @@ def test_no_thread_or_stream_left_behind(server):
             with GenMOSClient(server.address) as c:
                 c.reset(f"leak-{k}-{j}")
 
-    cycle(0)  # warm up the server's worker pool
-    assert _wait(lambda: threading.active_count() > 0)
-    baseline = threading.active_count()
+    def others() -> list[str]:
+        # The server's worker pool grows lazily up to max_workers: a worker first needed in a
+        # later cycle (more calls at once on a busy machine) is not a leak, so it is bounded
+        # apart from every other thread, which must come back to the warm-up's count.
+        return [t.name for t in threading.enumerate() if not t.name.startswith("genmos-rpc")]
+
+    def workers() -> int:
+        return sum(t.name.startswith("genmos-rpc") for t in threading.enumerate())
+
+    cycle(0)  # warm up the server
+    baseline = len(others())
     for k in range(1, 4):
         cycle(k)
-    assert _wait(lambda: threading.active_count() <= baseline), (
-        f"{threading.active_count()} threads now, {baseline} after the warm-up: "
-        + ", ".join(sorted(t.name for t in threading.enumerate()))
+    assert _wait(lambda: len(others()) <= baseline), (
+        f"{len(others())} threads now, {baseline} after the warm-up: " + ", ".join(sorted(others()))
     )
+    assert workers() <= server.max_workers
 
 
 def test_idle_streams_do_not_spin(server):
