@@ -84,6 +84,10 @@ def test_success_finds_the_cup_and_reports(registry, tmp_path):
         "planning_s",
         "total_s",
         "steps",
+        "targets",
+        "failed_moves",
+        "mission",
+        "versions",
     }
     [found] = data["found"]
     assert found["id"] == "cup" and found["position"] == pytest.approx(CUP.tolist())

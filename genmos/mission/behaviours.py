@@ -50,6 +50,7 @@ KEYS = {
     "region": "(point cloud, camera pose) answering a RegionRequest",
     "stats": "RunStats: counters and clocks",
     "fatal": "message of an unrecoverable failure, or None",
+    "trace": "the StepTrace fed with every step (genmos.mission.steplog)",
 }
 
 
@@ -210,7 +211,7 @@ class AsyncBehaviour(MissionBehaviour):
 
 
 def _reads(*keys: str) -> tuple[str, ...]:
-    return ("mission", "stats", "wake", *keys)
+    return ("mission", "stats", "wake", "trace", *keys)
 
 
 class ConnectRobot(AsyncBehaviour):
@@ -295,6 +296,7 @@ class CreateAgent(AsyncBehaviour):
 
     def finish(self, value) -> Status:
         self.bb.agent = value
+        self.bb.trace.started(self.bb.mission, value, self.bb.point_cloud, self.bb.camera)
         return Status.SUCCESS
 
 
@@ -368,6 +370,7 @@ class Plan(AsyncBehaviour):
         if not isinstance(action, MoveAction | FindAction | RegionRequest):
             return self.fail(f"agent plan() returned {type(action).__name__}, not an action")
         self.bb.action, self.bb.move_elapsed = action, 0.0
+        self.bb.trace.planned(stats.steps, action, dt, stats.used_s)
         self.feedback_message = f"{action.name} {action.action_id}"
         return Status.SUCCESS
 
@@ -418,6 +421,7 @@ class MoveCamera(AsyncBehaviour):
         stats.move_s += elapsed
         stats.moves += 1
         self.bb.move_elapsed = self.bb.move_elapsed + elapsed
+        self.bb.trace.moved(result, elapsed)
         if result.ok:
             self.feedback_message = f"moved in {elapsed:.2f} s"
             return Status.SUCCESS
@@ -448,6 +452,7 @@ class Capture(AsyncBehaviour):
         if not isinstance(frame, CameraFrame):
             return self.fail(f"robot capture() returned {type(frame).__name__}, not a CameraFrame")
         self.bb.frame = frame
+        self.bb.trace.captured(frame)
         return Status.SUCCESS
 
 
@@ -473,6 +478,7 @@ class Detect(AsyncBehaviour):
         ):
             return self.fail("detector detect() must return a list of genmos Detection objects")
         self.bb.detections = list(detections)
+        self.bb.trace.detected(self.bb.detections)
         self.feedback_message = ", ".join(d.object_id for d in detections) or "nothing seen"
         return Status.SUCCESS
 
@@ -507,6 +513,7 @@ class _AgentUpdate(AsyncBehaviour):
         for oid in found:
             stats.found_at.setdefault(oid, stats.used_s)
         stats.beliefs, stats.done, stats.in_step = beliefs, done, False
+        self.bb.trace.updated(dt, found, beliefs, stats.used_s)
         return Status.SUCCESS
 
 
@@ -548,6 +555,7 @@ class FetchRegion(AsyncBehaviour):
 
     def finish(self, value) -> Status:
         self.bb.region = value
+        self.bb.trace.region(*value)
         self.feedback_message = f"{len(value[0])} points"
         return Status.SUCCESS
 

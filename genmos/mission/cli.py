@@ -105,6 +105,13 @@ def validate_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _observers(args: argparse.Namespace, mission, out_dir: Path) -> list:
+    """The step log (always) and what else watches the run."""
+    from genmos.mission.steplog import StepLog
+
+    return [StepLog(out_dir / "steps.jsonl")]
+
+
 def run_command(args: argparse.Namespace) -> int:
     from genmos.mission.behaviours import build_tree
     from genmos.mission.paths import report_dir
@@ -128,15 +135,19 @@ def run_command(args: argparse.Namespace) -> int:
     out_dir = report_dir(mission.name, mission.output, args.report)
     progress = None
     if not args.quiet:
-        from genmos.mission.progress import RichProgress
+        from genmos.mission.progress import LineProgress, RichProgress
 
-        progress = RichProgress()
+        # a terminal gets the live display; a pipe or a log file plain lines every few steps
+        progress = RichProgress() if sys.stdout.isatty() else LineProgress(sys.stdout)
+    observers = _observers(args, mission, out_dir)
     # from here on a signal stops the run instead of killing the process: the report is written
     # and the robot released on every exit path (see genmos.mission.stopping)
     with StopRequest() as stop:
         result = run_mission(
-            mission, registry=registry, seed=args.seed, progress=progress, stop=stop
-        )
+            mission, registry=registry, seed=args.seed, progress=progress, stop=stop,
+            observers=observers,
+        )  # fmt: skip
+        result.mission_file = Path(args.mission)
         try:
             files = _write_report(result, out_dir, stop)
         finally:

@@ -1,9 +1,11 @@
-"""The live progress display of ``genmos run`` (rich): step, search time, found targets, belief peaks."""
+"""The progress of ``genmos run``: a live display on a terminal (rich: step, search time, found
+targets, belief peaks), plain lines every few steps when the output is a pipe or a log file."""
 
 from __future__ import annotations
 
+import sys
 import time
-from typing import Any
+from typing import IO, Any
 
 from rich.console import Console, Group
 from rich.live import Live
@@ -68,3 +70,53 @@ class RichProgress(Progress):
             self.live = None
             if not self.console.is_terminal:
                 self.console.line()  # a pipe gets the last frame without its line end
+
+
+def progress_line(snap: dict[str, Any], title: str = "") -> str:
+    """One plain progress line from a runner snapshot (pure: easy to test)."""
+    found = sorted(snap["found"])
+    line = (
+        f"[{title}] step {snap['step']}/{snap['max_steps']}  "
+        f"search {snap['used_s']:.1f}/{snap['time_budget_s']:g} s  "
+        f"found {len(found)}/{len(snap['targets'])}"
+        + (f" ({', '.join(found)})" if found else "")
+        + f"  planning {snap.get('planning_s', 0.0):.2f} s  wall {snap['wall_s']:.1f} s"
+    )
+    if snap["failed_moves"]:
+        line += f"  failed moves {snap['failed_moves']}"
+    return line
+
+
+class LineProgress(Progress):
+    """Prints :func:`progress_line` every ``every`` steps, whenever a target is found, and once
+    at the end; each line is flushed (a log file follows the run as it goes)."""
+
+    def __init__(self, stream: IO[str] | None = None, every: int = 5):
+        self.stream = stream or sys.stdout
+        self.every = max(int(every), 1)
+        self.title = ""
+        self.snap: dict[str, Any] | None = None
+        self._step = 0
+        self._found = 0
+        self._printed: tuple | None = None
+
+    def start(self, mission, tree) -> None:
+        self.title = mission.name
+
+    def _print(self, snap: dict[str, Any]) -> None:
+        key = (snap["step"], len(snap["found"]))
+        if key == self._printed:
+            return
+        self._printed = key
+        print(progress_line(snap, self.title), file=self.stream, flush=True)
+
+    def update(self, snap: dict[str, Any]) -> None:
+        self.snap = snap
+        step, found = snap["step"], len(snap["found"])
+        if found > self._found or (step != self._step and step % self.every == 0):
+            self._print(snap)
+        self._step, self._found = step, found
+
+    def stop(self) -> None:
+        if self.snap is not None:
+            self._print(self.snap)

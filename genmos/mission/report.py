@@ -4,7 +4,12 @@
 
     {"status": "success" | "partial" | "failed", "message": "...",
      "found": [{"id": .., "position": [x, y, z], "time_s": .., "error_m": ..}],
-     "path_length_m": .., "planning_s": .., "total_s": .., "steps": ..}
+     "path_length_m": .., "planning_s": .., "total_s": .., "steps": ..,
+     "targets": [{"id": .., "found": bool, "position": [..] | null, "time_s": .. | null,
+                  "error_m": .., "truth": [..], "belief_peak": {"position": [..], "prob": ..}}],
+     "failed_moves": [{"step": .., "action_id": .., "status": .., "reason": .., "elapsed_s": ..}],
+     "mission": {"name": .., "file": path | null, "sha256": hex | null, "seed": ..},
+     "versions": {"genmos": .., "robot": {plugin, distribution, version}, "detector": {..}}}
 
 ``error_m`` is there when the driver knows the ground truth (``driver.ground_truth()``);
 ``time_s`` is the search time (the budget's clock) when the target was declared found;
@@ -56,6 +61,55 @@ def report_dict(result: MissionResult) -> dict[str, Any]:
         "planning_s": round(s.planning_s, 4),
         "total_s": round(s.used_s, 4),
         "steps": s.steps,
+        "targets": target_results(result, found),
+        "failed_moves": list(result.trace.failed_moves) if result.trace is not None else [],
+        "mission": mission_source(result),
+        "versions": dict(result.versions),
+    }
+
+
+def target_results(result: MissionResult, found: list[dict]) -> list[dict[str, Any]]:
+    """Every target of the mission: found or not, where and when, its truth and belief peak."""
+    by_id = {f["id"]: f for f in found}
+    out = []
+    for t in result.mission.targets:
+        f = by_id.get(t.id, {})
+        entry: dict[str, Any] = {
+            "id": t.id,
+            "found": t.id in by_id,
+            "position": f.get("position"),
+            "time_s": f.get("time_s"),
+        }
+        if "error_m" in f:
+            entry["error_m"] = f["error_m"]
+        if result.ground_truth and t.id in result.ground_truth:
+            entry["truth"] = [round(float(v), 4) for v in result.ground_truth[t.id]]
+        b = result.stats.beliefs.get(t.id)
+        if b is not None:
+            entry["belief_peak"] = {
+                "position": [round(float(v), 4) for v in b.peak_position],
+                "prob": round(float(b.peak_prob), 6),
+            }
+        out.append(entry)
+    return out
+
+
+def mission_source(result: MissionResult) -> dict[str, Any]:
+    """The mission's name and seed, and its file with the file's sha256 (what was run, exactly)."""
+    import hashlib
+
+    path = result.mission_file
+    digest = None
+    if path is not None:
+        try:
+            digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError:
+            digest = None
+    return {
+        "name": result.mission.name,
+        "file": None if path is None else str(path),
+        "sha256": digest,
+        "seed": result.mission.seed if result.seed is None else result.seed,
     }
 
 

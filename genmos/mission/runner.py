@@ -13,7 +13,7 @@ from __future__ import annotations
 import itertools
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +25,7 @@ from genmos.agent import FoundObject
 from genmos.mission import behaviours, build
 from genmos.mission.behaviours import KEYS, RunStats, describe_exception
 from genmos.mission.schema import Mission
+from genmos.mission.steplog import StepObserver, StepTrace
 from genmos.mission.stopping import StopRequest
 from genmos.plugins.manager import PluginRegistry, default_registry
 
@@ -48,6 +49,10 @@ class MissionResult:
     interrupted: bool = False
     wall_s: float = 0.0
     tree: py_trees.behaviour.Behaviour | None = None
+    trace: StepTrace | None = None  # the step log's collector (failed moves, observer notes)
+    versions: dict[str, Any] = field(default_factory=dict)  # genmos and the plugins in use
+    mission_file: Any = None  # the mission file's path, when it came from one (set by the CLI)
+    seed: int | None = None  # the seed in force (mission.seed or the override)
 
 
 def close_agent(result: MissionResult) -> None:
@@ -88,6 +93,7 @@ def snapshot(
         "beliefs": dict(stats.beliefs),
         "activity": "" if tip is None else f"{tip.name}: {tip.feedback_message}".rstrip(": "),
         "failed_moves": stats.failed_moves,
+        "planning_s": stats.planning_s,
     }
 
 
@@ -100,11 +106,14 @@ def run_mission(
     progress: Progress | None = None,
     poll_s: float = 0.05,
     stop: StopRequest | None = None,
+    observers: Sequence[StepObserver] = (),
 ) -> MissionResult:
     """Run ``mission`` to the end (see the module docstring).
 
     ``seed`` overrides mission.seed; ``agent_factory`` (default :func:`genmos.mission.build.make_agent`)
-    is called as ``factory(mission, registry, point_cloud, camera_pose, camera, seed)``.
+    is called as ``factory(mission, registry, point_cloud, camera_pose, camera, seed)``;
+    ``observers`` receive every step as it ends (:mod:`genmos.mission.steplog`) and are closed
+    on every exit.
     ``stop``: polled between ticks; once requested the run ends as interrupted (a request before
     the start creates no plugin).
     """
@@ -112,13 +121,16 @@ def run_mission(
     agent_factory = agent_factory or build.make_agent
     progress = progress or Progress()
     stats = RunStats()
+    trace = StepTrace(observers, mission.search.mode)
     seed = mission.seed if seed is None else int(seed)
     t_start = time.monotonic()
+    versions = run_versions(mission, registry)
     driver = detector = None
     if stop is not None and stop.requested:
+        trace.close()
         return MissionResult(
             mission, "failed", f"interrupted by {stop.describe()} before the start", stats,
-            interrupted=True,
+            interrupted=True, trace=trace, versions=versions, seed=seed,
         )  # fmt: skip
     try:
         driver = registry.robot_driver(mission.robot.plugin, mission.robot.params)
@@ -126,9 +138,11 @@ def run_mission(
     except Exception as exc:  # bad plugin name or params: nothing to run
         if driver is not None:
             _close(driver, [])
+        trace.close()
         return MissionResult(
-            mission, "failed", f"could not create the plugins: {describe_exception(exc)}", stats
-        )
+            mission, "failed", f"could not create the plugins: {describe_exception(exc)}", stats,
+            trace=trace, versions=versions, seed=seed,
+        )  # fmt: skip
 
     ns = f"/genmos/run{next(_RUN_IDS)}"
     board = py_trees.blackboard.Client(name="mission runner", namespace=ns)
@@ -139,7 +153,7 @@ def run_mission(
         "mission": mission, "registry": registry, "agent_factory": agent_factory, "seed": seed,
         "driver": driver, "detector": detector, "agent": None, "wake": wake, "point_cloud": None,
         "camera_pose": None, "camera": None, "action": None, "move_elapsed": 0.0, "frame": None,
-        "detections": [], "region": None, "stats": stats, "fatal": None,
+        "detections": [], "region": None, "stats": stats, "fatal": None, "trace": trace,
     }  # fmt: skip
     for key, value in values.items():
         board.set(key, value)
@@ -174,6 +188,7 @@ def run_mission(
             notes.append(f"stopping the tree: {describe_exception(exc)}")
         call_s = float(mission.robot.call_timeout_s)
         ground_truth = _ground_truth(driver, notes, call_s)
+        trace.close(stats.used_s, ground_truth)  # a step cut short is logged; observers close
         _close(driver, notes, call_s)
         try:
             tree.shutdown()
@@ -199,6 +214,7 @@ def run_mission(
         message = f"{stats.finish_reason} with {n_found} of {n_all} targets found"
     else:
         status, message = "failed", f"the mission tree ended with {root.status.value} and no reason"
+    stats.events.extend(trace.notes)
     if notes:
         message += "; " + "; ".join(notes)
     # py_trees' blackboard is process-global: release this run's clients and values (driver,
@@ -209,8 +225,25 @@ def run_mission(
     board.unregister(clear=True)
     return MissionResult(
         mission, status, message, stats, found, ground_truth, agent, interrupted,
-        time.monotonic() - t_start, root,
+        time.monotonic() - t_start, root, trace, versions, seed=seed,
     )  # fmt: skip
+
+
+def run_versions(mission: Mission, registry: PluginRegistry) -> dict[str, Any]:
+    """genmos' version and, for the robot and detector plugins, their distribution and version."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        out: dict[str, Any] = {"genmos": version("genmos")}
+    except PackageNotFoundError:
+        out = {"genmos": "unknown"}
+    for kind, name in (("robot", mission.robot.plugin), ("detector", mission.detector.plugin)):
+        try:
+            src = registry.get(kind, name).source
+            out[kind] = {"plugin": name, "distribution": src.distribution, "version": src.version}
+        except Exception:  # an unknown plugin: the run fails and says why
+            out[kind] = {"plugin": name, "distribution": "", "version": ""}
+    return out
 
 
 def _worker_running(root: py_trees.behaviour.Behaviour) -> bool:
