@@ -242,6 +242,23 @@ class HierarchicalSearch:
         xy = self.region.centers(cells)
         return np.column_stack([xy, np.zeros(len(xy))]), p[tuple(cells.T)]
 
+    def belief3d(self, object_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """The 3D belief over the whole area on the coarse map (the 2D belief is its column
+        marginal): voxel centres (K, 3) with non-zero probability and their probabilities."""
+        if object_id not in self._log3d:
+            raise KeyError(
+                f"object_id {object_id!r} is not a target; targets are {list(self._log3d)}"
+            )
+        log = self._log3d[object_id]
+        finite = np.isfinite(log)
+        if not finite.any():
+            return np.zeros((0, 3)), np.zeros(0)
+        p = np.zeros(log.shape)
+        p[finite] = np.exp(log[finite] - log[finite].max())
+        p /= p.sum()
+        coords = np.argwhere(p > 0)
+        return self.map_grid.center(coords), p[tuple(coords.T)]
+
     def belief_map(self, object_id: str) -> np.ndarray:
         """The 2D belief [ix, iy] of one target (for pictures)."""
         return self.beliefs2d[object_id].prob

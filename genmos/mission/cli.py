@@ -37,6 +37,17 @@ def register(subparsers) -> None:
         "--show-tree", action="store_true", help="print the behaviour tree before running"
     )
     run.add_argument("--quiet", action="store_true", help="no live progress display")
+    run.add_argument(
+        "--no-record",
+        action="store_true",
+        help="do not write search.rrd, the rerun recording (the mission key record: false too)",
+    )
+    run.add_argument(
+        "--viewer",
+        action="store_true",
+        help="stream the search live to a rerun viewer (needs a display); the recording is "
+        "written as well",
+    )
     run.set_defaults(func=run_command)
 
     validate = subparsers.add_parser(
@@ -51,6 +62,10 @@ def register(subparsers) -> None:
     validate.add_argument("mission", help="the mission YAML file")
     validate.add_argument("--no-plugins", action="store_true", help="check the schema only")
     validate.set_defaults(func=validate_command)
+
+    from genmos.mission import show
+
+    show.register(subparsers)
 
 
 def _load(path: str, check_plugins: bool = True):
@@ -106,10 +121,25 @@ def validate_command(args: argparse.Namespace) -> int:
 
 
 def _observers(args: argparse.Namespace, mission, out_dir: Path) -> list:
-    """The step log (always) and what else watches the run."""
+    """The step log (always) and the rerun recording (unless turned off)."""
+    from genmos.mission.pictures import BeliefHistory
     from genmos.mission.steplog import StepLog
 
-    return [StepLog(out_dir / "steps.jsonl")]
+    observers: list = [StepLog(out_dir / "steps.jsonl"), BeliefHistory()]
+    if mission.record and not args.no_record:
+        from genmos.mission.recording import Recording
+        from genmos.mission.show import can_show
+
+        live = bool(args.viewer)
+        if live and not can_show():
+            print("--viewer: no display here; recording to search.rrd only", file=sys.stderr)
+            live = False
+        observers.append(Recording(out_dir / "search.rrd", live=live))
+    elif args.viewer:
+        print(
+            "--viewer: the recording is turned off (record: false / --no-record)", file=sys.stderr
+        )
+    return observers
 
 
 def run_command(args: argparse.Namespace) -> int:

@@ -17,10 +17,11 @@
 
 ``report.json`` is written first and atomically; the pictures follow (see :func:`write_report`).
 
-Pictures (matplotlib, Agg backend, written only when there is an agent to draw):
-``belief_map.png`` (the 3D belief of each target summed over height, with the camera path, the
-view graph when the agent exposes ``view_graph_positions()``, found and true positions) and
-``belief_slices.png`` (horizontal slices of each target's 3D belief around its peak).
+Pictures (written only when there is an agent to draw; see :mod:`genmos.mission.pictures`):
+``belief_map.png`` (the floor plan: belief summed over height, obstacles, the path numbered by
+step, view nodes, found and true positions), ``belief_slices.png`` (the layers holding the most
+belief), ``search.gif`` (belief and camera step by step, when the run kept a
+:class:`~genmos.mission.pictures.BeliefHistory`) and, in simulation, ``third_person.png``.
 """
 
 from __future__ import annotations
@@ -133,6 +134,8 @@ def write_report(
     pictures: list[tuple[str, Any]] = [
         ("belief_map.png", plot_belief_map),
         ("belief_slices.png", plot_belief_slices),
+        ("search.gif", plot_animation),
+        ("third_person.png", plot_third_person),
     ]
     notes = []
     interrupted = None
@@ -160,143 +163,41 @@ def write_report(
 # --- pictures -----------------------------------------------------------------------------------
 
 
-def _figure(n_panels: int, per_row: int = 3, size: float = 4.0):
-    import matplotlib
+def _history(result: MissionResult):
+    """The run's BeliefHistory observer, if it had one (genmos run adds it)."""
+    from genmos.mission.pictures import BeliefHistory
 
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    cols = min(n_panels, per_row)
-    rows = math.ceil(n_panels / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(size * cols, size * rows), squeeze=False)
-    for ax in axes.ravel()[n_panels:]:
-        ax.set_visible(False)
-    return plt, fig, axes.ravel()
-
-
-def _beliefs(agent, targets: list[str], level: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    out = {}
-    for oid in targets:
-        try:
-            centres, probs = agent.object_belief(oid, level)
-        except (KeyError, NotImplementedError, AttributeError):
-            continue
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        probs = np.asarray(probs, dtype=float).reshape(-1)
-        if len(centres) and len(centres) == len(probs):
-            out[oid] = (centres, probs)
-    return out
-
-
-def _spacing(values: np.ndarray) -> float:
-    u = np.unique(np.round(values, 6))
-    d = np.diff(u)
-    d = d[d > 1e-9]
-    return float(d.min()) if d.size else 0.1
-
-
-def _grid2d(centres: np.ndarray, probs: np.ndarray):
-    """Sum over height: (image [y, x], extent) on the voxel spacing of the centres."""
-    vx, vy = _spacing(centres[:, 0]), _spacing(centres[:, 1])
-    x0, y0 = centres[:, 0].min() - vx / 2, centres[:, 1].min() - vy / 2
-    ix = np.floor((centres[:, 0] - x0) / vx).astype(int)
-    iy = np.floor((centres[:, 1] - y0) / vy).astype(int)
-    img = np.zeros((iy.max() + 1, ix.max() + 1))
-    np.add.at(img, (iy, ix), probs)
-    return img, (x0, x0 + img.shape[1] * vx, y0, y0 + img.shape[0] * vy)
+    observers = [] if result.trace is None else result.trace.observers
+    return next((o for o in observers if isinstance(o, BeliefHistory)), None)
 
 
 def plot_belief_map(result: MissionResult, path: Path) -> bool:
-    targets = [t.id for t in result.mission.targets]
-    beliefs = _beliefs(result.agent, targets)
-    if not beliefs:
-        return False
-    plt, fig, axes = _figure(len(beliefs))
-    path_xy = np.asarray(result.stats.path, dtype=float).reshape(-1, 3)
-    graph = None
-    if callable(getattr(result.agent, "view_graph_positions", None)):
-        try:
-            graph = np.asarray(result.agent.view_graph_positions(), dtype=float).reshape(-1, 3)
-        except Exception:
-            graph = None
-    for ax, (oid, (centres, probs)) in zip(axes, beliefs.items()):
-        img, extent = _grid2d(centres, probs)
-        im = ax.imshow(img, origin="lower", extent=extent, cmap="viridis", interpolation="nearest")
-        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="P (column)")
-        if graph is not None and len(graph):
-            ax.scatter(
-                graph[:, 0],
-                graph[:, 1],
-                s=60,
-                facecolors="none",
-                edgecolors="white",
-                linewidths=1.5,
-                zorder=3,
-                label="view graph",
-            )
-        if len(path_xy):
-            ax.plot(
-                path_xy[:, 0], path_xy[:, 1], "-o", c="orange", ms=3, lw=1.2, label="camera path"
-            )
-            ax.plot(*path_xy[0, :2], "s", c="orange", ms=7)
-        if oid in result.found:
-            ax.plot(*result.found[oid].position[:2], "*", c="red", ms=14, label="found")
-        if result.ground_truth and oid in result.ground_truth:
-            ax.plot(*result.ground_truth[oid][:2], "x", c="white", ms=10, mew=2, label="true")
-        ax.set_title(f"{oid}: belief over height")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_aspect("equal")
-        ax.legend(
-            loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, fontsize=7, frameon=False
-        )
-    fig.suptitle(f"{result.mission.name}: {result.status}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return True
+    from genmos.mission.pictures import plot_floor_plan
+
+    return plot_floor_plan(result, path, _history(result))
 
 
-def plot_belief_slices(result: MissionResult, path: Path, n_slices: int = 4) -> bool:
-    targets = [t.id for t in result.mission.targets]
-    beliefs = _beliefs(result.agent, targets)
-    if not beliefs:
+def plot_belief_slices(result: MissionResult, path: Path) -> bool:
+    from genmos.mission import pictures
+
+    return pictures.plot_belief_slices(result, path)
+
+
+def plot_animation(result: MissionResult, path: Path) -> bool:
+    from genmos.mission.pictures import write_animation
+
+    history = _history(result)
+    return history is not None and write_animation(result, history, path)
+
+
+def plot_third_person(result: MissionResult, path: Path) -> bool:
+    """The simulated scene at the end of the run (only for the ``sim`` robot)."""
+    if result.mission.robot.plugin != "sim":
         return False
-    plt, fig, axes = _figure(len(beliefs) * n_slices, per_row=n_slices, size=3.0)
-    k = 0
-    for oid, (centres, probs) in beliefs.items():
-        vz = _spacing(centres[:, 2])
-        z_index = np.round((centres[:, 2] - centres[:, 2].min()) / vz).astype(int)
-        mass = np.bincount(z_index, weights=probs)
-        peak = int(np.argmax(mass))
-        chosen = sorted(
-            {int(np.clip(peak + d, 0, len(mass) - 1)) for d in range(-(n_slices // 2), n_slices)}
-        )[:n_slices]
-        vmax = max(float(probs.max()), 1e-12)
-        for zi in chosen:
-            ax = axes[k]
-            k += 1
-            sel = z_index == zi
-            if sel.any():
-                img, extent = _grid2d(centres[sel], probs[sel])
-                ax.imshow(
-                    img,
-                    origin="lower",
-                    extent=extent,
-                    cmap="magma",
-                    vmin=0,
-                    vmax=vmax,
-                    interpolation="nearest",
-                )
-            z = centres[:, 2].min() + zi * vz
-            ax.set_title(f"{oid}  z = {z:.2f} m", fontsize=9)
-            ax.set_aspect("equal")
-            ax.tick_params(labelsize=7)
-        for _ in range(len(chosen), n_slices):
-            axes[k].set_visible(False)
-            k += 1
-    fig.suptitle("3D belief slices (horizontal, around the peak)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    from genmos.sim.snapshot import final_state
+
+    found = {oid: np.asarray(f.position) for oid, f in result.found.items()}
+    targets = tuple(t.id for t in result.mission.targets)
+    final_state(result.mission.robot.params, np.asarray(result.stats.path), found,
+                result.ground_truth, path, targets=targets)  # fmt: skip
     return True

@@ -53,6 +53,7 @@ class MissionResult:
     versions: dict[str, Any] = field(default_factory=dict)  # genmos and the plugins in use
     mission_file: Any = None  # the mission file's path, when it came from one (set by the CLI)
     seed: int | None = None  # the seed in force (mission.seed or the override)
+    scene: list | None = None  # (name, lo, hi) boxes of the scene, when the driver knows them
 
 
 def close_agent(result: MissionResult) -> None:
@@ -188,6 +189,7 @@ def run_mission(
             notes.append(f"stopping the tree: {describe_exception(exc)}")
         call_s = float(mission.robot.call_timeout_s)
         ground_truth = _ground_truth(driver, notes, call_s)
+        scene = _scene_boxes(driver, notes, call_s)
         trace.close(stats.used_s, ground_truth)  # a step cut short is logged; observers close
         _close(driver, notes, call_s)
         try:
@@ -225,7 +227,7 @@ def run_mission(
     board.unregister(clear=True)
     return MissionResult(
         mission, status, message, stats, found, ground_truth, agent, interrupted,
-        time.monotonic() - t_start, root, trace, versions, seed=seed,
+        time.monotonic() - t_start, root, trace, versions, seed=seed, scene=scene,
     )  # fmt: skip
 
 
@@ -279,6 +281,22 @@ def _ground_truth(
         return {str(k): np.asarray(v, dtype=float).reshape(3) for k, v in dict(truth).items()}
     except Exception as exc:
         notes.append(f"driver ground_truth() failed: {describe_exception(exc)}")
+        return None
+
+
+def _scene_boxes(driver, notes: list[str], timeout_s: float = 120.0) -> list | None:
+    """``driver.scene_boxes()``: (name, min xyz, max xyz) of the scene's objects, if the driver
+    knows them (simulators); the report's floor plan draws them."""
+    fn = getattr(driver, "scene_boxes", None)
+    if not callable(fn):
+        return None
+    try:
+        return [
+            (str(name), np.asarray(lo, float).reshape(3), np.asarray(hi, float).reshape(3))
+            for name, lo, hi in _bounded(fn, timeout_s, "scene_boxes()", notes) or []
+        ]
+    except Exception as exc:
+        notes.append(f"driver scene_boxes() failed: {describe_exception(exc)}")
         return None
 
 

@@ -514,6 +514,11 @@ class Mission(AgentSpec):
     server_auth: ServerAuth | None = Field(
         None, description="TLS files and token file for server: (remote mode)"
     )
+    record: Annotated[bool, Field(strict=True)] = Field(
+        True,
+        description="write search.rrd, the rerun recording of the run, into the report folder "
+        "(view it with: genmos show REPORT_DIR); false, or genmos run --no-record, to skip it",
+    )
 
 
 # --- reading and error formatting ---------------------------------------------------------------

@@ -132,12 +132,14 @@ class StepTrace:
         self._open: dict[str, Any] | None = None
         self._raw: StepData | None = None
         self._agent = None
+        self.point_cloud: np.ndarray | None = None  # the map the agent was made from
         self.steps_logged = 0
 
     # --- from the behaviours -------------------------------------------------------------------
 
     def started(self, mission, agent, point_cloud, camera) -> None:
         self._agent = agent
+        self.point_cloud = None if point_cloud is None else np.asarray(point_cloud, dtype=float)
         self._each("start", mission, agent, point_cloud, camera)
 
     def planned(self, step: int, action, planning_s: float, time_s: float) -> None:

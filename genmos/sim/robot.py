@@ -145,6 +145,12 @@ class SimRobotDriver(RobotDriver):
 
     # --- moving ---------------------------------------------------------------------------------
 
+    def scene_boxes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(name, min xyz, max xyz) of every box of the scene's model (furniture, targets,
+        distractors; walls excluded): what a report's floor plan draws."""
+        lo, hi, names = self._require().obstacle_arrays()
+        return list(zip(names, lo, hi))
+
     def _camera_problem(self, position: np.ndarray) -> str | None:
         """Why the camera cannot be at ``position``, or None."""
         p, world = self.params, self.world
