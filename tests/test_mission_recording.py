@@ -152,3 +152,24 @@ def test_show_without_a_display_says_how(capsys, monkeypatch, tmp_path):
     assert "no display here" in out and "genmos show --web" in out
     assert how_to_look(tmp_path / "search.rrd") in out
     assert cli.main(["show", str(tmp_path)]) == 0
+
+
+def test_viewer_without_a_display_records_to_the_file(capsys, monkeypatch, tmp_path):
+    ScriptedDriver.instances.clear()
+    reg = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
+    monkeypatch.setattr(manager, "default_registry", lambda: reg)
+    monkeypatch.setattr(
+        build, "make_agent", lambda m, r, pc, pose, cam, seed: FakeAgent([t.id for t in m.targets])
+    )
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        "name: live\nrobot: {plugin: scripted}\ndetector: {plugin: near}\n"
+        "targets: [{id: cup}]\narea: {bounds: {min: [0, 0, 0], max: [3, 3, 1.5]}}\n"
+    )
+    out = tmp_path / "r"
+    assert cli.main(["run", str(path), "--report", str(out), "--viewer", "--quiet"]) == 0
+    assert "--viewer: no display here; recording to search.rrd only" in capsys.readouterr().err
+    assert max(read_recording(out / "search.rrd")["/world/camera"]) == 4

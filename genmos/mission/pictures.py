@@ -288,15 +288,19 @@ def plot_floor_plan(result, path: Path, history: BeliefHistory | None = None) ->
 # --- slices -------------------------------------------------------------------------------------
 
 
-def slice_heights(vox: agentview.Voxels, n: int = 4) -> list[tuple[float, float]]:
-    """The (height, mass share) of the ``n`` voxel layers holding the most mass, low to high."""
+def slice_heights(
+    vox: agentview.Voxels, n: int = 4, min_share: float = 0.01
+) -> list[tuple[float, float]]:
+    """The (height, mass share) of the ``n`` voxel layers holding the most mass, low to high;
+    layers under ``min_share`` are left out (the one with the most is always kept)."""
     if not len(vox):
         return []
     z = np.round(vox.centres[:, 2], 4)
     levels, inverse = np.unique(z, return_inverse=True)
     mass = np.bincount(inverse, weights=vox.values)
     share = mass / max(mass.sum(), 1e-300)
-    best = np.argsort(-share, kind="stable")[:n]
+    best = [i for i in np.argsort(-share, kind="stable")[:n] if share[i] >= min_share]
+    best = best or [int(np.argmax(share))]
     return [(float(levels[i]), float(share[i])) for i in sorted(best)]
 
 
@@ -325,7 +329,10 @@ def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
     if not beliefs:
         return False
     rows = len(beliefs)
-    fig, axes = plt.subplots(rows, n_slices, figsize=(4.4 * n_slices, 4.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(
+        rows, n_slices, figsize=(4.4 * n_slices, 4.4 * rows + 0.6), squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
     for r, (oid, vox) in enumerate(beliefs.items()):
         chosen = slice_heights(vox, n_slices)
         vmax = max(float(vox.values.max()), 1e-12)
@@ -333,7 +340,7 @@ def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
         for c in range(n_slices):
             ax = axes[r, c]
             if c >= len(chosen):
-                ax.set_visible(False)
+                ax.set_axis_off()  # keeps its room: every row has the same layout
                 continue
             z, share = chosen[c]
             layer = np.abs(vox.centres[:, 2] - z) < vox.size / 2
