@@ -255,7 +255,16 @@ def test_remote_mode_writes_the_same_log(genmos_server, registry, tmp_path):
         return agents[-1]
 
     log = StepLog(tmp_path / "steps.jsonl")
-    result = run_mission(m, registry=registry, agent_factory=factory, poll_s=0.01, observers=[log])
+    observers = [log]
+    try:
+        from genmos.mission.recording import Recording, read_recording
+
+        observers.append(Recording(tmp_path / "search.rrd"))
+    except ImportError:  # rerun-sdk missing: the step log alone
+        read_recording = None
+    result = run_mission(
+        m, registry=registry, agent_factory=factory, poll_s=0.01, observers=observers
+    )
     try:
         assert isinstance(agents[0], RemoteSearchAgent)
         assert result.stats.steps == 4, result.message
@@ -268,5 +277,9 @@ def test_remote_mode_writes_the_same_log(genmos_server, registry, tmp_path):
         moves = [r for r in steps if r["action"]["kind"] == "move"]
         assert moves and all(r["moves"] for r in moves)
         assert write_report(result, tmp_path)[0].name == "report.json"
+        if read_recording is not None:  # the recording reads the remote belief over gRPC
+            got = read_recording(tmp_path / "search.rrd")
+            assert got["/world/belief/cup"] == {0, 1, 2, 3, 4}
+            assert got["/world/camera"] >= {1, 2, 3, 4}
     finally:
         agents[0].close()
