@@ -387,7 +387,7 @@ def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
 class BeliefHistory:
     """A step observer keeping what the animation needs: each step's 2D belief, camera, finds."""
 
-    max_frames: int = 80
+    max_frames: int = 60
     frames: list[dict[str, Any]] = field(default_factory=list)
     cameras: list[tuple[int, np.ndarray]] = field(default_factory=list)
     agent: Any = None
