@@ -4,4 +4,8 @@
 - :mod:`genmos.mission.build`: mission -> LocalSearchConfig, plugins, priors, agent.
 - :mod:`genmos.mission.behaviours`: the behaviours and the tree.
 - :mod:`genmos.mission.runner`: ticking the tree to the end; :mod:`genmos.mission.report`: the report.
+- :mod:`genmos.mission.steplog`: each step as it ends, to observers (``steps.jsonl``);
+  :mod:`genmos.mission.recording`: the rerun recording (``search.rrd``);
+  :mod:`genmos.mission.pictures`: the report's pictures; :mod:`genmos.mission.agentview`: what
+  they read from an agent; :mod:`genmos.mission.show`: ``genmos show``.
 """
