@@ -129,12 +129,17 @@ def test_cli_records_by_default_and_no_record_turns_it_off(capsys, monkeypatch, 
     path.write_text(text)
     assert cli.main(["run", str(path), "--report", str(tmp_path / "a"), "--quiet"]) == 0
     assert max(read_recording(tmp_path / "a" / "search.rrd")["/world/camera"]) == 4
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "search.rrd").write_bytes(b"an earlier run's")
     assert cli.main(["run", str(path), "--report", str(tmp_path / "b"), "--no-record"]) == 0
-    assert not (tmp_path / "b" / "search.rrd").exists()
+    assert not (tmp_path / "b" / "search.rrd").exists()  # not left to mislead
     path.write_text(text + "record: false\n")
     assert cli.main(["run", str(path), "--report", str(tmp_path / "c"), "--quiet"]) == 0
     assert not (tmp_path / "c" / "search.rrd").exists()
     assert json.loads((tmp_path / "c" / "report.json").read_text())["status"] == "success"
+    (tmp_path / "file").write_text("")
+    assert cli.main(["run", str(path), "--report", str(tmp_path / "file" / "r"), "--quiet"]) == 2
+    assert "cannot write there" in capsys.readouterr().err
     path.write_text(text + "record: 'yes'\n")
     assert cli.main(["run", str(path), "--quiet"]) == 2
     assert "record" in capsys.readouterr().err

@@ -134,11 +134,17 @@ def _observers(args: argparse.Namespace, mission, out_dir: Path) -> list:
         if live and not can_show():
             print("--viewer: no display here; recording to search.rrd only", file=sys.stderr)
             live = False
-        observers.append(Recording(out_dir / "search.rrd", live=live))
-    elif args.viewer:
-        print(
-            "--viewer: the recording is turned off (record: false / --no-record)", file=sys.stderr
-        )
+        try:
+            observers.append(Recording(out_dir / "search.rrd", live=live))
+        except Exception as exc:  # a recording is a convenience: say why, run without it
+            print(f"search.rrd: not recorded ({type(exc).__name__}: {exc})", file=sys.stderr)
+    else:
+        (out_dir / "search.rrd").unlink(missing_ok=True)  # not one of an earlier run
+        if args.viewer:
+            print(
+                "--viewer: the recording is turned off (record: false / --no-record)",
+                file=sys.stderr,
+            )
     return observers
 
 
@@ -169,7 +175,13 @@ def run_command(args: argparse.Namespace) -> int:
 
         # a terminal gets the live display; a pipe or a log file plain lines every few steps
         progress = RichProgress() if sys.stdout.isatty() else LineProgress(sys.stdout)
-    observers = _observers(args, mission, out_dir)
+    try:
+        observers = _observers(args, mission, out_dir)
+    except OSError as exc:
+        print(
+            f"report folder {out_dir}: cannot write there: {exc.strerror or exc}", file=sys.stderr
+        )
+        return 2
     # from here on a signal stops the run instead of killing the process: the report is written
     # and the robot released on every exit path (see genmos.mission.stopping)
     with StopRequest() as stop:
