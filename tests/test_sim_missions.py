@@ -55,15 +55,34 @@ def test_local_missions_find_a_target(name):
 
 
 @pytest.mark.slow
-def test_lobby_mission_finds_the_cat_within_budget():
+def test_lobby_mission_finds_the_cat_within_budget(tmp_path):
     pytest.importorskip(
         "genmos.global2d.hierarchy", reason="the hierarchical search has not landed"
     )
+    from genmos.mission.pictures import BeliefHistory
+    from genmos.mission.recording import Recording, read_recording
+    from genmos.mission.report import write_report
+    from genmos.mission.steplog import StepLog, read_steps
+
     mission = load("lobby")
     assert mission.budget.time_s == 300.0
     t0 = time.monotonic()
-    result = run_mission(mission)
+    observers = [StepLog(tmp_path / "steps.jsonl"), Recording(tmp_path / "search.rrd")]
+    result = run_mission(mission, observers=[*observers, BeliefHistory()])
     wall = time.monotonic() - t0
+    # what ./dev run leaves to look at: both levels in the step log, the hierarchical entities
+    # in the recording, every picture
+    steps = read_steps(tmp_path / "steps.jsonl")
+    assert len(steps) == result.stats.steps
+    assert {r["level"] for r in steps} == {"global", "local"}
+    assert any(r["action"]["kind"] == "region" for r in steps)
+    got = read_recording(tmp_path / "search.rrd")
+    assert max(got["/world/camera"]) == result.stats.steps
+    for entity in ("/world/belief2d/cat", "/world/local_boxes", "/world/map/region"):
+        assert got.get(entity), entity
+    names = {p.name for p in write_report(result, tmp_path)}
+    assert names >= {"report.json", "belief_map.png", "belief_slices.png", "search.gif",
+                     "third_person.png"}  # fmt: skip
     assert "cat" in result.found, f"{result.status}: {result.message}"
     error = np.linalg.norm(np.asarray(result.found["cat"].position) - result.ground_truth["cat"])
     assert error <= MAX_ERROR_M, f"cat found {error:.2f} m from where it is"
