@@ -283,3 +283,26 @@ def test_remote_mode_writes_the_same_log(genmos_server, registry, tmp_path):
             assert got["/world/camera"] >= {1, 2, 3, 4}
     finally:
         agents[0].close()
+
+
+def test_level_of_a_step_from_the_agent_or_the_action_id():
+    from genmos.agent import FindAction, MoveAction, RegionRequest
+    from genmos.geometry import Box3D, Pose
+    from genmos.mission.steplog import action_level
+
+    move = MoveAction("g3-move-1", Pose([0, 0, 1]))
+    local_move = MoveAction("4-move-2", Pose([0, 0, 1]))
+    region = RegionRequest("g2-stay", Box3D((1, 1, 1), (2, 2, 2)))
+
+    class Told:
+        last_stats = {"level": "local"}
+
+    class Remote:  # a RemoteSearchAgent says nothing of its levels
+        pass
+
+    assert action_level(Told(), move, "hierarchical") == "local"  # the agent's word first
+    assert action_level(Remote(), move, "hierarchical") == "global"
+    assert action_level(Remote(), region, "hierarchical") == "global"
+    assert action_level(Remote(), local_move, "hierarchical") == "local"
+    assert action_level(Remote(), FindAction("5-find"), "hierarchical") == "local"
+    assert action_level(Remote(), move, "local") == "local"

@@ -199,6 +199,8 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"  found {oid} at [{', '.join(f'{v:.3f}' for v in f.position)}]")
     if files:
         print(f"report: {out_dir} ({', '.join(p.name for p in files)})")
+    if (out_dir / "search.rrd").exists():
+        print(f"recording: {out_dir / 'search.rrd'} (genmos show {out_dir})")
     if stop.requested:
         return stop.exit_code()
     if result.interrupted:
