@@ -123,3 +123,16 @@ def test_pictures_are_written_big_enough_and_the_animation_has_a_frame_a_step(tm
     assert len(frames) == result.stats.steps + 1 == len(history.frames)  # the start + each step
     assert frames.shape[2] >= 700
     assert not np.array_equal(frames[0], frames[-1])
+
+
+def test_coarse_level_reads_at_most_32_a_side():
+    from genmos.local3d.grid import VoxelGrid
+
+    class Local:
+        octree_beliefs: dict = {}
+
+        def __init__(self, size):
+            self.grid = VoxelGrid((0, 0, 0), 0.1, size)
+
+    assert [agentview.coarse_level(Local(n)) for n in (16, 32, 64, 128)] == [0, 0, 1, 2]
+    assert agentview.coarse_level(object()) == 0  # no octree: a remote agent

@@ -126,6 +126,20 @@ def view_graph(agent) -> tuple[np.ndarray, list[tuple[int, int]]]:
     return nodes, [(int(a), int(b)) for a, b in edges]
 
 
+def coarse_level(agent, max_side: int = 32) -> int:
+    """The finest octree level of the (active) local agent with at most ``max_side`` voxels a
+    side: what is read every step (a 128^3 belief read at level 2 is 32^3). 0 when there is
+    no octree (hierarchical area belief, remote agents)."""
+    local = active_local(agent)
+    grid = getattr(local, "grid", None)
+    if grid is None:
+        return 0
+    level = 0
+    while grid.side(level) > max_side and level < grid.depth:
+        level += 1
+    return level
+
+
 def top_mass(vox: Voxels, share: float = 0.95, cap: int = 4000) -> Voxels:
     """The fewest voxels holding ``share`` of the mass (at most ``cap``), most likely first."""
     if not len(vox):

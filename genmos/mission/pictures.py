@@ -422,8 +422,9 @@ class BeliefHistory:
             return
         lo, hi = self.area
         imgs = {}
+        level = agentview.coarse_level(self.agent)
         for oid in self.targets:
-            vox = agentview.belief_3d(self.agent, oid, 0)
+            vox = agentview.belief_3d(self.agent, oid, level)
             if len(vox):
                 imgs[oid], extent = marginal_2d(vox, lo, hi)
         if not imgs:

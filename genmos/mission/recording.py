@@ -254,15 +254,11 @@ class Recording:
     def _log_beliefs(self) -> None:
         rr, rec, agent = self.rr, self.rec, self.agent
         for k, oid in enumerate(self.targets):
-            hier = agentview.is_hierarchical(agent)
-            vox = (
-                agentview.local_belief_3d(agent, oid, 0)
-                if hier
-                else agentview.belief_3d(agent, oid, 0)
-            )
-            if len(vox) > 4 * self.max_voxels and not hier:  # a coarser level: fewer voxels
-                coarse = agentview.belief_3d(agent, oid, 1)
-                vox = coarse if len(coarse) else vox
+            level = agentview.coarse_level(agent)  # at most 32^3 voxels read a step
+            if agentview.is_hierarchical(agent):
+                vox = agentview.local_belief_3d(agent, oid, level)
+            else:
+                vox = agentview.belief_3d(agent, oid, level)
             top = agentview.top_mass(vox, 0.95, self.max_voxels)
             rec.log(
                 f"world/belief/{oid}",
