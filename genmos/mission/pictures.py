@@ -470,7 +470,7 @@ def write_animation(result, history: BeliefHistory, path: Path, seconds_per_fram
     floor, fext = obstacle_image(points, lo, hi)
     cam = agentview_camera(result)
     n = len(targets)
-    fig, axes = plt.subplots(1, n, figsize=(7.2 * n, 7.0), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(7.2 * n, 7.4), squeeze=False, layout="constrained")
     artists = []
     for ax, oid in zip(axes[0], targets):
         ax.set_facecolor("#f4f1ea")
@@ -496,7 +496,6 @@ def write_animation(result, history: BeliefHistory, path: Path, seconds_per_fram
         title = ax.set_title("", fontsize=12)
         artists.append((oid, img, line, wedge, camdot, det, star, title))
     sup = fig.suptitle("", fontsize=13)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
     found_at = {oid: f.position for oid, f in result.found.items()}
     images = []
     for fr in frames:
