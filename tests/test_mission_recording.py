@@ -138,8 +138,11 @@ def test_cli_records_by_default_and_no_record_turns_it_off(capsys, monkeypatch, 
     assert not (tmp_path / "c" / "search.rrd").exists()
     assert json.loads((tmp_path / "c" / "report.json").read_text())["status"] == "success"
     (tmp_path / "file").write_text("")
-    assert cli.main(["run", str(path), "--report", str(tmp_path / "file" / "r"), "--quiet"]) == 2
-    assert "cannot write there" in capsys.readouterr().err
+    # a folder that cannot be written: the run goes on without the step log and the recording
+    # (the report goes to stdout, genmos.mission.cli._write_report)
+    assert cli.main(["run", str(path), "--report", str(tmp_path / "file" / "r"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "steps.jsonl: not written" in err and "cannot write the report to" in err
     path.write_text(text + "record: 'yes'\n")
     assert cli.main(["run", str(path), "--quiet"]) == 2
     assert "record" in capsys.readouterr().err

@@ -101,6 +101,9 @@ def test_signal_keeps_the_report_and_releases_the_robot(tmp_path, case):
     assert f"genmos: {signals[0]}: stopping" in stderr
     assert not list(out.glob(".*.tmp"))  # no temporary file left behind
     if phase == "pictures":
-        assert report["notes"] == ["belief_slices.png not drawn: the run was stopped"]
+        assert report["notes"] == [
+            "belief_slices.png not drawn: the run was stopped",
+            "search.gif not drawn: the run was stopped",
+        ]
         assert not (out / "belief_slices.png").exists()
     assert f"report: {out}" in stdout

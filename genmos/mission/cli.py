@@ -125,7 +125,12 @@ def _observers(args: argparse.Namespace, mission, out_dir: Path) -> list:
     from genmos.mission.pictures import BeliefHistory
     from genmos.mission.steplog import StepLog
 
-    observers: list = [StepLog(out_dir / "steps.jsonl"), BeliefHistory()]
+    observers: list = [BeliefHistory()]
+    try:
+        observers.append(StepLog(out_dir / "steps.jsonl"))
+    except OSError as exc:  # the run goes on; the report says where it went (see _write_report)
+        print(f"steps.jsonl: not written ({exc.strerror or exc})", file=sys.stderr)
+        return observers
     if mission.record and not args.no_record:
         from genmos.mission.recording import Recording
         from genmos.mission.show import can_show
@@ -175,13 +180,7 @@ def run_command(args: argparse.Namespace) -> int:
 
         # a terminal gets the live display; a pipe or a log file plain lines every few steps
         progress = RichProgress() if sys.stdout.isatty() else LineProgress(sys.stdout)
-    try:
-        observers = _observers(args, mission, out_dir)
-    except OSError as exc:
-        print(
-            f"report folder {out_dir}: cannot write there: {exc.strerror or exc}", file=sys.stderr
-        )
-        return 2
+    observers = _observers(args, mission, out_dir)
     # from here on a signal stops the run instead of killing the process: the report is written
     # and the robot released on every exit path (see genmos.mission.stopping)
     with StopRequest() as stop:

@@ -134,9 +134,11 @@ def write_report(
     pictures: list[tuple[str, Any]] = [
         ("belief_map.png", plot_belief_map),
         ("belief_slices.png", plot_belief_slices),
-        ("search.gif", plot_animation),
-        ("third_person.png", plot_third_person),
     ]
+    if _history(result) is not None:  # the run kept each step's belief
+        pictures.append(("search.gif", plot_animation))
+    if result.mission.robot.plugin == "sim":
+        pictures.append(("third_person.png", plot_third_person))
     notes = []
     interrupted = None
     if result.agent is not None:
