@@ -1,8 +1,9 @@
 """The ``genmos`` command line: the top-level parser, ``--version``, and ``bench``.
 
 Each other sub-command registers itself from its own module (``run`` and ``validate`` from
-``genmos.mission.cli``, ``plugins`` from ``genmos.plugins.cli``, ``serve`` from
-``genmos.server.cli``, ``sweep`` from ``genmos.sweep.cli``). The help texts are written for users: what a command does and an
+``genmos.mission.cli``, ``show`` from ``genmos.mission.show``, ``plugins`` from
+``genmos.plugins.cli``, ``serve`` from ``genmos.server.cli``, ``sweep`` from
+``genmos.sweep.cli``). The help texts are written for users: what a command does and an
 example.
 """
 
@@ -23,6 +24,7 @@ EPILOG = """\
 examples:
   genmos run missions/lobby.yaml            search the simulated lobby for the toy cat
   genmos validate missions/kitchen.yaml     check a mission file without running it
+  genmos show reports/lobby                 replay a run's recording (rerun viewer)
   genmos plugins                            list the robot drivers, detectors and priors
   genmos serve                              serve searches over gRPC on 127.0.0.1:50051
   genmos bench core                         time the belief engine

@@ -80,11 +80,19 @@ def show(target: str | Path, web: bool = False) -> int:
 
 
 def register(subparsers) -> None:
+    from genmos.cli import HelpFormatter
+
     p = subparsers.add_parser(
         "show",
-        help="open a run's recording in the rerun viewer",
-        description="Open REPORT_DIR/search.rrd (written by genmos run) in rerun's viewer: the "
-        "map, beliefs, view graph, camera, images and detections, step by step.",
+        help="replay a run's recording in the rerun viewer",
+        description="Open the recording genmos run wrote into a report folder (search.rrd) in "
+        "rerun's viewer: the map, each target's belief, the view graph, the camera with its "
+        "images and detections, step by step on the step and simulated-time timelines. Without "
+        "a display it says how to look: --web serves the viewer to a browser on 127.0.0.1.",
+        epilog="examples:\n"
+        "  genmos show reports/lobby          open the lobby run's recording\n"
+        "  genmos show --web reports/lobby    serve it to a browser (http://127.0.0.1:9090)",
+        formatter_class=HelpFormatter,
     )
     p.add_argument("report", metavar="REPORT_DIR", help="a report folder (or an .rrd file)")
     p.add_argument(
