@@ -245,17 +245,11 @@ class HierarchicalSearch:
     def belief3d(self, object_id: str) -> tuple[np.ndarray, np.ndarray]:
         """The 3D belief over the whole area on the coarse map (the 2D belief is its column
         marginal): voxel centres (K, 3) with non-zero probability and their probabilities."""
-        if object_id not in self._log3d:
+        if object_id not in self.area_belief.log3d:
             raise KeyError(
-                f"object_id {object_id!r} is not a target; targets are {list(self._log3d)}"
+                f"object_id {object_id!r} is not a target; targets are {list(self.beliefs2d)}"
             )
-        log = self._log3d[object_id]
-        finite = np.isfinite(log)
-        if not finite.any():
-            return np.zeros((0, 3)), np.zeros(0)
-        p = np.zeros(log.shape)
-        p[finite] = np.exp(log[finite] - log[finite].max())
-        p /= p.sum()
+        p = self.area_belief.normalised(object_id)
         coords = np.argwhere(p > 0)
         return self.map_grid.center(coords), p[tuple(coords.T)]
 
