@@ -329,15 +329,17 @@ def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
     if not beliefs:
         return False
     rows = len(beliefs)
+    layers = {oid: slice_heights(vox, n_slices) for oid, vox in beliefs.items()}
+    cols = max(len(chosen) for chosen in layers.values())  # no room kept for layers none has
     fig, axes = plt.subplots(
-        rows, n_slices, figsize=(4.4 * n_slices, 4.4 * rows + 0.6), squeeze=False,
+        rows, cols, figsize=(4.4 * cols + 1.2, 4.4 * rows + 0.6), squeeze=False,
         layout="constrained",
     )  # fmt: skip
     for r, (oid, vox) in enumerate(beliefs.items()):
-        chosen = slice_heights(vox, n_slices)
+        chosen = layers[oid]
         vmax = max(float(vox.values.max()), 1e-12)
         wlo, whi = mass_window(vox, lo, hi)
-        for c in range(n_slices):
+        for c in range(cols):
             ax = axes[r, c]
             if c >= len(chosen):
                 ax.set_axis_off()  # keeps its room: every row has the same layout
@@ -371,8 +373,8 @@ def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
             ax.tick_params(labelsize=8)
         _colorbar(fig, list(axes[r, : len(chosen)]), "plasma", vmax, "P (voxel)")
     fig.suptitle(
-        "3D belief: the horizontal layers holding the most mass (grey: the map at that height; "
-        "X true, * found)",
+        "3D belief: the horizontal layers holding the most mass\n"
+        "(grey: the map at that height; X true, * found)",
         fontsize=12,
     )
     fig.savefig(path, dpi=100)
