@@ -11,8 +11,9 @@ import pytest
 from genmos.geometry import look_at
 from genmos.sim.detector import SimDetector
 from genmos.sim.robot import SimRobotDriver
-from genmos.sim.scenarios import SCENARIOS, get_scenario
 from genmos.sim.world import SimWorld
+from genmos.sim.worldfile import SHIPPED as SCENARIOS
+from genmos.sim.worldfile import get_scenario
 
 CASES = [(name, i) for name in SCENARIOS for i in range(len(get_scenario(name).placements))]
 

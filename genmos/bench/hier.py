@@ -1,6 +1,6 @@
 """``genmos bench hier``: hierarchical search for one target in a 5 m x 5 m x 1.5 m lobby.
 
-The lobby is the simulation's lobby layout (:func:`genmos.sim.scenarios.lobby`: walls, a couch,
+The lobby is the simulation's lobby layout (``genmos/sim/worlds/lobby.yaml``: walls, a couch,
 two tables, a tall chair, a shelf) given as box point clouds, floor included; no pybullet here.
 One target, a 0.1 m cube, is put at one of 10 plausible spots (the scenario's 8 plus two),
 chosen by the trial's seed; the search's prior is the support prior (the cat rests on a surface,
@@ -39,9 +39,9 @@ EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table
 
 
 def lobby_boxes() -> list:
-    from genmos.sim.scenarios import lobby
+    from genmos.sim.worldfile import get_scenario
 
-    s = lobby()
+    s = get_scenario("lobby")
     t, h = s.wall_thickness, s.wall_height
     boxes = [b for f in s.furniture for b in f.boxes]
     boxes += [((-t, -t, -0.05), (5 + t, 5 + t, 0.0))]  # floor
@@ -55,9 +55,9 @@ def lobby_boxes() -> list:
 
 
 def spots() -> list[tuple[str, np.ndarray]]:
-    from genmos.sim.scenarios import lobby
+    from genmos.sim.worldfile import get_scenario
 
-    out = [(s.name, np.asarray(s.position, float)) for s in lobby().spots]
+    out = [(s.name, np.asarray(s.position, float)) for s in get_scenario("lobby").spots]
     out += [(name, np.asarray(p, float)) for name, p in EXTRA_SPOTS]
     return out
 

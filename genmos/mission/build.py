@@ -217,8 +217,13 @@ def hierarchical_config(
 # --- paths, plugins, priors ----------------------------------------------------------------------
 
 
+def _relative_path(value: Any) -> bool:
+    return isinstance(value, str) and value.startswith(("./", "../"))
+
+
 def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
-    """Make the mission's file paths (point cloud, from-file priors) absolute from ``base_dir``
+    """Make the mission's file paths (point cloud, from-file priors, and robot and detector
+    params written ``./file`` or ``../file``) absolute from ``base_dir``
     (the mission file's folder), so the mission runs from any working directory; raises
     :class:`MissionError` for a path the system cannot use (NUL byte, name too long)."""
     from genmos.mission.paths import absolute_file
@@ -242,6 +247,14 @@ def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
             t = t.model_copy(update={"prior": t.prior.model_copy(update={"params": params})})
         targets.append(t)
     update: dict = {"area": area, "targets": targets}
+    for key in ("robot", "detector"):  # plugin params that are "./..." paths (world: ./x.yaml)
+        section = getattr(mission, key)
+        params = {
+            k: absolute(v, f"{key}.params.{k}") if _relative_path(v) else v
+            for k, v in section.params.items()
+        }
+        if params != section.params:
+            update[key] = section.model_copy(update={"params": params})
     if mission.server_auth is not None:
         auth = mission.server_auth.model_dump().items()
         files = {k: absolute(v, f"server_auth.{k}") for k, v in auth if v}

@@ -13,7 +13,7 @@ from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from genmos.sim.scenarios import SCENARIOS
+from genmos.sim.worldfile import SHIPPED, get_scenario, is_file_name
 
 
 class _Params(BaseModel):
@@ -51,7 +51,11 @@ class MappingParams(_Params):
 class SimRobotParams(_Params):
     """The simulated Spot-like robot and the world it lives in."""
 
-    world: str = Field("lobby", description="scenario: lobby, tables or kitchen")
+    world: str = Field(
+        "lobby",
+        description="a shipped scene (lobby, tables, kitchen) or a world file (./my_office.yaml, "
+        "relative to the mission file)",
+    )
     target_placement: int | Literal["random"] = Field(
         0, description="placement index, or random (uses seed)"
     )
@@ -89,10 +93,8 @@ class SimRobotParams(_Params):
 
     @model_validator(mode="after")
     def _check(self):
-        if self.world not in SCENARIOS:
-            raise ValueError(
-                f"world: unknown scenario {self.world!r}; choose one of {sorted(SCENARIOS)}"
-            )
+        if self.world not in SHIPPED and not is_file_name(self.world):
+            get_scenario(self.world)  # raises, naming the scenes (and a did-you-mean)
         if self.near >= self.far:
             raise ValueError(f"near ({self.near}) must be < far ({self.far})")
         if self.far > self.render_far:
@@ -201,8 +203,15 @@ def scenario_problems(p: SimRobotParams) -> list[str]:
     """What :meth:`SimRobotDriver.connect` would refuse about ``p`` against its scenario (the
     target names, the placement index, the start inside the room and the camera heights),
     checked without building the world; one ``params.<key>: ...`` line each."""
-    sc = SCENARIOS[p.world]()
+    try:
+        sc = get_scenario(p.world)
+    except ValueError as exc:  # a world file that is missing or does not validate
+        return [f"params.world: {exc}"]
     problems = []
+    if is_file_name(p.world):
+        from genmos.sim.worldfile import check_file
+
+        problems += [f"params.world: {line}" for line in check_file(p.world)]
     known = [t.name for t in sc.targets]
     names = known if p.targets is None else list(p.targets)
     unknown = [n for n in names if n not in known]

@@ -20,7 +20,8 @@ import pybullet_data
 
 from genmos.geometry import Box3D, Pose
 from genmos.sim import render as rmath
-from genmos.sim.scenarios import Scenario, get_scenario
+from genmos.sim.scenarios import Scenario
+from genmos.sim.worldfile import get_scenario
 
 FLOOR = "floor"
 WALL = "wall"
@@ -50,7 +51,8 @@ class SimWorld:
     """The scene in its own pybullet DIRECT client. Call :meth:`close` when done.
 
     Args:
-        scenario: a :class:`Scenario` or the name of one ('lobby', 'tables', 'kitchen').
+        scenario: a :class:`Scenario`, the name of a shipped one ('lobby', 'tables', 'kitchen')
+            or the path of a world file.
         target_placement: index into the scenario's placements, or "random" (spots drawn with ``seed``).
         seed: draws the distractors (and the random placement).
         distractors: how many random_urdfs objects to scatter (None: the scenario's default).
@@ -158,12 +160,16 @@ class SimWorld:
             ((x1, y0, 0), (x1 + t, y1, h)),
         ):
             self._box_body(lo, hi, grey, WALL)
+        for lo, hi in sc.walls:  # inner walls: obstacles to the base, unlike the outer ring
+            self._box_body(lo, hi, grey, WALL)
+            self._add_obstacle(WALL, lo, hi)
         for piece in sc.furniture:
             if piece.asset is None:
                 for lo, hi in piece.boxes:
                     self._box_body(lo, hi, piece.color, piece.name)
             else:
-                body = self._load(piece.asset.path, piece.asset.position, piece.asset.yaw)
+                a = piece.asset
+                body = self._load(a.path, a.position, a.yaw, a.scale)
                 self.labels[body] = piece.name
             for lo, hi in piece.boxes:
                 self._add_obstacle(piece.name, lo, hi)
