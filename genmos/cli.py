@@ -3,8 +3,8 @@
 Each other sub-command registers itself from its own module (``run`` and ``validate`` from
 ``genmos.mission.cli``, ``show`` from ``genmos.mission.show``, ``plugins`` from
 ``genmos.plugins.cli``, ``serve`` from ``genmos.server.cli``, ``sweep`` from
-``genmos.sweep.cli``). The help texts are written for users: what a command does and an
-example.
+``genmos.sweep.cli``, ``world`` from ``genmos.sim.cli``). The help texts are written for users:
+what a command does and an example.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ examples:
   genmos serve                              serve searches over gRPC on 127.0.0.1:50051
   genmos bench core                         time the belief engine
   genmos sweep sweeps/paper-sims.yaml       run a parameter sweep (locally or on Ray)
+  genmos world show lobby -o lobby.png      draw a simulation world's floor plan
 
 "genmos COMMAND --help" says more about each command. Documentation: README.md and docs/
 (missions.md, plugins.md, protocol.md) in the source tree."""
@@ -150,13 +151,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands():
-    """Sub-commands living in their own modules (run, validate, plugins, serve, sweep)."""
+    """Sub-commands living in their own modules (run, validate, plugins, serve, sweep, world)."""
     registers = []
     for name in (
         "genmos.mission.cli",
         "genmos.plugins.cli",
         "genmos.server.cli",
         "genmos.sweep.cli",
+        "genmos.sim.cli",
     ):
         try:
             module = __import__(name, fromlist=["register"])

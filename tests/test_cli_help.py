@@ -11,7 +11,7 @@ import pytest
 
 from genmos.cli import build_parser, main
 
-COMMANDS = ["bench", "run", "validate", "show", "plugins", "serve", "sweep"]
+COMMANDS = ["bench", "run", "validate", "show", "plugins", "serve", "sweep", "world"]
 
 
 def help_of(capsys, *argv: str) -> str:

@@ -213,3 +213,25 @@ def test_an_unknown_scene_name_suggests_one():
 def test_parse_world_refuses_a_non_mapping():
     with pytest.raises(WorldError, match="must be a mapping"):
         parse_world([1, 2], "x")
+
+
+def test_world_check_reports_a_broken_file_with_lines(tmp_path, capsys):
+    path = write(tmp_path, SMALL.replace("height: 0.75", "hight: 0.75"))
+    assert cli.main(["world", "check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert "w.yaml:7: furniture[0].table.height: required key is missing" in err
+    assert "furniture[0].table.hight: unknown key; did you mean 'height'?" in err
+    assert cli.main(["world", "check", "lobby"]) == 0
+    assert "lobby: ok" in capsys.readouterr().out
+
+
+def test_world_show_writes_a_readable_png(tmp_path, capsys):
+    import matplotlib.image
+
+    out = tmp_path / "plan.png"
+    assert cli.main(["world", "show", str(write(tmp_path, SMALL)), "-o", str(out)]) == 0
+    image = matplotlib.image.imread(out)
+    assert min(image.shape[:2]) >= 900
+    assert image[..., :3].std() > 0.05  # something is drawn
+    assert cli.main(["world", "show", "lobby"]) == 2  # no -o: told how
+    assert "-o PNG" in capsys.readouterr().err
