@@ -235,3 +235,15 @@ def test_world_show_writes_a_readable_png(tmp_path, capsys):
     assert image[..., :3].std() > 0.05  # something is drawn
     assert cli.main(["world", "show", "lobby"]) == 2  # no -o: told how
     assert "-o PNG" in capsys.readouterr().err
+
+
+def test_the_example_in_the_docs_loads_and_checks(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "simulation.md").read_text()
+    example = text.split("## World files", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = write(tmp_path, example, "office.yaml")
+    assert worldfile.check_file(path) == []
+    sc, _ = read_world(path)
+    assert sc.name == "office" and len(sc.walls) == 2 and len(sc.furniture) == 3
+    assert sc.spot("on the desk").position == (1.25, 3.2, 0.75)
