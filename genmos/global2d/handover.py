@@ -25,7 +25,7 @@ from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import best_box_center, local_box_cells
+from genmos.global2d.views2d import BoxMass, best_box_center
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
@@ -74,18 +74,27 @@ class LocalSearches:
         )
         return Box3D((box_lo + box_hi) / 2, box_hi - box_lo)
 
+    def box_mass(self, mass: np.ndarray) -> BoxMass:
+        """The summed-area table of the 2D ``mass`` for boxes of this search's extent."""
+        return BoxMass(self.region, mass, self.extent)
+
     def key(self, center_xy) -> Key:
         """Local regions are kept by their box centre, rounded to a quarter of the box."""
         return tuple(np.round(np.asarray(center_xy[:2]) / (self.extent / 4)).astype(int).tolist())
 
-    def box_center(self, robot_xy, mass: np.ndarray) -> np.ndarray:
+    def box_center(self, robot_xy, mass: np.ndarray, box_mass: BoxMass | None = None) -> np.ndarray:
         """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
         most unfound 2D ``mass`` (flat; :func:`best_box_center`), or a kept region holding the
-        robot whose mass is within REUSE_SHARE of that (its search has its graph and views)."""
-        fresh = best_box_center(robot_xy, self.extent, self.region, mass, *self.area, BOX_MARGIN)
+        robot whose mass is within REUSE_SHARE of that (its search has its graph and views).
+        ``box_mass``: the :class:`BoxMass` of ``mass``, shared by calls for the same mass."""
+        if box_mass is None:
+            box_mass = self.box_mass(mass)
+        fresh = best_box_center(
+            robot_xy, self.extent, self.region, mass, *self.area, BOX_MARGIN, box_mass=box_mass
+        )
 
         def held(c) -> float:
-            return float(mass[local_box_cells(self.region, c, self.extent).ravel()].sum())
+            return float(box_mass.held(c)[0])
 
         best, best_mass = fresh, held(fresh)
         reach = self.extent / 2 - BOX_MARGIN

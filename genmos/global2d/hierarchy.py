@@ -321,10 +321,11 @@ class HierarchicalSearch:
         mass = sum(self.beliefs2d[o].prob for o in unfound) if unfound else self.region.search
         return np.asarray(mass, float).ravel()
 
-    def _box_center(self, robot_xy, mass: np.ndarray | None = None) -> np.ndarray:
+    def _box_center(self, robot_xy, mass: np.ndarray | None = None, box_mass=None) -> np.ndarray:
         """Where a Stay at ``robot_xy`` puts its local box (for the unfound 2D ``mass``,
-        default: now)."""
-        return self.locals.box_center(robot_xy, self._unfound_mass() if mass is None else mass)
+        default: now; ``box_mass``: its table, shared by calls for the same mass)."""
+        mass = self._unfound_mass() if mass is None else mass
+        return self.locals.box_center(robot_xy, mass, box_mass)
 
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
@@ -364,6 +365,7 @@ class HierarchicalSearch:
         hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
         extent = self.config.local.octree_size * self.config.local.resolution
         mass = self._unfound_mass()  # once for every node's Stay box
+        box_mass = self.locals.box_mass(mass)
         self._views = build_views_2d(
             self._graph,
             self.region,
@@ -376,7 +378,9 @@ class HierarchicalSearch:
             extent,
             box_extent=extent,
             area=self.area,
-            box_centers=np.array([self._box_center(p, mass) for p in self._graph.positions]),
+            box_centers=np.array(
+                [self._box_center(p, mass, box_mass) for p in self._graph.positions]
+            ),
         )
         # The planner's detection model: from each view, a target in a cell is seen with the
         # probability that the 3D camera sees its column (the share of the column's voxels in the

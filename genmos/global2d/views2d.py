@@ -60,17 +60,51 @@ def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndar
 def local_box_center(center_xy, extent: float, area_lo=None, area_hi=None) -> np.ndarray:
     """Centre (x, y) of the square local box of side ``extent`` that a Stay at ``center_xy``
     searches: shifted inside the area (``area_lo``..``area_hi``), so that none of the box is
-    wasted beyond the area's walls (centred on the area if the area is smaller than the box)."""
-    c = np.asarray(center_xy, float)[:2].copy()
-    if area_lo is None or area_hi is None:
-        return c
-    lo, hi = np.asarray(area_lo, float)[:2], np.asarray(area_hi, float)[:2]
-    half = extent / 2
-    inner_lo, inner_hi = lo + half, hi - half
-    small = inner_lo > inner_hi
-    c = np.clip(c, np.minimum(inner_lo, inner_hi), np.maximum(inner_lo, inner_hi))
-    c[small] = ((lo + hi) / 2)[small]
-    return c
+    wasted beyond the area's walls (centred on the area if the area is smaller than the box).
+    ``center_xy`` may also be (N, 2) centres: (N, 2) box centres."""
+    c = np.array(center_xy, float)
+    one = c.ndim == 1
+    c = c.reshape(-1, c.shape[-1])[:, :2].copy()
+    if area_lo is not None and area_hi is not None:
+        lo, hi = np.asarray(area_lo, float)[:2], np.asarray(area_hi, float)[:2]
+        half = extent / 2
+        inner_lo, inner_hi = lo + half, hi - half
+        small = inner_lo > inner_hi
+        c = np.clip(c, np.minimum(inner_lo, inner_hi), np.maximum(inner_lo, inner_hi))
+        c[:, small] = ((lo + hi) / 2)[small]
+    return c[0] if one else c
+
+
+class BoxMass:
+    """The 2D ``mass`` held by square boxes of side ``extent``, for any number of box centres,
+    from one summed-area table (integral image) of the mass: a box's cells (those whose centre
+    lies within ``extent / 2`` of its centre on both axes, as :func:`local_box_cells`) are a
+    rectangle of cells, so its mass is four reads of the table, whatever the box's size."""
+
+    def __init__(self, region: SearchRegion2D, mass: np.ndarray, extent: float):
+        self.extent = float(extent)
+        m = np.asarray(mass, float).reshape(region.shape)
+        self.table = np.zeros((m.shape[0] + 1, m.shape[1] + 1))
+        self.table[1:, 1:] = m.cumsum(axis=0).cumsum(axis=1)
+        # the cell centres along each axis, computed as region.centers() computes them
+        c = region.centers(np.stack([np.arange(max(region.shape))] * 2, axis=1))
+        self._axes = [c[: region.shape[a], a] for a in (0, 1)]
+
+    def _span(self, centers: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per box, the first and one-past-last cell along ``axis`` inside it (empty: lo == hi)."""
+        inside = np.abs(self._axes[axis][None, :] - centers[:, axis, None]) <= self.extent / 2
+        lo = np.argmax(inside, axis=1)
+        hi = inside.shape[1] - np.argmax(inside[:, ::-1], axis=1)
+        empty = ~inside.any(axis=1)
+        lo[empty] = hi[empty] = 0
+        return lo, hi
+
+    def held(self, centers) -> np.ndarray:
+        """Mass (N,) held by the boxes centred at ``centers`` (N, 2)."""
+        centers = np.asarray(centers, float).reshape(-1, 2)
+        (x0, x1), (y0, y1) = self._span(centers, 0), self._span(centers, 1)
+        t = self.table
+        return t[x1, y1] - t[x0, y1] - t[x1, y0] + t[x0, y0]
 
 
 def best_box_center(
@@ -81,21 +115,23 @@ def best_box_center(
     area_lo=None,
     area_hi=None,
     margin: float = 0.3,
+    box_mass: BoxMass | None = None,
 ) -> np.ndarray:
     """Centre (x, y) of the local box a Stay at ``robot_xy`` searches: of the boxes of side
     ``extent`` inside the area that hold the robot (at least ``margin`` from their edges), the
     one with the most 2D ``mass`` (ties: the one centred nearest the robot). A box centred on
-    the robot would waste half of itself beyond a wall, or miss the corner next to it."""
+    the robot would waste half of itself beyond a wall, or miss the corner next to it.
+    ``box_mass``: the :class:`BoxMass` of this ``mass`` and ``extent``, to share between calls."""
     robot = np.asarray(robot_xy, float)[:2]
     reach = max(extent / 2 - margin, 0.0)
     step = region.cell_size
     offsets = np.arange(-reach, reach + 1e-9, step)
     offsets = np.unique(np.concatenate([offsets, -offsets, [0.0]]))
     cand = robot + np.stack(np.meshgrid(offsets, offsets, indexing="ij"), -1).reshape(-1, 2)
-    cand = np.array([local_box_center(c, extent, area_lo, area_hi) for c in cand])
-    centers = region.centers()
-    inside = np.all(np.abs(centers[None, :, :] - cand[:, None, :]) <= extent / 2, axis=2)
-    held = inside.astype(float) @ np.asarray(mass, float).ravel()
+    cand = local_box_center(cand, extent, area_lo, area_hi)
+    if box_mass is None:
+        box_mass = BoxMass(region, mass, extent)
+    held = box_mass.held(cand)
     dist = np.linalg.norm(cand - robot, axis=1)
     best = np.lexsort((dist, -np.round(held, 12)))[0]
     return cand[best]
