@@ -4,12 +4,18 @@ joined by their doors."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from genmos.agent import FindAction, MoveAction, Observation
+from genmos.geometry import yaw_pitch_pose
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import BoxMass, best_box_center, local_box_cells, local_box_center
+from genmos.local3d.config import TargetSpec
 
 
 def brute_best_box_center(robot_xy, extent, region, mass, area_lo, area_hi, margin=0.3):
@@ -94,3 +100,69 @@ def test_one_box_mass_serves_many_calls():
         np.testing.assert_array_equal(
             shared, brute_best_box_center(robot, 3.2, region, mass, (0, 0), (5, 5))
         )
+
+
+def test_coverage_dropped_is_relative_to_the_coverage_when_sampled():
+    from genmos.global2d.graph2d import coverage_dropped
+
+    assert not coverage_dropped(0.1, 0.12, 0.4)  # a big area: 0.1 of the belief, as sampled
+    assert coverage_dropped(0.04, 0.12, 0.4)  # ...less than 0.4 of what it was
+    assert coverage_dropped(0.39, 1.0, 0.4) and not coverage_dropped(0.41, 1.0, 0.4)  # as before
+
+
+@pytest.fixture(scope="module")
+def tiled_search():
+    from genmos.bench import hier
+    from genmos.bench.globalplan import tiled_lobby
+    from genmos.global2d.hierarchy import HierarchicalSearch
+
+    points, area = tiled_lobby(2, 0.05)
+    pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
+    # Stays priced out, so that every plan is a global one; a uniform prior and 3 nodes: in
+    # 100 m^2 their views and Stay boxes cover less than resample_threshold of the belief
+    cfg = hier.config(0)
+    cfg = replace(
+        cfg,
+        targets=(TargetSpec("cat", (0.1,) * 3),),
+        area_box=area,
+        stay_cost=1e6,
+        graph=replace(cfg.graph, num_nodes=3),
+    )
+    hs = HierarchicalSearch(cfg, points, pose)
+    hs.update(Observation(pose, []))
+    return hs
+
+
+def global_step(hs) -> None:
+    """One global plan (a move or a find, never a Stay) and its empty observation."""
+    action = hs.plan()
+    assert isinstance(action, (MoveAction, FindAction)) and hs.last_stats["level"] == "global"
+    pose = action.viewpoint if isinstance(action, MoveAction) else hs.camera_pose
+    hs.update(Observation(pose, [], action_id=action.action_id, elapsed_s=1.0))
+
+
+def test_the_graph_is_kept_while_its_coverage_holds(tiled_search):
+    hs = tiled_search
+    for _ in range(3):
+        global_step(hs)
+    assert hs.graph_samples == 1
+    # the old absolute test (coverage < resample_threshold) resampled at each plan
+    assert hs._graph_coverage < hs.config.graph.resample_threshold
+    hs._graph_coverage = 1.0  # as if the graph had covered everything: now it has dropped
+    global_step(hs)
+    assert hs.graph_samples == 2
+
+
+def test_tiled_lobby_rooms_are_joined_by_their_doors():
+    from genmos.bench.globalplan import tiled_lobby
+
+    points, area = tiled_lobby(2, 0.05)
+    assert np.allclose(area[1][:2], (10.0, 10.0))
+    region = SearchRegion2D.from_point_cloud(points, (2.8, 0.45), 0.3, area)
+    # the robot's room and the three others are all reachable (through 1 m doors)
+    for room in ((2.8, 2.5), (7.8, 2.5), (2.8, 7.5), (7.8, 7.5)):
+        cell, inside = region.cell_of(np.array([room]))
+        assert inside[0] and region.reachable[tuple(cell[0])], room
+    # and the walls between them are there (a cell on a wall, off the door, is not reachable)
+    cell, _ = region.cell_of(np.array([[5.0, 1.0]]))
+    assert not region.reachable[tuple(cell[0])]

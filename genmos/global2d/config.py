@@ -9,7 +9,10 @@ from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec
 
 @dataclass(frozen=True)
 class GraphConfig2D:
-    """Topological graph of 2D view positions (like the 3D view graph, on reachable floor)."""
+    """Topological graph of 2D view positions (like the 3D view graph, on reachable floor).
+
+    ``resample_threshold``: the graph is resampled when the unfound belief its views see (or its
+    Stays search) falls below this fraction of what they covered when it was sampled."""
 
     num_nodes: int = 12
     num_candidates: int = 500

@@ -82,6 +82,16 @@ def floor_distances(region: SearchRegion2D, sources: np.ndarray) -> np.ndarray:
     return dist
 
 
+def coverage_dropped(covered: float, sampled: float, threshold: float) -> bool:
+    """Whether a graph whose views cover the share ``covered`` of the unfound belief, and
+    covered ``sampled`` when it was sampled, is stale: its coverage has fallen below
+    ``threshold`` of what it was. Relative, not absolute: in an area much larger than what a
+    dozen nodes see, no graph covers ``threshold`` of the belief, and an absolute test would
+    resample at every plan (a graph that covered everything is resampled below ``threshold``,
+    as before)."""
+    return covered < threshold * sampled
+
+
 def sample_topo_graph(
     region: SearchRegion2D,
     mass: np.ndarray,

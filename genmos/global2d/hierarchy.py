@@ -46,7 +46,7 @@ from genmos.geometry import Box3D, Pose
 from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
-from genmos.global2d.graph2d import TopoGraph, sample_topo_graph
+from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
 from genmos.global2d.handover import LocalSearches
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
@@ -155,6 +155,8 @@ class HierarchicalSearch:
         self._pending = None
         self._pending_level: str | None = None  # "global" or "local": who planned _pending
         self._graph: TopoGraph | None = None
+        self._graph_coverage = 1.0  # what the graph's views covered when it was sampled
+        self.graph_samples = 0  # topological graphs sampled so far
         self._views: ViewSet2D | None = None
         self._tables: Tables | None = None
         self._fraction_cache: tuple | None = None
@@ -330,18 +332,19 @@ class HierarchicalSearch:
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
         mass = sum(self.beliefs2d[t.object_id].prob for t in unfound)
-        stale = self._graph is None
-        if not stale:
-            covered = self._views.seen_by_nodes | self._views.local.any(axis=0)
-            stale = (
-                float(mass.ravel()[covered].sum() / len(unfound))
-                < self.config.graph.resample_threshold
-            )
+        stale = self._graph is None or coverage_dropped(
+            self._coverage(mass, len(unfound)),
+            self._graph_coverage,
+            self.config.graph.resample_threshold,
+        )
         if stale:
             self._graph = sample_topo_graph(
                 self.region, mass, self.camera_pose.position, self.config.graph, self.rng
             )
+            self.graph_samples += 1
         self._build_views()
+        if stale:
+            self._graph_coverage = self._coverage(mass, len(unfound))
         # no Find from where a Find just found nothing (as the local search does)
         self._tables.no_find_view = self._views.current if self._find_failed else -1
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
@@ -359,6 +362,12 @@ class HierarchicalSearch:
             self.rng,
             look_views=looks,
         )
+
+    def _coverage(self, mass: np.ndarray, n_unfound: int) -> float:
+        """The share of the unfound 2D ``mass`` (averaged over the targets) that the graph's
+        views see or its Stays search."""
+        covered = self._views.seen_by_nodes | self._views.local.any(axis=0)
+        return float(mass.ravel()[covered].sum() / n_unfound)
 
     def _build_views(self) -> None:
         cam = self.camera
