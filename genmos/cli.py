@@ -90,6 +90,10 @@ def _bench(args) -> int:
         from genmos.bench import hier
 
         return hier.main(args)
+    if args.which == "global":
+        from genmos.bench import globalplan
+
+        return globalplan.main(args)
     if args.which == "grpc":
         from genmos.server import bench as grpc_bench
 
@@ -118,14 +122,19 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one of the benchmarks whose figures the README reports: core (belief "
         "updates, sampling and inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded "
         "trials per prior, resolution and planner), hier (the hierarchical search in the lobby), "
-        "grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
+        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
         epilog="examples:\n  genmos bench core --json core.json\n"
         "  genmos bench paper --only occupancy-32-pouct --trials 5",
         formatter_class=HelpFormatter,
     )
-    bench.add_argument("which", choices=["core", "paper", "hier", "grpc"])
+    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    bench.add_argument("--repeats", type=int, default=7, help="repeats per timing (core)")
+    bench.add_argument(
+        "--repeats",
+        type=int,
+        default=7,
+        help="repeats per timing (core); plans after the first (global)",
+    )
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
     bench.add_argument(
         "--seed",
@@ -134,6 +143,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="base seed, trial i takes seed + i (paper, hier); or a range: 100-119 (its trials)",
     )
     bench.add_argument("--only", nargs="+", metavar="NAME", help="only these settings (paper)")
+    bench.add_argument(
+        "--sides",
+        nargs="+",
+        type=int,
+        metavar="N",
+        help="global: lobby rooms per side (default 1 2 4 8: 25, 100, 400, 1,600 m^2)",
+    )
     bench.add_argument(
         "--placement",
         choices=["resting", "floating"],

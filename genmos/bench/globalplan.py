@@ -11,8 +11,13 @@ the robot (Stays are answered with the region's points and timed too).
 
 from __future__ import annotations
 
+import json
+import time
+from statistics import median
+
 import numpy as np
 
+from genmos.geometry import yaw_pitch_pose
 from genmos.scene import boxes_points
 
 ROOM = 5.0  # m: the side of one lobby room
@@ -66,3 +71,64 @@ def tiled_lobby(n: int, spacing: float = 0.03) -> tuple[np.ndarray, tuple]:
     ``n`` x ``n`` tiled lobby."""
     points = boxes_points(tiled_lobby_boxes(n), spacing)
     return points, ((0.0, 0.0, 0.0), (n * ROOM, n * ROOM, 1.5))
+
+
+def time_plans(n: int, plans: int = 5, spacing: float = 0.05, seed: int = 0) -> dict:
+    """Times (ms) of the first global plan and the next ``plans`` global plans in an ``n`` x
+    ``n`` tiled lobby, with the ``bench hier`` configuration (Stays priced out, so that every
+    plan is a global one and the robot moves on)."""
+    from dataclasses import replace
+
+    from genmos.agent import MoveAction, Observation
+    from genmos.bench import hier
+    from genmos.global2d.hierarchy import HierarchicalSearch
+
+    points, area = tiled_lobby(n, spacing)
+    cfg = replace(hier.config(seed), area_box=area, stay_cost=1e9)
+    pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
+    agent = HierarchicalSearch(cfg, points, pose)
+    agent.update(Observation(pose, []))
+    times = []
+    for _ in range(plans + 1):
+        t0 = time.perf_counter()
+        action = agent.plan()
+        times.append(1000 * (time.perf_counter() - t0))
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        agent.update(Observation(pose, [], action_id=action.action_id, elapsed_s=1.0))
+    return {
+        "rooms_per_side": n,
+        "area_m2": (n * ROOM) ** 2,
+        "first_plan_ms": times[0],
+        "next_plan_ms": median(times[1:]) if plans else float("nan"),
+        "graph_samples": agent.graph_samples,
+        "plans": plans + 1,
+    }
+
+
+def main(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    sides = args.sides or SIDES
+    rows = []
+    for n in sides:
+        rows.append(time_plans(n, args.repeats, seed=args.seed))
+        console.print(f"{rows[-1]['area_m2']:.0f} m^2 done", style="dim")
+    t = Table(title="genmos bench global: one global plan in a tiled lobby (ms)")
+    for col in ("area m^2", "first plan ms", "next plan ms (median)", "graph samples"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        t.add_row(
+            f"{r['area_m2']:.0f}",
+            f"{r['first_plan_ms']:.0f}",
+            f"{r['next_plan_ms']:.0f}",
+            f"{r['graph_samples']} / {r['plans']}",
+        )
+    console.print(t)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"sides": list(sides), "results": rows}, f, indent=2)
+        console.print(f"wrote {args.json}")
+    return 0
