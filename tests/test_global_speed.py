@@ -166,3 +166,26 @@ def test_tiled_lobby_rooms_are_joined_by_their_doors():
     # and the walls between them are there (a cell on a wall, off the door, is not reachable)
     cell, _ = region.cell_of(np.array([[5.0, 1.0]]))
     assert not region.reachable[tuple(cell[0])]
+
+
+def test_views_from_kept_node_views_are_the_views_built_afresh():
+    from test_global2d_graph import wall_room_graph
+
+    from genmos.global2d.views2d import build_views_2d, node_views_2d
+
+    _, region, g = wall_room_graph(num_nodes=6, seed=2)
+    pitches = (np.radians(20), np.radians(45))
+    nodes = node_views_2d(g, region, 50.0, 2.0, 0.2, 1.0, pitches)
+    rng = np.random.default_rng(0)
+    for xy, yaw in zip(rng.uniform(0.3, 2.5, (3, 2)), rng.uniform(-np.pi, np.pi, 3)):
+        pose = yaw_pitch_pose([xy[0], xy[1], 1.0], yaw, np.radians(20))
+        args = (g, region, pose, 50.0, 2.0, 0.2, 1.0, pitches)
+        centers = rng.uniform(0, 3, (len(g), 2))
+        fresh = build_views_2d(*args, local_extent=1.5, box_centers=centers)
+        kept = build_views_2d(*args, local_extent=1.5, box_centers=centers, nodes=nodes)
+        for field in ("yaws", "node_of", "directions", "visible", "best_view", "local"):
+            np.testing.assert_array_equal(getattr(kept, field), getattr(fresh, field))
+        assert kept.rows == fresh.rows and kept.local_rows == fresh.local_rows
+        for a, b in zip(kept.poses, fresh.poses):
+            np.testing.assert_array_equal(a.position, b.position)
+            np.testing.assert_array_equal(a.rotation, b.rotation)

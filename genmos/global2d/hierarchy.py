@@ -50,7 +50,7 @@ from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_gra
 from genmos.global2d.handover import LocalSearches
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import ViewSet2D, build_views_2d
+from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
 from genmos.local3d.agent import LocalSearchAgent, make_prior
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import UpdateReport
@@ -155,6 +155,7 @@ class HierarchicalSearch:
         self._pending = None
         self._pending_level: str | None = None  # "global" or "local": who planned _pending
         self._graph: TopoGraph | None = None
+        self._node_views: NodeViews2D | None = None  # the graph's node views (per graph)
         self._graph_coverage = 1.0  # what the graph's views covered when it was sampled
         self.graph_samples = 0  # topological graphs sampled so far
         self._views: ViewSet2D | None = None
@@ -375,6 +376,16 @@ class HierarchicalSearch:
         extent = self.config.local.octree_size * self.config.local.resolution
         mass = self._unfound_mass()  # once for every node's Stay box
         box_mass = self.locals.box_mass(mass)
+        if self._node_views is None or self._node_views.graph is not self._graph:
+            self._node_views = node_views_2d(
+                self._graph,
+                self.region,
+                hfov,
+                cam.far,
+                cam.near,
+                self.config.camera_height,
+                GLOBAL_PITCHES,
+            )
         self._views = build_views_2d(
             self._graph,
             self.region,
@@ -390,6 +401,7 @@ class HierarchicalSearch:
             box_centers=np.array(
                 [self._box_center(p, mass, box_mass) for p in self._graph.positions]
             ),
+            nodes=self._node_views,
         )
         # The planner's detection model: from each view, a target in a cell is seen with the
         # probability that the 3D camera sees its column (the share of the column's voxels in the

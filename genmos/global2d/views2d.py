@@ -137,6 +137,58 @@ def best_box_center(
     return cand[best]
 
 
+@dataclass
+class NodeViews2D:
+    """The part of a :class:`ViewSet2D` that depends on the graph alone (not on the robot's
+    pose or the belief): the node views' poses, fans and, per node and cell, the view that
+    best looks at the cell. Worked out once per graph (:func:`node_views_2d`)."""
+
+    graph: TopoGraph
+    poses: list[Pose]
+    yaws: list[float]
+    node_of: list[int]
+    dirs: list[list[float]]
+    visible: np.ndarray  # (V - 1, n_cells) bool
+    rows: list[bytes]
+    best_view: np.ndarray  # (K, n_cells)
+
+
+def node_views_2d(
+    graph: TopoGraph,
+    region: SearchRegion2D,
+    fov_deg: float,
+    far: float,
+    near: float,
+    camera_height: float,
+    pitch: float | tuple[float, ...],
+) -> NodeViews2D:
+    """The node views (8 headings per node at each ``pitch``, pitch-major) and their fans."""
+    pitches = tuple(float(x) for x in np.atleast_1d(pitch))
+    poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
+    for n, p in enumerate(graph.positions):
+        fans = [fan_visible(region, p, yaw, fov_deg, far, near).ravel() for yaw in YAWS]
+        for tilt in pitches:
+            for yaw, fan in zip(YAWS, fans):
+                poses.append(yaw_pitch_pose([p[0], p[1], camera_height], yaw, tilt))
+                yaws.append(yaw)
+                node_of.append(n)
+                dirs.append([np.cos(yaw), np.sin(yaw)])
+                rows_v.append(fan)
+    visible = np.array(rows_v).reshape(len(rows_v), -1)
+    centers = region.centers()
+    d = DIRECTIONS_PER_NODE * len(pitches)
+    node_dirs = np.array(dirs).reshape(-1, 2)
+    best = np.zeros((len(graph), centers.shape[0]), dtype=np.int32)
+    for n, p in enumerate(graph.positions):
+        u = centers - p
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
+        best[n] = n * d + np.argmax(
+            node_dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0
+        )
+    rows = [bytes(r.astype(np.uint8)) for r in visible]
+    return NodeViews2D(graph, poses, yaws, node_of, dirs, visible, rows, best)
+
+
 def build_views_2d(
     graph: TopoGraph,
     region: SearchRegion2D,
@@ -150,41 +202,27 @@ def build_views_2d(
     box_extent: float | None = None,
     area: tuple | None = None,
     box_centers: np.ndarray | None = None,
+    nodes: NodeViews2D | None = None,
 ) -> ViewSet2D:
     """Views (8 headings per node at each ``pitch``, pitch-major, and the current pose) with
-    their fan rows, and per node the cells a Stay there searches: within ``local_extent`` of the centre of its local box (of side
-    ``box_extent``, shifted inside ``area``, see :func:`local_box_center`; or given per node
-    in ``box_centers``)."""
-    pitches = tuple(float(x) for x in np.atleast_1d(pitch))
-    poses, yaws, node_of, dirs, rows_v = [], [], [], [], []
-    for n, p in enumerate(graph.positions):
-        fans = [fan_visible(region, p, yaw, fov_deg, far, near).ravel() for yaw in YAWS]
-        for tilt in pitches:
-            for yaw, fan in zip(YAWS, fans):
-                poses.append(yaw_pitch_pose([p[0], p[1], camera_height], yaw, tilt))
-                yaws.append(yaw)
-                node_of.append(n)
-                dirs.append([np.cos(yaw), np.sin(yaw)])
-                rows_v.append(fan)
+    their fan rows, and per node the cells a Stay there searches: within ``local_extent`` of
+    the centre of its local box (of side ``box_extent``, shifted inside ``area``, see
+    :func:`local_box_center`; or given per node in ``box_centers``). ``nodes``: the graph's
+    :func:`node_views_2d` with the same camera, kept from an earlier call."""
+    if nodes is None or nodes.graph is not graph:
+        nodes = node_views_2d(graph, region, fov_deg, far, near, camera_height, pitch)
     fwd = current_pose.rotation[:, 2]
     yaw_now = float(np.arctan2(fwd[1], fwd[0]))
-    poses.append(current_pose)
-    yaws.append(yaw_now)
-    node_of.append(graph.nearest(current_pose.position))
-    dirs.append([np.cos(yaw_now), np.sin(yaw_now)])
-    rows_v.append(fan_visible(region, current_pose.position, yaw_now, fov_deg, far, near).ravel())
-    visible = np.array(rows_v)
+    poses = [*nodes.poses, current_pose]
+    yaws = [*nodes.yaws, yaw_now]
+    node_of = [*nodes.node_of, graph.nearest(current_pose.position)]
+    dirs = np.array([*nodes.dirs, [np.cos(yaw_now), np.sin(yaw_now)]])
+    now = fan_visible(region, current_pose.position, yaw_now, fov_deg, far, near).ravel()
+    visible = np.vstack([nodes.visible, now[None]])
     centers = region.centers()
-    dirs = np.array(dirs)
-    d = DIRECTIONS_PER_NODE * len(pitches)
-    best = np.zeros((len(graph), centers.shape[0]), dtype=np.int32)
+    best = nodes.best_view
     local = np.zeros((len(graph), centers.shape[0]), dtype=bool)
     for n, p in enumerate(graph.positions):
-        u = centers - p
-        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
-        best[n] = n * d + np.argmax(
-            dirs[n * d : (n + 1) * d] @ u.T + 2.0 * visible[n * d : (n + 1) * d], axis=0
-        )
         if box_centers is not None:
             box_c = box_centers[n]
         else:
@@ -196,7 +234,7 @@ def build_views_2d(
         np.array(node_of),
         dirs,
         visible,
-        [bytes(r.astype(np.uint8)) for r in visible],
+        [*nodes.rows, bytes(now.astype(np.uint8))],
         best,
         local,
         [bytes(r.astype(np.uint8)) for r in local],
