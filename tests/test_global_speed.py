@@ -189,3 +189,17 @@ def test_views_from_kept_node_views_are_the_views_built_afresh():
         for a, b in zip(kept.poses, fresh.poses):
             np.testing.assert_array_equal(a.position, b.position)
             np.testing.assert_array_equal(a.rotation, b.rotation)
+
+
+def test_tiled_lobby_refuses_a_size_below_one_room():
+    from genmos.bench.globalplan import tiled_lobby_boxes
+
+    with pytest.raises(ValueError, match="rooms per side"):
+        tiled_lobby_boxes(0)
+
+
+def test_bench_global_refuses_bad_sides(capsys):
+    from genmos.cli import main
+
+    assert main(["bench", "global", "--sides", "0"]) == 2
+    assert "--sides" in capsys.readouterr().out

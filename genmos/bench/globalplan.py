@@ -4,9 +4,10 @@ The area is a tiled lobby (:func:`tiled_lobby`): N x N copies of the ``bench hie
 room (its furniture and floor), with walls between the rooms that each have a 1 m door in the
 middle, and solid walls around the whole. N = 1, 2, 4, 8 give 25, 100, 400 and 1,600 m^2. The
 robot starts where ``bench hier`` starts it (in the south-west room); the target (never seen)
-is the bench's cat, with the support prior. One plan is timed after the first observation
-(it samples the topological graph), then ``plans`` more after moves to where the planner sent
-the robot (Stays are answered with the region's points and timed too).
+is the bench's cat, with the support prior, and Stays are priced out so that every plan is a
+global one. The first plan after the first observation is timed (it samples the topological
+graph), then ``plans`` more, each after a move to where the planner sent the robot. The
+points are sampled every 0.05 m (``bench hier``: 0.03 m), which only the set-up feels.
 """
 
 from __future__ import annotations
@@ -112,6 +113,12 @@ def main(args) -> int:
 
     console = Console()
     sides = args.sides or SIDES
+    if any(n < 1 for n in sides) or args.repeats < 0:
+        console.print(
+            "genmos bench global: --sides takes rooms per side, each at least 1 (e.g. --sides 1 "
+            "2 4 8), and --repeats at least 0"
+        )
+        return 2
     rows = []
     for n in sides:
         rows.append(time_plans(n, args.repeats, seed=args.seed))
