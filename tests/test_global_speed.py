@@ -108,6 +108,7 @@ def test_coverage_dropped_is_relative_to_the_coverage_when_sampled():
     assert not coverage_dropped(0.1, 0.12, 0.4)  # a big area: 0.1 of the belief, as sampled
     assert coverage_dropped(0.04, 0.12, 0.4)  # ...less than 0.4 of what it was
     assert coverage_dropped(0.39, 1.0, 0.4) and not coverage_dropped(0.41, 1.0, 0.4)  # as before
+    assert coverage_dropped(0.0, 0.0, 0.4)  # seeing none of the belief: a fresh graph may
 
 
 @pytest.fixture(scope="module")

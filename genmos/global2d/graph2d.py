@@ -88,8 +88,8 @@ def coverage_dropped(covered: float, sampled: float, threshold: float) -> bool:
     ``threshold`` of what it was. Relative, not absolute: in an area much larger than what a
     dozen nodes see, no graph covers ``threshold`` of the belief, and an absolute test would
     resample at every plan (a graph that covered everything is resampled below ``threshold``,
-    as before)."""
-    return covered < threshold * sampled
+    as before). A graph that covers none of the belief is always stale."""
+    return covered <= 0.0 or covered < threshold * sampled
 
 
 def sample_topo_graph(
