@@ -38,11 +38,11 @@ def _wall(lo, hi, along: int, door: bool) -> list:
 
 def tiled_lobby_boxes(n: int) -> list:
     """The boxes of an ``n`` x ``n`` tiled lobby (see the module docstring)."""
-    from genmos.sim.scenarios import lobby
+    from genmos.sim.worldfile import get_scenario
 
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"tiled lobby: n (rooms per side) must be an integer >= 1, got {n!r}")
-    s = lobby()
+    s = get_scenario("lobby")
     t, h = s.wall_thickness, s.wall_height
     furniture = [b for f in s.furniture for b in f.boxes]
     side = n * ROOM
