@@ -2,13 +2,23 @@
 
 The package is laid out by architecture:
 
+- ``genmos.types`` and ``genmos.agent``: the contract (detections, update reports, actions,
+  observations) and the :class:`SearchAgent` facade every agent implements.
 - ``genmos.local3d``: the octree belief, occupancy octree, frustum observations and the 3D
   multi-object-search POMDP with its planners.
 - ``genmos.global2d``: the 2D search over a large area whose *stay* action hands over to 3D.
 - ``genmos.plugins``: hook specifications and discovery of robot drivers, detectors and priors.
+- ``genmos.mission``, ``genmos.server``, ``genmos.client``: missions, the gRPC server, its client.
+
+What users import is re-exported here (``from genmos import LocalSearchAgent``); the names load
+on first use, so ``import genmos`` stays light (no numba, no grpc).
 """
 
+from __future__ import annotations
+
+import importlib
 import os as _os
+from typing import TYPE_CHECKING, Any
 
 # The compiled line-of-sight kernels run on numba's OpenMP pool. By default its idle threads spin
 # on their core, and beside another busy process (a robot's ROS stack) every short kernel call
@@ -17,3 +27,92 @@ import os as _os
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
+
+# public name -> the module that defines it
+_EXPORTS = {
+    "Detection": "genmos.types",
+    "UpdateReport": "genmos.types",
+    "Box3D": "genmos.geometry",
+    "Pose": "genmos.geometry",
+    "Action": "genmos.agent",
+    "BeliefGrid": "genmos.agent",
+    "BeliefSummary": "genmos.agent",
+    "FindAction": "genmos.agent",
+    "FoundObject": "genmos.agent",
+    "MoveAction": "genmos.agent",
+    "Observation": "genmos.agent",
+    "RegionRequest": "genmos.agent",
+    "SearchAgent": "genmos.agent",
+    "FrustumCamera": "genmos.local3d.camera",
+    "DetectorModel": "genmos.local3d.observation",
+    "LocalSearchConfig": "genmos.local3d.config",
+    "MotionModel": "genmos.local3d.config",
+    "PlannerConfig": "genmos.local3d.config",
+    "TargetSpec": "genmos.local3d.config",
+    "ViewGraphConfig": "genmos.local3d.config",
+    "LocalSearchAgent": "genmos.local3d.agent",
+    "GraphConfig2D": "genmos.global2d.config",
+    "HierarchicalConfig": "genmos.global2d.config",
+    "HierarchicalSearch": "genmos.global2d.hierarchy",
+    "Prior": "genmos.plugins.interfaces",
+    "PriorContext": "genmos.plugins.interfaces",
+    "RobotDriver": "genmos.plugins.interfaces",
+    "Detector": "genmos.plugins.interfaces",
+    "CameraFrame": "genmos.plugins.interfaces",
+    "MoveResult": "genmos.plugins.interfaces",
+    "MoveStatus": "genmos.plugins.interfaces",
+    "default_registry": "genmos.plugins.manager",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'genmos' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # once loaded, an ordinary module attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
+    from genmos.agent import (  # noqa: F401
+        Action,
+        BeliefGrid,
+        BeliefSummary,
+        FindAction,
+        FoundObject,
+        MoveAction,
+        Observation,
+        RegionRequest,
+        SearchAgent,
+    )
+    from genmos.geometry import Box3D, Pose  # noqa: F401
+    from genmos.global2d.config import GraphConfig2D, HierarchicalConfig  # noqa: F401
+    from genmos.global2d.hierarchy import HierarchicalSearch  # noqa: F401
+    from genmos.local3d.agent import LocalSearchAgent  # noqa: F401
+    from genmos.local3d.camera import FrustumCamera  # noqa: F401
+    from genmos.local3d.config import (  # noqa: F401
+        LocalSearchConfig,
+        MotionModel,
+        PlannerConfig,
+        TargetSpec,
+        ViewGraphConfig,
+    )
+    from genmos.local3d.observation import DetectorModel  # noqa: F401
+    from genmos.plugins.interfaces import (  # noqa: F401
+        CameraFrame,
+        Detector,
+        MoveResult,
+        MoveStatus,
+        Prior,
+        PriorContext,
+        RobotDriver,
+    )
+    from genmos.plugins.manager import default_registry  # noqa: F401
+    from genmos.types import Detection, UpdateReport  # noqa: F401

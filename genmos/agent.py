@@ -20,7 +20,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.observation import Detection, UpdateReport
+from genmos.types import Detection, UpdateReport
 
 
 @dataclass(frozen=True)
@@ -110,9 +110,22 @@ def check_action_id(pending: Action | None, observation: Observation) -> None:
         raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
 
 
+@dataclass(frozen=True)
+class BeliefGrid:
+    """The levels :meth:`SearchAgent.object_belief` takes: 0 (finest) .. ``depth``, and the side
+    (m) of a level-0 voxel (a level-``l`` voxel is ``resolution * 2**l``)."""
+
+    depth: int
+    resolution: float
+
+
 @runtime_checkable
 class SearchAgent(Protocol):
-    """What every search agent offers; see the module docstring for the loop."""
+    """What every search agent offers; see the module docstring for the loop.
+
+    The last three members have defaults an agent inherits by subclassing ``SearchAgent``
+    (what a server needs beyond the loop: the belief levels, a planner change, a map piece).
+    """
 
     def plan(self) -> Action:
         """Plan the next action. Raises RuntimeError if the last action was not reported."""
@@ -132,3 +145,17 @@ class SearchAgent(Protocol):
     @property
     def done(self) -> bool:
         """True once every target is found."""
+
+    def belief_grid(self) -> BeliefGrid | None:
+        """The levels and voxel size of :meth:`object_belief` (None: not an octree)."""
+        return None
+
+    def set_planner(self, planner) -> None:
+        """Replace the planner (a ``PlannerConfig``) of a built agent; NotImplementedError if
+        this agent cannot."""
+        raise NotImplementedError(f"{type(self).__name__} cannot change its planner once built")
+
+    def update_search_region(self, point_cloud: np.ndarray | None, camera_pose: Pose) -> None:
+        """Fold in a piece of map that answers no action: by default an unsolicited
+        :class:`Observation` holding the points (so the frame at ``camera_pose`` counts too)."""
+        self.update(Observation(camera_pose=camera_pose, point_cloud=point_cloud))

@@ -27,12 +27,12 @@ import numpy as np
 import yaml
 
 from genmos import interrupt
-from genmos.agent import Action, BeliefSummary, FoundObject, Observation
+from genmos.agent import Action, BeliefSummary, FoundObject, Observation, SearchAgent
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.observation import UpdateReport
 from genmos.proto import convert
 from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
+from genmos.types import UpdateReport
 
 DEFAULT_ADDRESS = "127.0.0.1:50051"
 DEFAULT_MAX_MESSAGE_BYTES = 64 << 20
@@ -381,7 +381,7 @@ class GenMOSClient:
         return self._call("Reset", pb.ResetRequest(robot_id=robot_id)).message
 
 
-class RemoteSearchAgent:
+class RemoteSearchAgent(SearchAgent):
     """A :class:`genmos.agent.SearchAgent` whose agent lives on a GenMOS server.
 
     Args:

@@ -16,7 +16,6 @@ from genmos.agent import (
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.observation import Detection, UpdateReport
 from genmos.plugins import hookimpl
 from genmos.plugins.interfaces import (
     CameraFrame,
@@ -26,6 +25,7 @@ from genmos.plugins.interfaces import (
     RobotDriver,
     RobotError,
 )
+from genmos.types import Detection, UpdateReport
 
 CUP = np.array([2.0, 1.0, 0.5])
 START = np.array([0.0, 0.0, 1.0])

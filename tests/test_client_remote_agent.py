@@ -16,9 +16,9 @@ from genmos.client import (
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.observation import Detection
 from genmos.server.echo import EchoAgent, EchoConfig
 from genmos.server.service import GenMOSServer
+from genmos.types import Detection
 
 POSE = Pose([0.5, 0.5, 1.0])
 

@@ -12,9 +12,9 @@ import pytest
 from genmos.agent import MoveAction, Observation, RegionRequest
 from genmos.client import GenMOSClient
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.observation import Detection
 from genmos.server.echo import EchoAgent, EchoConfig
 from genmos.server.service import GenMOSServer
+from genmos.types import Detection
 
 ROBOTS, STEPS = 8, 50
 CLOUD = np.random.default_rng(1).random((50, 3)) * 4

@@ -19,11 +19,11 @@ from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.client import GenMOSClient, GenMOSError
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.observation import Detection
 from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
 from genmos.server.agents import EchoBuilder
 from genmos.server.service import SERVICE_NAME, GenMOSServer
+from genmos.types import Detection
 
 POSE = Pose([0.5, 0.5, 1.0])
 # inside the echo agent's area (its default region [0, 0, 0] .. [4, 4, 2] m): nothing is cropped

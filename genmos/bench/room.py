@@ -20,9 +20,9 @@ import numpy as np
 from genmos.geometry import Box3D, Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.observation import Detection
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.scene import Box, boxes_points, shelf, table, wall
+from genmos.types import Detection
 
 ROOM = ((0.0, 0.0, 0.0), (4.0, 4.0, 2.4))
 REGION = ((0.4, 0.4, 0.0), (3.6, 3.6, 2.4))  # what the 3.2 m octree covers of the room

@@ -39,6 +39,7 @@ from genmos.agent import (
     MoveAction,
     Observation,
     RegionRequest,
+    SearchAgent,
     check_action_id,
     check_can_plan,
 )
@@ -82,7 +83,7 @@ def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float, local: float) -
     return VoxelGrid((lo[0], lo[1], lo[2]), res, size)
 
 
-class HierarchicalSearch:
+class HierarchicalSearch(SearchAgent):
     """2D global + 3D local multi-object search behind the SearchAgent facade.
 
     Args:

@@ -23,11 +23,13 @@ from collections.abc import Mapping
 import numpy as np
 
 from genmos.agent import (
+    BeliefGrid,
     BeliefSummary,
     FindAction,
     FoundObject,
     MoveAction,
     Observation,
+    SearchAgent,
     check_action_id,
     check_can_plan,
 )
@@ -165,7 +167,7 @@ def _belief_from_values(values: np.ndarray, mask: np.ndarray, target: TargetSpec
         return OctreeBelief(mask.shape[0], tree=LinearOctree.from_dense(np.log(density)))
 
 
-class LocalSearchAgent:
+class LocalSearchAgent(SearchAgent):
     """3D multi-object search agent (see the module docstring for the loop).
 
     Args:
@@ -311,6 +313,9 @@ class LocalSearchAgent:
         dense = self.octree_beliefs[object_id].dense(level)
         coords = np.argwhere(dense > 0)
         return self.grid.center(coords, level), dense[tuple(coords.T)]
+
+    def belief_grid(self) -> BeliefGrid:
+        return BeliefGrid(self.grid.depth, float(self.grid.resolution))
 
     def view_graph_positions(self) -> np.ndarray:
         return np.zeros((0, 3)) if self._graph is None else self._graph.positions.copy()

@@ -14,7 +14,7 @@ visible volume serves every target.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,16 +23,7 @@ from genmos.local3d import morton
 from genmos.local3d.camera import VisibleVolume
 from genmos.local3d.octree import unique_sorted
 from genmos.local3d.octree_belief import OctreeBelief
-
-
-@dataclass(frozen=True)
-class Detection:
-    """A detector's claim that ``object_id`` is seen, inside ``box`` (None: label only)."""
-
-    object_id: str
-    box: Box3D | None = None
-    score: float = 1.0
-
+from genmos.types import Detection, UpdateReport
 
 BOX_LABELS = ("visible", "whole-box")
 
@@ -68,15 +59,6 @@ class DetectorModel:
             raise ValueError(
                 f"detector box_labels: expected one of {list(BOX_LABELS)}, got {self.box_labels!r}"
             )
-
-
-@dataclass
-class UpdateReport:
-    """What one frame did: visible voxel count, labelled voxels per target, ignored detections."""
-
-    visible: int = 0
-    labelled: dict[str, int] = field(default_factory=dict)
-    ignored: list[tuple[Detection, str]] = field(default_factory=list)
 
 
 def box_codes(volume: VisibleVolume, box: Box3D) -> np.ndarray:

@@ -27,8 +27,8 @@ from py_trees.common import Access, Status
 from genmos import interrupt
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D
-from genmos.local3d.observation import Detection
 from genmos.plugins.interfaces import CameraFrame, MoveResult
+from genmos.types import Detection
 
 # Blackboard keys (relative to the run's namespace) and what they hold.
 KEYS = {

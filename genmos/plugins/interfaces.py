@@ -10,13 +10,15 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.observation import Detection
+from genmos.types import Detection
+
+if TYPE_CHECKING:  # the contract names the camera class; importing local3d is the driver's job
+    from genmos.local3d.camera import FrustumCamera
 
 
 class MoveStatus(Enum):

@@ -11,8 +11,8 @@ import numpy as np
 
 from genmos.agent import Action, FindAction, FoundObject, MoveAction, RegionRequest
 from genmos.geometry import Box3D, Pose
-from genmos.local3d.observation import Detection, UpdateReport
 from genmos.proto import genmos_pb2 as pb
+from genmos.types import Detection, UpdateReport
 
 POINT_DTYPE = np.dtype("<f4")
 PROB_DTYPE = np.dtype("<f8")

@@ -24,7 +24,7 @@ import numpy as np
 
 from genmos.agent import MoveAction, Observation
 from genmos.geometry import Box3D, Pose, look_at
-from genmos.local3d.observation import Detection
+from genmos.types import Detection
 
 
 def _timed(fn: Callable[[], object]) -> float:

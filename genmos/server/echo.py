@@ -30,16 +30,18 @@ import numpy as np
 from genmos import interrupt
 from genmos.agent import (
     Action,
+    BeliefGrid,
     BeliefSummary,
     FindAction,
     FoundObject,
     MoveAction,
     Observation,
     RegionRequest,
+    SearchAgent,
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.config import PlannerConfig
-from genmos.local3d.observation import UpdateReport
+from genmos.types import UpdateReport
 
 
 def _think(seconds: float) -> None:
@@ -106,7 +108,7 @@ class EchoConfig:
         return cls(tuple(targets), seed, grid, (tuple(lo), tuple(hi)), every, float(delay))
 
 
-class EchoAgent:
+class EchoAgent(SearchAgent):
     """See the module docstring. ``point_cloud`` and ``camera_pose`` are only recorded."""
 
     def __init__(self, config: EchoConfig, point_cloud: np.ndarray | None, camera_pose: Pose):
@@ -218,7 +220,10 @@ class EchoAgent:
     def done(self) -> bool:
         return len(self._found) == len(self._values)
 
-    # -- extras the server uses when present -----------------------------------------------
+    # -- what the server needs beyond the loop -----------------------------------------------
+    def belief_grid(self) -> BeliefGrid:
+        return BeliefGrid(int(self.config.grid).bit_length() - 1, self.resolution)
+
     def set_planner(self, planner: PlannerConfig) -> None:
         self.config = EchoConfig(**{**self.config.__dict__, "planner": planner})
 

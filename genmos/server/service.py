@@ -216,9 +216,8 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             action_id = self._check_action_id(session, request.action_id)
             points, dropped = area.crop(points, session.area)
             n = 0 if points is None else len(points)
-            add_region = getattr(session.agent, "update_search_region", None)
-            if action_id is None and callable(add_region):
-                add_region(points, pose)  # a map piece only: no camera frame to fold in
+            if action_id is None:  # a map piece that answers no action
+                session.agent.update_search_region(points, pose)
             else:  # the facade's way: a point cloud in an Observation (answers a RegionRequest)
                 obs = Observation(camera_pose=pose, point_cloud=points, action_id=action_id)
                 session.agent.update(obs)
@@ -245,13 +244,13 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 return pb.CreatePlannerReply(
                     message=f"{planner.kind} planner set; the agent is built with it"
                 )
-            set_planner = getattr(session.agent, "set_planner", None)
-            if set_planner is None:
+            try:
+                session.agent.set_planner(planner)
+            except NotImplementedError:
                 raise SessionError(
                     "this agent cannot change its planner once built: send CreatePlanner before the first "
                     "UpdateSearchRegion, or put the planner in the CreateAgent config"
-                )
-            set_planner(planner)
+                ) from None
             return pb.CreatePlannerReply(message=f"{planner.kind} planner created")
 
     # -- the search loop -------------------------------------------------------------------
@@ -339,7 +338,8 @@ class GenMOSService(pb_grpc.GenMOSServicer):
             agent = session.require_agent()
             summaries = agent.beliefs()
             ids = list(request.object_ids) or list(summaries)
-            depth = self._octree_depth(session)
+            grid = agent.belief_grid()
+            depth = None if grid is None else grid.depth
             if depth is not None and request.level > depth:
                 raise WireError(
                     f"level: expected 0..{depth} for an octree of {2**depth} (0 is the finest), "
@@ -357,7 +357,9 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 b = reply.beliefs.add(
                     object_id=oid,
                     level=request.level,
-                    voxel_size=self._voxel_size(session, request.level),
+                    voxel_size=0.0
+                    if grid is None
+                    else grid.resolution * 2 ** min(request.level, 60),
                     peak_position=convert.vec3_to_pb(s.peak_position),
                     peak_prob=float(s.peak_prob),
                     found=bool(s.found),
@@ -491,23 +493,6 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 session.announced.add(oid)
                 session.publish(ServerEvent("found", f"{oid} found", payload=f))
         return found
-
-    @staticmethod
-    def _octree_depth(session: Session) -> int | None:
-        config = getattr(session.agent, "config", None)
-        for name in ("octree_size", "grid"):
-            size = getattr(config, name, None)
-            if isinstance(size, int) and size > 0:
-                return int(size).bit_length() - 1
-        return None
-
-    @staticmethod
-    def _voxel_size(session: Session, level: int) -> float:
-        for owner in (session.agent, getattr(session.agent, "config", None), session.parsed):
-            res = getattr(owner, "resolution", None)
-            if isinstance(res, int | float) and res > 0:
-                return float(res) * 2 ** min(int(level), 60)
-        return 0.0
 
     @staticmethod
     def _event_message(robot_id: str, seq: int, event: ServerEvent) -> pb.ServerMessage:

@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 
 from genmos.geometry import Box3D
-from genmos.local3d.observation import Detection
 from genmos.plugins.interfaces import CameraFrame, Detector
 from genmos.sim import render as rmath
 from genmos.sim.params import SimDetectorParams, parse
+from genmos.types import Detection
 
 FALSE_POSITIVE_PATCH = 6  # half-size (px) of a false detection's image patch
 

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from genmos.local3d.observation import Detection
 from genmos.plugins.interfaces import CameraFrame, Detector
+from genmos.types import Detection
 from genmos_yolo.lift import LiftParams, lift_box
 
 MODELS = Path(__file__).resolve().parent / "models"

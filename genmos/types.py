@@ -1,0 +1,32 @@
+"""The contract types at the bottom of the package: what the facade, the plugins and both search
+levels exchange.
+
+:class:`Detection` is what a detector plugin returns and what an
+:class:`~genmos.agent.Observation` carries; :class:`UpdateReport` is what
+``SearchAgent.update`` returns. They depend on :mod:`genmos.geometry` only, so any floor may
+import them (the plugin interfaces, the facade, the gRPC conversions, the server).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from genmos.geometry import Box3D
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A detector's claim that ``object_id`` is seen, inside ``box`` (None: label only)."""
+
+    object_id: str
+    box: Box3D | None = None
+    score: float = 1.0
+
+
+@dataclass
+class UpdateReport:
+    """What one frame did: visible voxel count, labelled voxels per target, ignored detections."""
+
+    visible: int = 0
+    labelled: dict[str, int] = field(default_factory=dict)
+    ignored: list[tuple[Detection, str]] = field(default_factory=list)
