@@ -27,7 +27,6 @@ from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.local3d.config import TargetSpec
 from genmos.local3d.observation import Detection
 from genmos.planning.pomdp import STAY
-from genmos.plugins.builtin import FilePrior
 
 POSE = yaw_pitch_pose([2.5, 2.5, 0.6], np.radians(30), np.radians(25))
 
@@ -153,10 +152,7 @@ def test_a_plugin_prior_reaches_the_first_local_search(world, tmp_path):  # noqa
     spot = np.array([3.05, 1.45, 0.45])
     np.savez(tmp_path / "p.npz", points=[spot], values=[1e5])
     target = TargetSpec("cat", (0.1,) * 3, "from-file", {"path": str(tmp_path / "p.npz")})
-    plugins = {"from-file": FilePrior({"path": tmp_path / "p.npz"})}
-    hs = HierarchicalSearch(
-        replace(config(SEED), targets=(target,)), world.points, START, prior_plugins=plugins
-    )
+    hs = HierarchicalSearch(replace(config(SEED), targets=(target,)), world.points, START)
     p = hs.beliefs2d["cat"].prob
     assert np.unravel_index(np.argmax(p), p.shape) == tuple(hs.region.cell_of(spot[None])[0][0])
     hs.planner = ScriptedPlanner([STAY])
@@ -190,4 +186,8 @@ def test_mission_hierarchical_agents_get_the_plugin_priors(tmp_path):
     )
     registry = discover(entry_points=False, plugins=[builtin])
     agent = agent_for(spec, local_config(spec), boxes_points(lobby_boxes(), 0.05), START, registry)
-    assert isinstance(agent, HierarchicalSearch) and "from-file" in agent.prior_plugins
+    assert isinstance(agent, HierarchicalSearch) and agent.registry is registry
+    p = agent.beliefs2d["cat"].prob  # the file's spot holds the peak
+    assert np.unravel_index(np.argmax(p), p.shape) == tuple(
+        agent.region.cell_of(np.array([[3.05, 1.45, 0.45]]))[0][0]
+    )

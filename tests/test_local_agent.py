@@ -223,17 +223,17 @@ def test_values_prior_is_proportional_inside_the_region():
         (
             "gaussian",
             {},
-            r"targets\[cup\].prior: unknown prior 'gaussian'; choose one of \['uniform', 'occupancy', 'support', 'groundtruth', 'values'\]",
+            r"targets\[cup\].prior: no prior named 'gaussian' is installed; installed priors: .*uniform",
         ),
         (
             "groundtruth",
             {},
-            r"targets\[cup\].prior_params.position: groundtruth prior needs the true position",
+            r"targets\[cup\].prior: prior 'groundtruth': needs params.position",
         ),
         (
             "groundtruth",
             {"position": [3.1, 3.1, 3.1]},
-            r"targets\[cup\].prior_params.position: .* outside the search region",
+            r"targets\[cup\].prior: prior 'groundtruth' of 'cup': position .* outside the search region",
         ),
         ("groundtruth", {"position": [9.0, 0.0, 0.0]}, r"outside the search region"),
         (
@@ -244,27 +244,28 @@ def test_values_prior_is_proportional_inside_the_region():
         ("values", {"values": -np.ones((16, 16, 16))}, r"values must be finite, >= 0"),
         ("values", {"values": np.full((16, 16, 16), np.nan)}, r"values must be finite"),
         ("values", {"values": np.zeros((16, 16, 16))}, r"gives no mass to the search region"),
-        (
-            "values",
-            {},
-            r"targets\[cup\].prior_params.values: the values prior needs a dense array shaped \(16, 16, 16\)",
-        ),
+        ("values", {}, r"targets\[cup\].prior: prior 'values': needs params.values"),
         (
             "occupancy",
             {"level": 7},
-            r"targets\[cup\].prior_params.level: expected an integer in 0..4 for an octree of 16, got 7",
+            r"targets\[cup\].prior: prior 'occupancy': level must be an integer in 0..4 for an octree of 16, got 7",
         ),
-        ("occupancy", {"level": -1}, r"prior_params.level: expected an integer in 0..4"),
+        (
+            "occupancy",
+            {"level": -1},
+            r"prior 'occupancy': level must be an integer in 0..10, got -1",
+        ),
         (
             "occupancy",
             {"weight": -5.0},
-            r"targets\[cup\].prior_params.weight: expected a finite number >= 0, got -5.0",
+            r"targets\[cup\].prior: prior 'occupancy': weight must be > 0.0, got -5.0",
         ),
         (
             "groundtruth",
             {"position": [1.0, 1.0]},
-            r"targets\[cup\].prior_params.position: expected 3 finite numbers",
+            r"targets\[cup\].prior: prior 'groundtruth': position must be 3 numbers",
         ),
+        ("support", {"above": True}, r"prior 'support': above must be an integer"),
     ],
 )
 def test_bad_priors_are_refused_with_clear_errors(prior, params, message):

@@ -9,14 +9,16 @@ import numpy as np
 import pytest
 from mission_fakes import FakePlugin, ScriptedDriver
 
+from genmos.geometry import Pose
 from genmos.local3d.camera import FrustumCamera
 from genmos.mission.build import (
     agent_config_from_dict,
     agent_config_from_yaml,
+    agent_for,
     agent_spec_from_dict,
     agent_yaml,
     check_mission,
-    prior_plugins,
+    local_config,
     resolve_paths,
 )
 from genmos.mission.schema import Mission, MissionError, load_mission, parse
@@ -175,11 +177,10 @@ def test_check_mission_reports_plugins_and_params(registry, tmp_path):
 
 
 def test_plugin_priors_are_dispatched_per_target(registry, tmp_path):
-    from genmos.local3d.grid import VoxelGrid
-    from genmos.plugins.interfaces import PriorContext
-
-    np.save(tmp_path / "a.npy", np.full((4, 4, 4), 2.0))
-    np.save(tmp_path / "b.npy", np.full((4, 4, 4), 3.0))
+    a, b = np.ones((4, 4, 4)), np.ones((4, 4, 4))
+    a[0, 0, 0], b[3, 3, 3] = 9.0, 5.0
+    np.save(tmp_path / "a.npy", a)
+    np.save(tmp_path / "b.npy", b)
     m = parse(
         {
             "robot": {"plugin": "scripted"}, "detector": {"plugin": "near"},
@@ -188,17 +189,18 @@ def test_plugin_priors_are_dispatched_per_target(registry, tmp_path):
                 {"id": "b", "prior": {"name": "from-file", "params": {"path": "b.npy"}}},
                 {"id": "c", "prior": "occupancy"},
             ],
+            "area": {"bounds": {"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]}},
+            "search": {"octree_size": 4},
         },
         Mission,
     )  # fmt: skip
     m = resolve_paths(m, tmp_path)
     assert check_mission(m, registry) == []
-    priors = prior_plugins(m, registry)
-    assert list(priors) == ["from-file"]  # occupancy is computed by the agent itself
-    grid = VoxelGrid((0, 0, 0), 0.1, 4)
-    mask = np.ones((4, 4, 4), bool)
-    assert priors["from-file"].values(PriorContext("a", grid, mask, None))[0, 0, 0] == 2.0
-    assert priors["from-file"].values(PriorContext("b", grid, mask, None))[0, 0, 0] == 3.0
+    # one prior name, two targets, two files: each target's belief is its own file's
+    agent = agent_for(m, local_config(m), None, Pose([0.2, 0.2, 0.3]), registry)
+    for oid, values in (("a", a), ("b", b)):
+        assert np.allclose(agent.octree_beliefs[oid].dense(0), values / values.sum())
+    assert np.allclose(agent.octree_beliefs["c"].dense(0), 1 / 64)  # occupancy, empty map
 
 
 def test_short_run_with_the_real_local_agent(registry, tmp_path):

@@ -220,3 +220,64 @@ def test_support_prior_raises_surfaces_not_the_air_or_the_inside_of_things():
     assert dense[5, 5, 5] / unit == pytest.approx(1.0)  # inside the slab: not a surface
     assert dense[5, 5, 0] / unit == pytest.approx(100.0)  # the floor under the table
     assert dense[5, 5, 8] / unit == pytest.approx(1.0)  # two above the table top: air
+
+
+# --------------------------------------------------------------------------- priors as plugins
+def _same_tree(a, b) -> bool:
+    return all(
+        np.array_equal(getattr(a.tree, k), getattr(b.tree, k)) for k in ("starts", "levels", "logd")
+    )
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    level=st.integers(0, 3),
+    weight=st.floats(0.5, 500.0),
+    above=st.integers(0, 3),
+)
+def test_the_plugin_priors_give_the_beliefs_of_the_paper_construction(seed, level, weight, above):
+    """The agents get their priors from the registry only; the beliefs are bit for bit those of
+    the region_belief + PriorValues construction (same trees, so the same samples per seed)."""
+    from genmos.local3d.config import TargetSpec
+    from genmos.local3d.prior import prior_belief
+    from genmos.plugins.builtin import GROUNDTRUTH_MASS
+
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid((0.0, 0.0, 0.0), 0.25, 16)
+    occ = OccupancyOctree(grid)
+    occ.add_points(rng.uniform(0, 4, (60, 3)))
+    mask = region_mask(grid, ((0.3, 0.2, 0.0), (3.6, 3.1, 2.9)))
+
+    def target(name, **params):
+        return TargetSpec("cup", prior=name, prior_params=params)
+
+    cases = [
+        (target("uniform"), region_belief(mask)),
+        (
+            target("occupancy", level=level, weight=weight),
+            region_belief(mask, [occupancy_prior(occ, level, weight)]),
+        ),
+        (
+            target("support", weight=weight, above=above),
+            region_belief(mask, [support_prior(occ, weight, above)]),
+        ),
+    ]
+    inside = np.argwhere(mask)[rng.integers(mask.sum())]
+    truth = region_belief(mask)
+    others = float(mask.sum()) - 1.0
+    truth.set_values(0, inside[None], GROUNDTRUTH_MASS / (1 - GROUNDTRUTH_MASS) * others)
+    position = grid.center(inside[None])[0].tolist()
+    cases.append((target("groundtruth", position=position), truth))
+    for spec, expected in cases:
+        assert _same_tree(prior_belief(spec, mask, grid, occ), expected), spec.prior
+
+
+def test_a_prior_level_deeper_than_the_octree_is_one_clear_error():
+    from genmos.local3d.config import TargetSpec
+    from genmos.local3d.prior import prior_belief
+
+    grid = VoxelGrid((0.0, 0.0, 0.0), 0.25, 8)
+    spec = TargetSpec("cup", prior="occupancy", prior_params={"level": 4})
+    with pytest.raises(ValueError, match=r"level must be an integer in 0..3 for an octree of 8"):
+        prior_belief(spec, np.ones((8,) * 3, bool), grid, OccupancyOctree(grid))

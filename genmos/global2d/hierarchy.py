@@ -28,7 +28,6 @@ robot, the one with the most mass.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
 
 import numpy as np
 
@@ -52,11 +51,11 @@ from genmos.global2d.handover import LocalSearches
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
-from genmos.local3d.agent import LocalSearchAgent, make_prior
+from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import OccupancyOctree, load_points
-from genmos.local3d.prior import region_mask
+from genmos.local3d.prior import prior_belief, region_mask
 from genmos.local3d.views import most_mass_views
 from genmos.planning.planners import PlanningContext, make_planner
 from genmos.planning.pomdp import Find, Stay
@@ -90,7 +89,7 @@ class HierarchicalSearch(SearchAgent):
         config: the hierarchical configuration.
         point_cloud: (N, 3) world points of the whole area (floor, furniture).
         camera_pose: the camera pose now.
-        prior_plugins: prior objects by name (from installed plugins) for targets that name them.
+        registry: where the targets' priors are looked up (default: the installed plugins).
     """
 
     def __init__(
@@ -99,12 +98,12 @@ class HierarchicalSearch(SearchAgent):
         point_cloud,
         camera_pose: Pose,
         *,
-        prior_plugins: Mapping | None = None,
+        registry=None,
     ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
         self.config = config
-        self.prior_plugins = dict(prior_plugins or {})
+        self.registry = registry
         self.targets = list(config.targets)
         self.camera = config.local.camera
         self.detector = config.local.detector
@@ -182,9 +181,7 @@ class HierarchicalSearch(SearchAgent):
                 "hierarchical search needs a prior over the whole area (from-file with a .npz of "
                 "points and values, or a plugin)"
             )
-        return make_prior(target, map_mask, self.map_grid, self.map_occ, self.prior_plugins).dense(
-            0
-        )
+        return prior_belief(target, map_mask, self.map_grid, self.map_occ, self.registry).dense(0)
 
     # ----------------------------------------------------------------------------- facade
     @property

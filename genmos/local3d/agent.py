@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -34,12 +35,12 @@ from genmos.agent import (
     check_can_plan,
 )
 from genmos.geometry import Pose
-from genmos.local3d.config import LocalSearchConfig, TargetSpec
+from genmos.local3d.config import LocalSearchConfig
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
-from genmos.local3d.prior import occupancy_prior, region_belief, region_mask, support_prior
+from genmos.local3d.prior import prior_belief, region_mask
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
     ViewSet,
@@ -53,7 +54,6 @@ from genmos.planning.planners import PlanningContext, make_planner
 from genmos.planning.pomdp import FIND, Find
 from genmos.planning.tables import Tables
 
-GROUNDTRUTH_MASS = 0.99
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
 
 
@@ -82,91 +82,6 @@ def grid_for(
     )
 
 
-def make_prior(
-    target: TargetSpec,
-    mask: np.ndarray,
-    grid: VoxelGrid,
-    occupancy: OccupancyOctree,
-    plugins: Mapping | None = None,
-) -> OctreeBelief:
-    """The initial belief of one target from its named prior."""
-    kind, params = target.prior, target.prior_params
-    if kind == "uniform":
-        return region_belief(mask)
-    where = f"targets[{target.object_id}].prior_params"
-    if kind == "occupancy":
-        level, weight = params.get("level", 2), params.get("weight", 100.0)
-        if not (isinstance(level, int | np.integer) and 0 <= level <= grid.depth):
-            raise ValueError(
-                f"{where}.level: expected an integer in 0..{grid.depth} for an octree of {grid.size}, got {level!r}"
-            )
-        if not (
-            isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0
-        ):
-            raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
-        return region_belief(mask, [occupancy_prior(occupancy, int(level), float(weight))])
-    if kind == "support":
-        weight, above = params.get("weight", 100.0), params.get("above", 1)
-        if not (
-            isinstance(weight, int | float | np.number) and np.isfinite(weight) and weight >= 0
-        ):
-            raise ValueError(f"{where}.weight: expected a finite number >= 0, got {weight!r}")
-        if not (isinstance(above, int | np.integer) and 0 <= above <= grid.size):
-            raise ValueError(
-                f"{where}.above: expected an integer number of voxels >= 0, got {above!r}"
-            )
-        return region_belief(mask, [support_prior(occupancy, float(weight), int(above))])
-    if kind == "groundtruth":
-        if "position" not in params:
-            raise ValueError(
-                f"targets[{target.object_id}].prior_params.position: groundtruth prior needs the true position"
-            )
-        position = np.asarray(params["position"], dtype=float)
-        if position.shape != (3,) or not np.all(np.isfinite(position)):
-            raise ValueError(
-                f"{where}.position: expected 3 finite numbers (x, y, z) in metres, got {params['position']!r}"
-            )
-        coords, inside = grid.to_voxel(position[None])
-        if not inside[0] or not mask[tuple(coords[0])]:
-            raise ValueError(
-                f"targets[{target.object_id}].prior_params.position: {params['position']} is outside the search region"
-            )
-        belief = region_belief(mask)
-        others = float(mask.sum()) - 1.0
-        belief.set_values(0, coords, GROUNDTRUTH_MASS / (1 - GROUNDTRUTH_MASS) * max(others, 1.0))
-        return belief
-    if kind == "values":
-        if "values" not in params:
-            raise ValueError(
-                f"{where}.values: the values prior needs a dense array shaped {mask.shape}"
-            )
-        values = np.asarray(params["values"], dtype=float)
-        return _belief_from_values(values, mask, target)
-    if plugins and kind in plugins:
-        from genmos.plugins.interfaces import PriorContext
-
-        ctx = PriorContext(target.object_id, grid, mask, occupancy, dict(params))
-        return _belief_from_values(np.asarray(plugins[kind].values(ctx), float), mask, target)
-    known = ["uniform", "occupancy", "support", "groundtruth", "values", *sorted(plugins or {})]
-    raise ValueError(
-        f"targets[{target.object_id}].prior: unknown prior {kind!r}; choose one of {known}"
-    )
-
-
-def _belief_from_values(values: np.ndarray, mask: np.ndarray, target: TargetSpec) -> OctreeBelief:
-    from genmos.local3d.octree import LinearOctree
-
-    if values.shape != mask.shape or not np.all(np.isfinite(values)) or np.any(values < 0):
-        raise ValueError(
-            f"targets[{target.object_id}].prior: values must be finite, >= 0, shaped {mask.shape}"
-        )
-    density = np.where(mask, values, 0.0)
-    if not density.any():
-        raise ValueError(f"targets[{target.object_id}].prior: gives no mass to the search region")
-    with np.errstate(divide="ignore"):
-        return OctreeBelief(mask.shape[0], tree=LinearOctree.from_dense(np.log(density)))
-
-
 class LocalSearchAgent(SearchAgent):
     """3D multi-object search agent (see the module docstring for the loop).
 
@@ -175,7 +90,8 @@ class LocalSearchAgent(SearchAgent):
         point_cloud: (N, 3) world points of the region (obstacles); more can come later.
         camera_pose: the camera's pose now (world, optical frame).
         beliefs: optional initial beliefs by target id (e.g. from a 2D belief), replacing priors.
-        prior_plugins: prior objects by name (from installed plugins) for targets that name them.
+        registry: where the targets' priors are looked up by name (a
+            :class:`~genmos.plugins.manager.PluginRegistry`; default: the installed plugins).
         grid: where the octree sits (e.g. on the map grid of a larger area, by whole voxels);
             None: placed from the config (:func:`grid_for`).
     """
@@ -187,7 +103,7 @@ class LocalSearchAgent(SearchAgent):
         camera_pose: Pose | None = None,
         *,
         beliefs: Mapping[str, OctreeBelief] | None = None,
-        prior_plugins: Mapping | None = None,
+        registry: Any = None,
         grid: VoxelGrid | None = None,
     ):
         if not config.targets:
@@ -219,8 +135,8 @@ class LocalSearchAgent(SearchAgent):
             if beliefs is not None and t.object_id in beliefs:
                 self.octree_beliefs[t.object_id] = beliefs[t.object_id]
             else:
-                self.octree_beliefs[t.object_id] = make_prior(
-                    t, self.region, self.grid, self.occupancy, prior_plugins
+                self.octree_beliefs[t.object_id] = prior_belief(
+                    t, self.region, self.grid, self.occupancy, registry
                 )
         self.rng = np.random.default_rng(config.seed)
         self.planner = make_planner(config.planner)

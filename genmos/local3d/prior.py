@@ -10,12 +10,17 @@ Prior values (``PriorVal``) are given per node at some level; a node's value is 
 *in-region* ground voxels at ``value / |Ch^0(node)|`` each. With the paper's occupancy prior
 (``100 * (2**k)**3`` at level k = 2 for occupied nodes) every in-region voxel of an occupied node
 is worth 100 ordinary ones.
+
+:func:`prior_belief` is how an agent gets a target's initial belief: it looks the target's prior
+up by name in a plugin registry (the built-in priors are plugins too,
+:mod:`genmos.plugins.builtin`) and turns the values it gives into a belief over the region.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,6 +28,10 @@ from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree import LinearOctree
 from genmos.local3d.octree_belief import OctreeBelief
+from genmos.plugins.interfaces import PriorContext
+
+if TYPE_CHECKING:
+    from genmos.local3d.config import TargetSpec
 
 
 @dataclass(frozen=True)
@@ -133,3 +142,37 @@ def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> Octre
         raise ValueError("the prior gives every in-region voxel the value 0")
     with np.errstate(divide="ignore"):
         return OctreeBelief(m, tree=LinearOctree.from_dense(np.log(density)))
+
+
+def prior_belief(
+    target: TargetSpec,
+    mask: np.ndarray,
+    grid: VoxelGrid,
+    occupancy: OccupancyOctree | None,
+    registry: Any = None,
+) -> OctreeBelief:
+    """The initial belief of one target: the values of its prior (``target.prior``, looked up
+    with ``target.prior_params`` in ``registry``, default: the installed plugins) inside the
+    region ``mask``. Raises ValueError naming the target and what is wrong."""
+    from genmos.plugins.manager import PluginError, default_registry
+
+    where = f"targets[{target.object_id}].prior"
+    registry = registry if registry is not None else default_registry()
+    context = PriorContext(target.object_id, grid, mask, occupancy, dict(target.prior_params))
+    try:
+        values = registry.prior(target.prior, target.prior_params).values(context)
+    except (PluginError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
+    return belief_from_values(np.asarray(values, dtype=np.float64), mask, where)
+
+
+def belief_from_values(values: np.ndarray, mask: np.ndarray, where: str = "prior") -> OctreeBelief:
+    """A belief proportional to ``values`` (one per ground voxel) inside ``mask``, 0 outside."""
+    mask = np.asarray(mask, dtype=bool)
+    if values.shape != mask.shape or not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise ValueError(f"{where}: values must be finite, >= 0, shaped {mask.shape}")
+    density = np.where(mask, values, 0.0)
+    if not density.any():
+        raise ValueError(f"{where}: gives no mass to the search region")
+    with np.errstate(divide="ignore"):
+        return OctreeBelief(mask.shape[0], tree=LinearOctree.from_dense(np.log(density)))

@@ -5,6 +5,7 @@
   on ``CreateAgent`` config bytes).
 - :func:`check_mission`: every plugin name and params of a mission, checked against the installed
   plugins (factories construct light, so this connects to nothing), and the files it names.
+  Priors are plugins (the built-in ones too); the agents look them up in the registry.
 - :func:`make_agent`: the local, hierarchical or remote agent for a mission; :func:`agent_for`:
   the in-process agent for agent sections (the gRPC server's CreateAgent).
 """
@@ -30,12 +31,7 @@ from genmos.local3d.config import (
 )
 from genmos.local3d.observation import DetectorModel
 from genmos.mission.schema import AgentSpec, Mission, MissionError, Planner, ViewGraph, parse
-from genmos.plugins.interfaces import Prior, PriorContext
 from genmos.plugins.manager import PluginError, PluginRegistry
-
-# Priors the local agent computes itself (genmos.local3d.agent.make_prior); the others are
-# handed to it as plugin objects.
-NATIVE_PRIORS = ("uniform", "occupancy", "support", "groundtruth", "values")
 
 
 def agent_spec_from_dict(d: Mapping[str, Any]) -> AgentSpec:
@@ -321,28 +317,6 @@ def _try_create(
     return problems
 
 
-class PerTargetPrior(Prior):
-    """One prior name used by several targets with different params: dispatch by target id
-    (the local agent keeps one prior object per name)."""
-
-    def __init__(self, by_target: Mapping[str, Prior]):
-        self.by_target = dict(by_target)
-
-    def values(self, context: PriorContext) -> np.ndarray:
-        return self.by_target[context.object_id].values(context)
-
-
-def prior_plugins(spec: AgentSpec, registry: PluginRegistry) -> dict[str, Prior]:
-    """Prior objects for the targets whose prior the agent does not compute itself."""
-    grouped: dict[str, dict[str, Prior]] = {}
-    for t in spec.targets:
-        if t.prior.name not in NATIVE_PRIORS:
-            grouped.setdefault(t.prior.name, {})[t.id] = registry.prior(
-                t.prior.name, t.prior.params
-            )
-    return {name: PerTargetPrior(by_target) for name, by_target in grouped.items()}
-
-
 # --- agents -------------------------------------------------------------------------------------
 
 
@@ -369,22 +343,17 @@ def agent_for(
     registry: PluginRegistry | None = None,
 ):
     """The in-process agent for validated agent sections and their :func:`local_config` (which
-    the caller may have adjusted): LocalSearchAgent or HierarchicalSearch. Plugin priors are
-    looked up in ``registry`` (default: the installed plugins) only when a target needs one."""
-    priors = {}
-    if any(t.prior.name not in NATIVE_PRIORS for t in spec.targets):
-        from genmos.plugins.manager import default_registry
-
-        priors = prior_plugins(spec, registry or default_registry())
+    the caller may have adjusted): LocalSearchAgent or HierarchicalSearch. The targets' priors
+    are looked up in ``registry`` (default: the installed plugins)."""
     if spec.search.mode == "hierarchical":
-        return _hierarchical_agent(spec, config, point_cloud, camera_pose, priors)
+        return _hierarchical_agent(spec, config, point_cloud, camera_pose, registry)
     from genmos.local3d.agent import LocalSearchAgent
 
-    return LocalSearchAgent(config, point_cloud, camera_pose, prior_plugins=priors)
+    return LocalSearchAgent(config, point_cloud, camera_pose, registry=registry)
 
 
 def _hierarchical_agent(
-    spec: AgentSpec, local: LocalSearchConfig, point_cloud, camera_pose, priors
+    spec: AgentSpec, local: LocalSearchConfig, point_cloud, camera_pose, registry
 ):
     try:
         from genmos.global2d import hierarchy
@@ -395,7 +364,7 @@ def _hierarchical_agent(
             ]
         ) from None
     config = hierarchical_config(spec, local, point_cloud)
-    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose, prior_plugins=priors)
+    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose, registry=registry)
 
 
 def _remote_agent(mission: Mission, point_cloud, camera_pose, camera):

@@ -1,9 +1,12 @@
-"""The built-in priors (uniform, occupancy, support, groundtruth, from-file) as an ordinary plugin.
+"""The built-in priors (uniform, occupancy, support, groundtruth, from-file, values) as an
+ordinary plugin: their one implementation.
 
 Registered through the ``genmos`` entry-point group like any third-party plugin, so they can be
-listed, overridden by name only through a visible conflict, and looked up the same way.
+listed, overridden by name only through a visible conflict, and looked up the same way (the
+agents look every prior up in the registry, :func:`genmos.local3d.prior.prior_belief`).
 Each factory checks its params at construction (``genmos validate`` calls it) and computes the
-values only when :meth:`~genmos.plugins.interfaces.Prior.values` is called.
+values only when :meth:`~genmos.plugins.interfaces.Prior.values` is called, where what depends on
+the octree (its depth, the region) is checked.
 """
 
 from __future__ import annotations
@@ -47,6 +50,24 @@ def _number(
     return x
 
 
+# An octree has at most 1024 voxels a side (genmos.sections.MAX_OCTREE_SIZE), i.e. depth 10.
+MAX_LEVEL = 10
+
+
+def _check_level(prior: str, level: Any, depth: int = MAX_LEVEL, size: int | None = None) -> int:
+    """``level`` as an octree level 0..``depth`` (the one check of a prior's level)."""
+    if (
+        isinstance(level, bool)
+        or not isinstance(level, int | np.integer)
+        or not 0 <= level <= depth
+    ):
+        octree = f" for an octree of {size}" if size is not None else ""
+        raise ValueError(
+            f"prior {prior!r}: level must be an integer in 0..{depth}{octree}, got {level!r}"
+        )
+    return int(level)
+
+
 class UniformPrior(Prior):
     """Every in-region voxel equally likely."""
 
@@ -65,12 +86,7 @@ class OccupancyPrior(Prior):
     def __init__(self, params: Mapping[str, Any] | None = None):
         params = dict(params or {})
         _check_keys("occupancy", params, ("level", "weight"))
-        level = params.get("level", 2)
-        if not isinstance(level, int) or isinstance(level, bool) or not 0 <= level <= 6:
-            raise ValueError(
-                f"prior 'occupancy': level must be an integer in [0, 6], got {level!r}"
-            )
-        self.level = level
+        self.level = _check_level("occupancy", params.get("level", 2))
         self.weight = _number("occupancy", "weight", params.get("weight", 100.0), low=0.0)
 
     def values(self, context: PriorContext) -> np.ndarray:
@@ -78,7 +94,7 @@ class OccupancyPrior(Prior):
         if context.occupancy is None:
             return out  # no map: nothing to prefer
         size = out.shape[0]
-        level = min(self.level, int(size).bit_length() - 1)
+        level = _check_level("occupancy", self.level, int(size).bit_length() - 1, size)
         k = 1 << level
         occ = np.asarray(context.occupancy.dense(level), dtype=bool)
         fine = occ.repeat(k, 0).repeat(k, 1).repeat(k, 2)
@@ -110,7 +126,7 @@ class SupportPrior(Prior):
         return out
 
 
-GROUNDTRUTH_MASS = 0.99  # as the reference harness and genmos.local3d.agent
+GROUNDTRUTH_MASS = 0.99  # the true voxel's probability, as in the reference harness
 
 
 class GroundTruthPrior(Prior):
@@ -207,6 +223,27 @@ class FilePrior(Prior):
         return out
 
 
+class ValuesPrior(Prior):
+    """Values given as an array (Python callers only, e.g. a belief from another system):
+    ``values``, one per ground voxel, shaped like the octree (indexed [x, y, z])."""
+
+    def __init__(self, params: Mapping[str, Any] | None = None):
+        params = dict(params or {})
+        _check_keys("values", params, ("values",))
+        if "values" not in params:
+            raise ValueError(
+                "prior 'values': needs params.values: a dense array shaped like the octree"
+            )
+        self.array = params["values"]
+
+    def values(self, context: PriorContext) -> np.ndarray:
+        try:
+            out = np.asarray(self.array, dtype=np.float64)
+        except (TypeError, ValueError):
+            out = np.full(1, np.nan)
+        return out
+
+
 @hookimpl
 def genmos_priors():
     return {
@@ -215,4 +252,5 @@ def genmos_priors():
         "support": SupportPrior,
         "groundtruth": GroundTruthPrior,
         "from-file": FilePrior,
+        "values": ValuesPrior,
     }
