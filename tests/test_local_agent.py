@@ -299,9 +299,9 @@ def graph_after(agent: LocalSearchAgent) -> np.ndarray:
 
 
 def graph_config(threshold: float) -> LocalSearchConfig:
-    vg = ViewGraphConfig(
-        num_nodes=6, min_separation=0.6, height_range=(0.3, 1.6), resample_threshold=threshold
-    )
+    vg = ViewGraphConfig(num_nodes=6, min_separation=0.6, height_range=(0.3, 1.6))
+    # past the section's 0..1 bound on purpose: above 1, the coverage is always too low
+    vg = vg.model_copy(update={"resample_threshold": threshold})
     return config(kind="random", view_graph=vg)
 
 

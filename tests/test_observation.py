@@ -254,7 +254,7 @@ def test_box_voxels_match_brute_force_overlap():
 
 @pytest.mark.parametrize("alpha,beta", [(0.0, 0.1), (1e8, -0.1), (np.inf, 0.1), (1e8, np.nan)])
 def test_detector_model_is_validated(alpha, beta):
-    with pytest.raises(ValueError, match="alpha and beta"):
+    with pytest.raises(ValueError, match="alpha|beta"):
         DetectorModel(alpha=alpha, beta=beta)
 
 

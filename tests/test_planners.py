@@ -32,6 +32,7 @@ from genmos.planning.planners import (
 from genmos.planning.pomdp import FIND, Find, MosState, Move
 from genmos.planning.tables import Tables
 from genmos.scene import boxes_points, table
+from genmos.sections import MAX_NUM_SIMS
 
 GRID = VoxelGrid((0.0, 0.0, 0.0), 0.2, 16)
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
@@ -238,7 +239,9 @@ def test_make_planner_by_name():
     with pytest.raises(
         ValueError, match=r"planner.kind: unknown planner 'astar'.*greedy.*pouct.*random"
     ):
-        make_planner(PlannerConfig(kind="astar"))
+        make_planner(PlannerConfig.model_construct(kind="astar"))  # past the section's check
+    with pytest.raises(ValueError, match=r"kind\n  Input should be 'pouct', 'random' or 'greedy'"):
+        PlannerConfig(kind="astar")
 
 
 def test_find_is_a_singleton_value():
@@ -269,9 +272,10 @@ def test_random_looks_toward_a_target_sampled_from_the_belief(scene):
 
 def test_pouct_planning_time_is_a_hard_cap_even_with_num_sims_set(scene):
     # pomdp-py plans by num_sims whenever it is set and ignored planning_time (2 s gave 43.8 s)
-    capped = PlannerConfig(kind="pouct", num_sims=10**8, max_depth=8, planning_time=0.3)
+    # (at the section's bound on simulations, which alone would take far longer than 0.3 s)
+    capped = PlannerConfig(kind="pouct", num_sims=MAX_NUM_SIMS, max_depth=8, planning_time=0.3)
     ctx = scene.context([scene.belief_at(in_current_view(scene), 0.5)])
     t0 = time.monotonic()
     POUCTPlanner(capped).plan(ctx)
     assert time.monotonic() - t0 < 1.5
-    assert 0 < ctx.stats["num_sims"] < 10**8 and ctx.stats["planning_time"] >= 0.3
+    assert 0 < ctx.stats["num_sims"] < MAX_NUM_SIMS and ctx.stats["planning_time"] >= 0.3

@@ -1,28 +1,59 @@
-"""Configuration of the hierarchical (2D global + 3D local) search, with the paper's defaults."""
+"""Configuration of the hierarchical (2D global + 3D local) search, declared once with the
+paper's defaults.
+
+:class:`GraphConfig2D` is a pydantic section; :class:`HierarchicalConfig` a pydantic dataclass
+whose user-facing fields (all but ``targets``, ``area_box``, ``local`` and ``seed``) are also
+the mission's ``search.hierarchical`` section (built from them by ``genmos.mission.schema``).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
-from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec
+import pydantic
+from pydantic import ConfigDict, Field
+
+from genmos.local3d.config import Box, LocalSearchConfig, PlannerConfig, TargetSpec
+from genmos.sections import IntRange2, Range2, Section, VoxelSide
 
 
-@dataclass(frozen=True)
-class GraphConfig2D:
+class GraphConfig2D(Section):
     """Topological graph of 2D view positions (like the 3D view graph, on reachable floor).
 
     ``resample_threshold``: the graph is resampled when the unfound belief its views see (or its
     Stays search) falls below this fraction of what they covered when it was sampled."""
 
-    num_nodes: int = 12
-    num_candidates: int = 500
-    min_separation: float = 1.0
-    degree: tuple[int, int] = (3, 5)
-    resample_threshold: float = 0.4
-    score_radius: float = 1.5
+    num_nodes: int = Field(12, ge=2, description="view positions in the 2D graph")
+    num_candidates: int = Field(500, ge=1, description="positions sampled to pick the nodes from")
+    min_separation: float = Field(1.0, ge=0, description="minimum distance between nodes (m)")
+    degree: IntRange2 = Field((3, 5), description="[min, max] edges per node")
+    resample_threshold: float = Field(
+        0.4,
+        ge=0,
+        le=1,
+        description="resample when the nodes cover less than this fraction of the belief they "
+        "covered when sampled",
+    )
+    score_radius: float = Field(
+        1.5, gt=0, description="radius around a position that scores it (m)"
+    )
 
 
-@dataclass(frozen=True)
+def _global_planner() -> PlannerConfig:
+    # Chosen on `genmos bench hier` (20 trials, support prior): with the time discount below,
+    # 1000 simulations over 30 steps (150 s) and the belief look found the target in 65% of
+    # trials; a discount of 0.8 per 5 s step (the future matters less, so the planner stops
+    # putting off a Stay for one more glance) in 75%.
+    return PlannerConfig(num_sims=1000, max_depth=30, discount=0.8, implicit_look="belief")
+
+
+# the fields a HierarchicalConfig gets from the search rather than from its user
+RUNTIME_FIELDS = ("targets", "area_box", "local", "seed")
+
+
+@pydantic.dataclasses.dataclass(
+    frozen=True, config=ConfigDict(arbitrary_types_allowed=True, allow_inf_nan=False)
+)
 class HierarchicalConfig:
     """A 2D global search over ``area_box`` whose Stay action runs a 3D local search.
 
@@ -52,30 +83,54 @@ class HierarchicalConfig:
     """
 
     targets: tuple[TargetSpec, ...]
-    area_box: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
-    cell_size: float = 0.3
-    floor_band: tuple[float, float] = (-0.1, 0.08)
-    obstacle_band: tuple[float, float] = (0.1, 1.0)
-    occlusion_band: tuple[float, float] = (0.8, 1.3)
-    robot_radius: float = 0.25
-    camera_height: float = 1.0
-    map_resolution: float = 0.1
-    graph: GraphConfig2D = field(default_factory=GraphConfig2D)
-    # Chosen on `genmos bench hier` (20 trials, support prior): with the time discount below,
-    # 1000 simulations over 30 steps (150 s) and the belief look found the target in 65% of
-    # trials; a discount of 0.8 per 5 s step (the future matters less, so the planner stops
-    # putting off a Stay for one more glance) in 75%.
-    planner: PlannerConfig = field(
-        default_factory=lambda: PlannerConfig(
-            num_sims=1000, max_depth=30, discount=0.8, implicit_look="belief"
-        )
+    area_box: Box | None = None
+    cell_size: VoxelSide = Field(0.3, gt=0, description="side of a 2D belief cell (m)")
+    planner: PlannerConfig = Field(
+        default_factory=_global_planner, description="the global 2D planner"
+    )
+    graph: GraphConfig2D = Field(
+        default_factory=GraphConfig2D, description="the global graph of 2D view positions"
+    )
+    floor_band: Range2 = Field(
+        (-0.1, 0.08), description="[low, high] heights of points that show floor (m)"
+    )
+    obstacle_band: Range2 = Field(
+        (0.1, 1.0), description="[low, high] heights of obstacles to the base (m)"
+    )
+    occlusion_band: Range2 = Field(
+        (0.8, 1.3),
+        description="[low, high] heights of obstacles that block the 2D field of view (m)",
+    )
+    robot_radius: float = Field(0.25, ge=0, description="obstacle inflation for reachability (m)")
+    camera_height: float = Field(
+        1.0, gt=0, description="camera height at global view positions (m)"
+    )
+    map_resolution: VoxelSide = Field(
+        0.1, gt=0, description="voxel of the coarse 3D map of the whole area (m)"
     )
     local: LocalSearchConfig = field(default_factory=lambda: LocalSearchConfig(targets=()))
-    local_mass_threshold: float = 0.2
-    local_max_steps: int = 15
-    stay_cost: float = 30.0
-    local_success: float = 0.6
-    seconds_per_step: float | None = 5.0
-    seed: int = 0
+    local_mass_threshold: float = Field(
+        0.2,
+        gt=0,
+        le=1,
+        description="a local search ends when its region keeps less than this share of its mass",
+    )
+    local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
     # stay_cost / local_success: what a 15-step local search takes and clears of its box in the
     # lobby (about 30-45 s, 50-60% of the box's mass).
+    stay_cost: float = Field(
+        30.0, ge=0, description="the planner's estimate of a local search's cost (s)"
+    )
+    local_success: float = Field(
+        0.6,
+        gt=0,
+        le=1,
+        description="the planner's estimate of a local search finding a target in its region",
+    )
+    seconds_per_step: float | None = Field(
+        5.0,
+        gt=0,
+        description="the global planner discounts by time: an action counts as its duration "
+        "over this many seconds steps (null: every action one step)",
+    )
+    seed: int = 0

@@ -1,25 +1,51 @@
-"""Configuration of a 3D local search: plain dataclasses with the paper's defaults.
+"""Configuration of a 3D local search: its sections, each declared once with the paper's defaults.
 
-The mission file (``genmos.mission``) and the gRPC ``CreateAgent`` config both map onto these.
-Units: metres, seconds, radians per second; angles in the camera are degrees.
+:class:`ViewGraphConfig`, :class:`PlannerConfig` and :class:`MotionModel` (and
+:class:`~genmos.local3d.observation.DetectorModel`) are pydantic sections
+(:class:`genmos.sections.Section`): the agents use them, and the mission schema and the server's
+CreatePlanner validate with them, so defaults, bounds and docs live here only.
+:class:`Motion` and :class:`Camera` are the mission file's forms of :class:`MotionModel` (deg/s)
+and :class:`~genmos.local3d.camera.FrustumCamera` (``fov_deg``), their defaults taken from them.
+:class:`LocalSearchConfig` assembles a search (a pydantic dataclass: validated on construction
+and on ``dataclasses.replace``). Units: metres, seconds, radians per second; camera angles in
+degrees.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+import dataclasses
+import math
+from dataclasses import field
+from typing import Any, Literal
+
+import pydantic
+from pydantic import ConfigDict, Field, model_validator
 
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.observation import DetectorModel
+from genmos.sections import (
+    MAX_CAMERA_FAR_M,
+    MAX_DEPTH,
+    MAX_NUM_SIMS,
+    MAX_PLANNING_TIME_S,
+    FieldProblem,
+    IntRange2,
+    OctreeSize,
+    Range2,
+    Section,
+    Vec3,
+    VoxelSide,
+)
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class TargetSpec:
     """A target: id (the detector's label), size (m, for Find and detection boxes), prior.
 
-    ``prior`` names a prior: ``uniform``, ``occupancy``, ``groundtruth`` (needs
-    ``prior_params["position"]``), ``values`` (``prior_params["values"]`` dense array), or an
-    installed prior plugin.
+    ``prior`` names a prior plugin (:mod:`genmos.plugins.builtin`: ``uniform``, ``occupancy``,
+    ``support``, ``groundtruth`` (needs ``prior_params["position"]``), ``from-file``, ``values``
+    (``prior_params["values"]`` dense array), or an installed plugin's); ``prior_params`` are
+    its params.
     """
 
     object_id: str
@@ -28,60 +54,142 @@ class TargetSpec:
     prior_params: dict[str, Any] = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
-class ViewGraphConfig:
+class ViewGraphConfig(Section):
     """Belief-dependent view-position graph (paper IV-C, reference parameters)."""
 
-    num_nodes: int = 10
-    num_candidates: int = 1000
-    degree: tuple[int, int] = (3, 5)
-    min_separation: float = 0.75
-    resample_threshold: float = 0.4
-    height_range: tuple[float, float] = (0.3, 1.2)
-    inflation: float = 0.1
-    score_level: int = 2  # octree level used to score the belief around a position
-    score_radius: float = 1.5  # metres around a position that count as "around" it
+    num_nodes: int = Field(10, ge=2, description="view positions in the graph")
+    num_candidates: int = Field(1000, ge=1, description="positions sampled to pick the nodes from")
+    degree: IntRange2 = Field((3, 5), description="[min, max] edges per node")
+    min_separation: float = Field(0.75, ge=0, description="minimum distance between nodes (m)")
+    resample_threshold: float = Field(
+        0.4, ge=0, le=1, description="resample when the nodes cover less belief than this"
+    )
+    height_range: Range2 = Field((0.3, 1.2), description="[min, max] camera height (m)")
+    inflation: float = Field(
+        0.1, ge=0, le=10, description="obstacle inflation for collision checks (m)"
+    )
+    score_level: int = Field(2, ge=0, description="octree level used to score positions")
+    score_radius: float = Field(
+        1.5, gt=0, description="radius around a position that scores it (m)"
+    )
     # "visible": a candidate scores the mass it has in line of sight within score_radius (a
     # camera there could see it by turning); "near": all mass within score_radius (the paper's
     # rule, which ranks a low node beside a shelf as high as one that sees over its top)
-    score_by: str = "visible"
+    score_by: Literal["visible", "near"] = Field(
+        "visible",
+        description="visible: score a candidate by the belief in line of sight within "
+        "score_radius; near: by all belief within it (the paper)",
+    )
 
 
-@dataclass(frozen=True)
-class PlannerConfig:
-    """``kind``: pouct | random | greedy. POUCT parameters as in pomdp-py."""
+class PlannerConfig(Section):
+    """``kind``: pouct | random | greedy. POUCT parameters as in pomdp-py.
 
-    kind: str = "pouct"
-    num_sims: int = 200
-    max_depth: int = 8
-    exploration_const: float = 1000.0
-    discount: float = 0.95
-    planning_time: float = -1.0  # seconds; -1 plans by num_sims
+    Checked strictly: a setting typed wrong (``num_sims: true``, ``turn_in_place: "yes"``) is
+    refused, not coerced, in mission files and CreatePlanner alike.
+    """
+
+    model_config = ConfigDict(strict=True)
+
+    kind: Literal["pouct", "random", "greedy"] = Field(
+        "pouct", description="pouct | random | greedy"
+    )
+    num_sims: int = Field(200, ge=1, le=MAX_NUM_SIMS, description="POUCT simulations per step")
+    max_depth: int = Field(8, ge=1, le=MAX_DEPTH, description="POUCT search depth")
+    exploration_const: float = Field(1000.0, ge=0, description="POUCT UCB constant")
+    discount: float = Field(0.95, gt=0, le=1, description="reward discount factor")
+    planning_time: float = Field(
+        -1.0,
+        le=MAX_PLANNING_TIME_S,
+        description="seconds per step; -1 plans by num_sims instead",
+    )
     # The Look after a Move: "target" faces an unfound target of the sampled state (the paper);
     # "belief" is the view the robot will really take there (most belief mass in view), which
     # keeps the planner from valuing a node by every direction it could look in at once.
-    # On `genmos bench paper --only occupancy-32-pouct` (20 trials): belief 95% / 45.5 s,
-    # target 75% / 78.3 s.
-    implicit_look: str = "belief"
-    # Moves include one to the robot's own node: a turn in place to its best view there.
-    turn_in_place: bool = True
+    implicit_look: Literal["belief", "target"] = Field(
+        "belief",
+        description="the Look after a Move in planning: belief (the view the robot will take) "
+        "or target (faces a target of the sampled state, as in the paper)",
+    )
+    turn_in_place: bool = Field(
+        True, description="offer a Move to the robot's own node: turn in place to another view"
+    )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
-    # weighs what it costs; a short turn in place stays one step. On `genmos bench paper --only
-    # occupancy-32-pouct` (20 trials): 2.0 -> 95% / 39.7 s, None -> 95% / 55.4 s (same
-    # machine load). The 3D planner's; the global 2D level has HierarchicalConfig's own.
-    seconds_per_step: float | None = 2.0
+    # weighs what it costs; a short turn in place stays one step. The 3D planner's; the global
+    # 2D level has HierarchicalConfig's own.
+    seconds_per_step: float | None = Field(
+        2.0,
+        gt=0,
+        description="discount by time: an action counts as its seconds / seconds_per_step "
+        "steps (null: every action is one step)",
+    )
+
+    @model_validator(mode="after")
+    def _time(self):
+        if self.planning_time != -1 and self.planning_time <= 0:
+            raise FieldProblem(
+                ("planning_time",),
+                f"expected -1 (use num_sims) or > 0 seconds, got {self.planning_time}",
+            )
+        return self
 
 
-@dataclass(frozen=True)
-class MotionModel:
+class MotionModel(Section):
     """Robot speed: translation (m/s) and rotation (rad/s); moves cost time accordingly."""
 
-    speed: float = 1.0
-    turn_speed: float = 0.87
+    speed: float = Field(1.0, gt=0, description="translation speed (m/s)")
+    turn_speed: float = Field(0.87, gt=0, description="rotation speed (rad/s)")
 
 
-@dataclass(frozen=True)
+_MOTION = MotionModel.model_fields
+
+
+class Motion(Section):
+    """The mission file's robot speeds: :class:`MotionModel` with the rotation in deg/s."""
+
+    speed: float = Field(_MOTION["speed"].default, gt=0, description=_MOTION["speed"].description)
+    turn_speed: float = Field(
+        math.degrees(_MOTION["turn_speed"].default), gt=0, description="rotation speed (deg/s)"
+    )
+
+    def model(self) -> MotionModel:
+        return MotionModel(speed=self.speed, turn_speed=math.radians(self.turn_speed))
+
+
+_FRUSTUM = FrustumCamera()
+
+
+class Camera(Section):
+    """The mission file's camera frustum (:class:`~genmos.local3d.camera.FrustumCamera`)."""
+
+    fov_deg: float = Field(_FRUSTUM.fov, gt=0, lt=180, description="vertical field of view (deg)")
+    aspect: float = Field(_FRUSTUM.aspect, gt=0, description="image width / height")
+    near: float = Field(_FRUSTUM.near, ge=0, description="nearest depth seen (m)")
+    far: float = Field(
+        _FRUSTUM.far, gt=0, le=MAX_CAMERA_FAR_M, description="farthest depth seen (m)"
+    )
+
+    @model_validator(mode="after")
+    def _depths(self):
+        if self.near >= self.far:
+            raise FieldProblem(("near",), f"must be less than far ({self.far} m), got {self.near}")
+        return self
+
+    def frustum(self) -> FrustumCamera:
+        return FrustumCamera(fov=self.fov_deg, aspect=self.aspect, near=self.near, far=self.far)
+
+    @classmethod
+    def of(cls, camera: FrustumCamera) -> Camera:
+        return cls(fov_deg=camera.fov, aspect=camera.aspect, near=camera.near, far=camera.far)
+
+
+Box = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+@pydantic.dataclasses.dataclass(
+    frozen=True, config=ConfigDict(arbitrary_types_allowed=True, allow_inf_nan=False)
+)
 class LocalSearchConfig:
     """Everything a :class:`~genmos.local3d.agent.LocalSearchAgent` needs besides the map.
 
@@ -90,15 +198,21 @@ class LocalSearchConfig:
     """
 
     targets: tuple[TargetSpec, ...]
-    octree_size: int = 32
-    resolution: float = 0.1
-    region_box: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
-    origin: tuple[float, float, float] | None = None
-    occupancy_fill_height: bool = False
+    octree_size: OctreeSize = Field(32, description="voxels a side of the 3D octree (a power of 2)")
+    resolution: VoxelSide = Field(0.1, gt=0, description="side of a ground voxel (m)")
+    region_box: Box | None = None
+    origin: Vec3 | None = Field(
+        None, description="minimum corner of the octree (m); default: centred on the area"
+    )
+    occupancy_fill_height: bool = Field(
+        False, description="also search below obstacles (under tables...)"
+    )
     camera: FrustumCamera = field(default_factory=FrustumCamera)
     detector: DetectorModel = field(default_factory=DetectorModel)
     view_graph: ViewGraphConfig = field(default_factory=ViewGraphConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     motion: MotionModel = field(default_factory=MotionModel)
-    find_angle_deg: float = 30.0  # Find counts detected targets within this angle of the view axis
+    find_angle_deg: float = Field(
+        30.0, gt=0, le=180, description="Find counts targets within this angle of view"
+    )
     seed: int = 0

@@ -14,26 +14,27 @@ visible volume serves every target.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from genmos.geometry import Box3D
 from genmos.local3d import morton
 from genmos.local3d.camera import VisibleVolume
 from genmos.local3d.octree import unique_sorted
 from genmos.local3d.octree_belief import OctreeBelief
+from genmos.sections import Section
 from genmos.types import Detection, UpdateReport
 
-BOX_LABELS = ("visible", "whole-box")
+BOX_LABELS = ("visible", "whole-box")  # DetectorModel.box_labels
 
 
-@dataclass(frozen=True)
-class DetectorModel:
+class DetectorModel(Section):
     """Detector quality: ``alpha`` scales voxels labelled the object, ``beta`` free ones."""
 
-    alpha: float = 1e7
-    beta: float = 0.1
+    alpha: float = Field(1e7, gt=0, description="belief factor for voxels labelled the object")
+    beta: float = Field(0.1, gt=0, description="belief factor for voxels seen free")
     # A voxel seen only at a grazing angle (an object on a surface seen past the surface's
     # edge, see genmos.local3d.visibility._clear) is labelled FREE with ``beta ** grazing``:
     # 1 trusts it like any other, 0 ignores it. The map's voxels are coarser than the detector:
@@ -41,24 +42,19 @@ class DetectorModel:
     # Measured: 0.5 fixed one occupancy-32 trial yet slowed the search on the whole bench
     # (44.3 s against 39.7 s) and cut `bench hier` to 65% from 85% (200 local simulations):
     # 1 stays the default. The local 3D search's option; the 2D fold-back uses plain beta.
-    grazing: float = 1.0
+    grazing: float = Field(
+        1.0,
+        ge=0,
+        le=1,
+        description="a voxel seen only at a grazing angle is labelled free with beta ** grazing",
+    )
     # Which voxels a box labels: "visible" (the box's voxels in V, the paper's rule) or
     # "whole-box" (every voxel of the box, seen or not).
-    box_labels: str = "visible"
-
-    def __post_init__(self):
-        if not (
-            np.isfinite(self.alpha) and self.alpha > 0 and np.isfinite(self.beta) and self.beta > 0
-        ):
-            raise ValueError(
-                f"detector alpha and beta must be finite and > 0, got {self.alpha}, {self.beta}"
-            )
-        if not (np.isfinite(self.grazing) and 0.0 <= self.grazing <= 1.0):
-            raise ValueError(f"detector grazing must be in [0, 1], got {self.grazing}")
-        if self.box_labels not in BOX_LABELS:
-            raise ValueError(
-                f"detector box_labels: expected one of {list(BOX_LABELS)}, got {self.box_labels!r}"
-            )
+    box_labels: Literal["visible", "whole-box"] = Field(
+        "visible",
+        description="which voxels a detection's box labels: visible (those in view, the "
+        "paper's rule) or whole-box (all of them, seen or not)",
+    )
 
 
 def box_codes(volume: VisibleVolume, box: Box3D) -> np.ndarray:

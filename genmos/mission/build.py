@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -22,15 +21,8 @@ import yaml
 
 from genmos.geometry import Pose
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.config import (
-    LocalSearchConfig,
-    MotionModel,
-    PlannerConfig,
-    TargetSpec,
-    ViewGraphConfig,
-)
-from genmos.local3d.observation import DetectorModel
-from genmos.mission.schema import AgentSpec, Mission, MissionError, Planner, ViewGraph, parse
+from genmos.local3d.config import Camera, LocalSearchConfig, TargetSpec
+from genmos.mission.schema import AgentSpec, Mission, MissionError, parse
 from genmos.plugins.manager import PluginError, PluginRegistry
 
 
@@ -70,7 +62,7 @@ def frustum(spec: AgentSpec, default: FrustumCamera | None = None) -> FrustumCam
     c = spec.search.camera
     if c is None:
         return default or FrustumCamera()
-    return FrustumCamera(fov=c.fov_deg, aspect=c.aspect, near=c.near, far=c.far)
+    return c.frustum()
 
 
 def region_box(spec: AgentSpec, point_cloud: np.ndarray | None = None):
@@ -81,35 +73,6 @@ def region_box(spec: AgentSpec, point_cloud: np.ndarray | None = None):
         pts = np.asarray(point_cloud, dtype=float)
         return (tuple(map(float, pts.min(axis=0))), tuple(map(float, pts.max(axis=0))))
     return None
-
-
-def view_graph_config(v: ViewGraph) -> ViewGraphConfig:
-    return ViewGraphConfig(
-        num_nodes=v.num_nodes,
-        num_candidates=v.num_candidates,
-        degree=tuple(v.degree),
-        min_separation=v.min_separation,
-        resample_threshold=v.resample_threshold,
-        height_range=tuple(v.height_range),
-        inflation=v.inflation,
-        score_level=v.score_level,
-        score_radius=v.score_radius,
-        score_by=v.score_by,
-    )
-
-
-def planner_config(p: Planner) -> PlannerConfig:
-    return PlannerConfig(
-        kind=p.kind,
-        num_sims=p.num_sims,
-        max_depth=p.max_depth,
-        exploration_const=p.exploration_const,
-        discount=p.discount,
-        planning_time=p.planning_time,
-        implicit_look=p.implicit_look,
-        turn_in_place=p.turn_in_place,
-        seconds_per_step=p.seconds_per_step,
-    )
 
 
 def target_specs(spec: AgentSpec) -> tuple[TargetSpec, ...]:
@@ -146,14 +109,10 @@ def local_config(
         origin=None if origin is None else tuple(origin),
         occupancy_fill_height=s.occupancy_fill_height,
         camera=frustum(spec, camera),
-        detector=DetectorModel(
-            alpha=s.detector_model.alpha,
-            beta=s.detector_model.beta,
-            grazing=s.detector_model.grazing,
-        ),
-        view_graph=view_graph_config(s.view_graph),
-        planner=planner_config(s.planner),
-        motion=MotionModel(speed=s.motion.speed, turn_speed=math.radians(s.motion.turn_speed)),
+        detector=s.detector_model,
+        view_graph=s.view_graph,
+        planner=s.planner,
+        motion=s.motion.model(),
         find_angle_deg=s.find_angle_deg,
         seed=spec.seed if seed is None else int(seed),
     )
@@ -163,12 +122,7 @@ def agent_yaml(spec: AgentSpec, camera: FrustumCamera | None = None) -> str:
     """The agent sections as YAML (what a remote genmos server's CreateAgent is sent)."""
     data = spec.model_dump(mode="json", include=set(AgentSpec.model_fields), exclude_unset=True)
     if spec.search.camera is None and camera is not None:
-        data.setdefault("search", {})["camera"] = {
-            "fov_deg": camera.fov,
-            "aspect": camera.aspect,
-            "near": camera.near,
-            "far": camera.far,
-        }
+        data.setdefault("search", {})["camera"] = Camera.of(camera).model_dump(mode="json")
     return yaml.safe_dump(data, sort_keys=False)
 
 
@@ -177,36 +131,18 @@ def hierarchical_config(
 ):
     """The ``search.hierarchical`` section as a genmos.global2d HierarchicalConfig; ``local``
     (from :func:`local_config`) is the template of every local 3D search."""
-    from genmos.global2d.config import GraphConfig2D, HierarchicalConfig
+    from genmos.global2d.config import RUNTIME_FIELDS, HierarchicalConfig
 
     h = spec.search.hierarchical
-    g = h.graph
+    shared = {
+        k: getattr(h, k) for k in HierarchicalConfig.__pydantic_fields__ if k not in RUNTIME_FIELDS
+    }
     return HierarchicalConfig(
         targets=local.targets,
         area_box=region_box(spec, point_cloud),
-        cell_size=h.cell_size,
-        floor_band=tuple(h.floor_band),
-        obstacle_band=tuple(h.obstacle_band),
-        occlusion_band=tuple(h.occlusion_band),
-        robot_radius=h.robot_radius,
-        camera_height=h.camera_height,
-        map_resolution=h.map_resolution,
-        graph=GraphConfig2D(
-            num_nodes=g.num_nodes,
-            num_candidates=g.num_candidates,
-            min_separation=g.min_separation,
-            degree=tuple(g.degree),
-            resample_threshold=g.resample_threshold,
-            score_radius=g.score_radius,
-        ),
-        planner=planner_config(h.planner),
         local=local,
-        local_mass_threshold=h.local_mass_threshold,
-        local_max_steps=h.local_max_steps,
-        stay_cost=h.stay_cost,
-        local_success=h.local_success,
-        seconds_per_step=h.seconds_per_step,
         seed=local.seed,
+        **shared,
     )
 
 

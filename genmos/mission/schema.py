@@ -6,13 +6,14 @@ number where the file has one, e.g. ``mission.yaml:14: targets[1].size: expected
 numbers in metres, got [0.1, 0]``. Unknown keys are rejected (with a "did you mean").
 
 Units: metres, seconds, degrees (and m/s, deg/s). Every key is documented in docs/missions.md;
-the ``description`` of each field below is the one-line version.
+the ``description`` of each field is the one-line version. The search sections are not written
+here: they are the agents' own config sections (``genmos.local3d.config``,
+``genmos.global2d.config``, :mod:`genmos.sections`), used as they are or built from their fields.
 """
 
 from __future__ import annotations
 
 import difflib
-import math
 import re
 import reprlib
 from pathlib import Path
@@ -25,13 +26,32 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    create_model,
     field_validator,
     model_validator,
 )
 
 from genmos import yamlio
-from genmos.local3d.config import MotionModel, PlannerConfig, ViewGraphConfig
+from genmos.global2d.config import RUNTIME_FIELDS, GraphConfig2D, HierarchicalConfig
+from genmos.local3d.config import (
+    Camera,
+    LocalSearchConfig,
+    Motion,
+    PlannerConfig,
+    ViewGraphConfig,
+)
 from genmos.local3d.observation import DetectorModel
+from genmos.sections import (  # noqa: F401 - the value types, re-exported for their users
+    FieldProblem,
+    IntRange2,
+    Range2,
+    Section,
+    Size3,
+    Vec3,
+    check_pow2,
+    fields_of,
+    finite_numbers,
+)
 
 
 class MissionError(ValueError):
@@ -46,62 +66,7 @@ class MissionError(ValueError):
         )
 
 
-# --- value types with the messages users see ---------------------------------------------------
-
-
-def _numbers(value: Any, n: int) -> list[float] | None:
-    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != n:
-        return None
-    out = []
-    for v in value:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            return None
-        out.append(float(v))
-    return out
-
-
-def _vec3(value: Any) -> tuple[float, float, float]:
-    nums = _numbers(value, 3)
-    if nums is None:
-        raise ValueError(f"expected 3 numbers [x, y, z] in metres, got {value!r}")
-    return tuple(nums)
-
-
-def _size3(value: Any) -> tuple[float, float, float]:
-    nums = _numbers(value, 3)
-    if nums is None or min(nums) <= 0:
-        raise ValueError(f"expected 3 positive numbers in metres, got {value!r}")
-    return tuple(nums)
-
-
-def _range2(value: Any) -> tuple[float, float]:
-    nums = _numbers(value, 2)
-    if nums is None or nums[0] > nums[1]:
-        raise ValueError(f"expected [low, high] with low <= high, got {value!r}")
-    return tuple(nums)
-
-
-def _int_range2(value: Any) -> tuple[int, int]:
-    nums = _numbers(value, 2)
-    if nums is None or any(x != int(x) or x < 1 for x in nums) or nums[0] > nums[1]:
-        raise ValueError(f"expected [min, max] whole numbers >= 1 with min <= max, got {value!r}")
-    return int(nums[0]), int(nums[1])
-
-
-Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_vec3)]
-Size3 = Annotated[tuple[float, float, float], BeforeValidator(_size3)]
-Range2 = Annotated[tuple[float, float], BeforeValidator(_range2)]
-IntRange2 = Annotated[tuple[int, int], BeforeValidator(_int_range2)]
 _NAME = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"
-_VG, _PL, _MM, _DM = ViewGraphConfig(), PlannerConfig(), MotionModel(), DetectorModel()
-
-
-class FieldProblem(ValueError):
-    """A model-level check that blames one key below the model (``subpath``), for exact paths."""
-
-    def __init__(self, subpath: tuple, message: str):
-        self.subpath = tuple(subpath)
-        super().__init__(message)
 
 
 class _Section(BaseModel):
@@ -194,228 +159,73 @@ class Target(_Section):
         return v
 
 
-class Camera(_Section):
-    fov_deg: float = Field(60.0, gt=0, lt=180, description="vertical field of view (deg)")
-    aspect: float = Field(1.0, gt=0, description="image width / height")
-    near: float = Field(0.2, ge=0, description="nearest depth seen (m)")
-    far: float = Field(2.0, gt=0, description="farthest depth seen (m)")
-
-    @model_validator(mode="after")
-    def _depths(self):
-        if self.near >= self.far:
-            raise FieldProblem(("near",), f"must be less than far ({self.far} m), got {self.near}")
-        return self
-
-
-class DetectorQuality(_Section):
-    alpha: float = Field(
-        _DM.alpha, gt=0, description="belief factor for voxels labelled the object"
-    )
-    beta: float = Field(_DM.beta, gt=0, description="belief factor for voxels seen free")
-    grazing: float = Field(
-        _DM.grazing,
-        ge=0,
-        le=1,
-        description="a voxel seen only at a grazing angle is labelled free with beta ** grazing",
-    )
-
-
-class ViewGraph(_Section):
-    num_nodes: int = Field(_VG.num_nodes, ge=2, description="view positions in the graph")
-    num_candidates: int = Field(
-        _VG.num_candidates, ge=1, description="positions sampled to pick the nodes from"
-    )
-    degree: IntRange2 = Field(_VG.degree, description="[min, max] edges per node")
-    min_separation: float = Field(
-        _VG.min_separation, ge=0, description="minimum distance between nodes (m)"
-    )
-    resample_threshold: float = Field(
-        _VG.resample_threshold,
-        ge=0,
-        le=1,
-        description="resample when the nodes cover less belief than this",
-    )
-    height_range: Range2 = Field(_VG.height_range, description="[min, max] camera height (m)")
-    inflation: float = Field(
-        _VG.inflation, ge=0, description="obstacle inflation for collision checks (m)"
-    )
-    score_level: int = Field(
-        _VG.score_level, ge=0, description="octree level used to score positions"
-    )
-    score_radius: float = Field(
-        _VG.score_radius, gt=0, description="radius around a position that scores it (m)"
-    )
-    score_by: Literal["visible", "near"] = Field(
-        _VG.score_by,
-        description="visible: score a candidate by the belief in line of sight within "
-        "score_radius; near: by all belief within it (the paper)",
-    )
-
-
-class Planner(_Section):
-    # strict: a planner setting typed wrong (num_sims: true, turn_in_place: "yes") is refused,
-    # not coerced; CreatePlanner checks its mappings with this section too
-    model_config = ConfigDict(strict=True, allow_inf_nan=False)
-
-    kind: Literal["pouct", "random", "greedy"] = Field(
-        _PL.kind, description="pouct | random | greedy"
-    )
-    num_sims: int = Field(_PL.num_sims, ge=1, description="POUCT simulations per step")
-    max_depth: int = Field(_PL.max_depth, ge=1, description="POUCT search depth")
-    exploration_const: float = Field(_PL.exploration_const, ge=0, description="POUCT UCB constant")
-    discount: float = Field(_PL.discount, gt=0, le=1, description="reward discount factor")
-    planning_time: float = Field(
-        _PL.planning_time, description="seconds per step; -1 plans by num_sims instead"
-    )
-    implicit_look: Literal["belief", "target"] = Field(
-        _PL.implicit_look,
-        description="the Look after a Move in planning: belief (the view the robot will take) "
-        "or target (faces a target of the sampled state, as in the paper)",
-    )
-    turn_in_place: bool = Field(
-        _PL.turn_in_place,
-        description="offer a Move to the robot's own node: turn in place to another view",
-    )
-    seconds_per_step: float | None = Field(
-        _PL.seconds_per_step,
-        gt=0,
-        description="discount by time: an action counts as its seconds / seconds_per_step "
-        "steps (null: every action is one step)",
-    )
-
-    @model_validator(mode="after")
-    def _time(self):
-        if self.planning_time != -1 and self.planning_time <= 0:
-            raise FieldProblem(
-                ("planning_time",),
-                f"expected -1 (use num_sims) or > 0 seconds, got {self.planning_time}",
-            )
-        return self
-
-
-class Motion(_Section):
-    speed: float = Field(_MM.speed, gt=0, description="translation speed (m/s)")
-    turn_speed: float = Field(
-        math.degrees(_MM.turn_speed), gt=0, description="rotation speed (deg/s)"
-    )
-
-
-class Graph2D(_Section):
-    """The global graph of 2D view positions (genmos.global2d.config.GraphConfig2D)."""
-
-    num_nodes: int = Field(12, ge=2, description="view positions in the 2D graph")
-    num_candidates: int = Field(500, ge=1, description="positions sampled to pick the nodes from")
-    min_separation: float = Field(1.0, ge=0, description="minimum distance between nodes (m)")
-    degree: IntRange2 = Field((3, 5), description="[min, max] edges per node")
-    resample_threshold: float = Field(
-        0.4, ge=0, le=1, description="resample when the nodes cover less belief than this"
-    )
-    score_radius: float = Field(
-        1.5, gt=0, description="radius around a position that scores it (m)"
-    )
-
-
-class Hierarchical(_Section):
-    """2D global + 3D local search (genmos.global2d.config.HierarchicalConfig); the defaults
-    are that dataclass's (a test keeps them equal)."""
-
-    cell_size: float = Field(0.3, gt=0, description="side of a 2D belief cell (m)")
-    local_octree_size: int = Field(
-        32, description="voxels a side of each local 3D octree (a power of 2)"
-    )
-    local_resolution: float = Field(0.1, gt=0, description="side of a local 3D voxel (m)")
-    planner: Planner = Field(
-        # as HierarchicalConfig: time-discounted, belief looks (see its comment)
-        default_factory=lambda: Planner(
-            num_sims=1000, max_depth=30, discount=0.8, implicit_look="belief"
+# the search sections, under the names the mission file's error paths and docs use
+DetectorQuality = DetectorModel
+ViewGraph = ViewGraphConfig
+Planner = PlannerConfig
+Graph2D = GraphConfig2D
+Hierarchical = create_model(
+    "Hierarchical",
+    __base__=Section,
+    __doc__="2D global + 3D local search: the user-facing fields of "
+    "genmos.global2d.config.HierarchicalConfig (and its local octree's size and resolution).",
+    **fields_of(HierarchicalConfig, "cell_size"),
+    **{
+        f"local_{k}": v
+        for k, v in fields_of(
+            LocalSearchConfig,
+            "octree_size",
+            "resolution",
+            octree_size="voxels a side of each local 3D octree (a power of 2)",
+            resolution="side of a local 3D voxel (m)",
+        ).items()
+    },
+    **fields_of(
+        HierarchicalConfig,
+        *(
+            k
+            for k in HierarchicalConfig.__pydantic_fields__
+            if k not in RUNTIME_FIELDS and k != "cell_size"
         ),
-        description="the global 2D planner",
-    )
-    graph: Graph2D = Field(
-        default_factory=Graph2D, description="the global graph of 2D view positions"
-    )
-    floor_band: Range2 = Field(
-        (-0.1, 0.08), description="[low, high] heights of points that show floor (m)"
-    )
-    obstacle_band: Range2 = Field(
-        (0.1, 1.0), description="[low, high] heights of obstacles to the base (m)"
-    )
-    occlusion_band: Range2 = Field(
-        (0.8, 1.3),
-        description="[low, high] heights of obstacles that block the 2D field of view (m)",
-    )
-    robot_radius: float = Field(0.25, ge=0, description="obstacle inflation for reachability (m)")
-    camera_height: float = Field(
-        1.0, gt=0, description="camera height at global view positions (m)"
-    )
-    map_resolution: float = Field(
-        0.1, gt=0, description="voxel of the coarse 3D map of the whole area (m)"
-    )
-    local_mass_threshold: float = Field(
-        0.2,
-        gt=0,
-        le=1,
-        description="a local search ends when its region keeps less than this share of its mass",
-    )
-    local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
-    stay_cost: float = Field(
-        30.0, ge=0, description="the planner's estimate of a local search's cost (s)"
-    )
-    local_success: float = Field(
-        0.6,
-        gt=0,
-        le=1,
-        description="the planner's estimate of a local search finding a target in its region",
-    )
-    seconds_per_step: float | None = Field(
-        5.0,
-        gt=0,
-        description="the global planner discounts by time: an action counts as its duration "
-        "over this many seconds steps (null: every action one step)",
-    )
-
-    _pow2 = field_validator("local_octree_size")(lambda n: _check_pow2(n))
+    ),
+)
+_LOCAL = fields_of(
+    LocalSearchConfig,
+    "octree_size",
+    "resolution",
+    "origin",
+    "occupancy_fill_height",
+    "find_angle_deg",
+    octree_size="voxels a side of the 3D octree (a power of 2); local mode",
+    resolution="side of a ground voxel (m); local mode",
+)
 
 
-def _check_pow2(n: int) -> int:
-    if n < 2 or n & (n - 1):
-        raise ValueError(f"expected a power of 2 (8, 16, 32, 64, ...), got {n}")
-    return n
+class Search(Section):
+    """The search parameters: the local search's own fields (LocalSearchConfig's) and sections."""
 
-
-class Search(_Section):
     mode: Literal["local", "hierarchical"] = Field(
         "local", description="local (3D only) | hierarchical (2D + 3D)"
     )
-    octree_size: int = Field(
-        32, description="voxels a side of the 3D octree (a power of 2); local mode"
-    )
-    resolution: float = Field(0.1, gt=0, description="side of a ground voxel (m); local mode")
-    origin: Vec3 | None = Field(
-        None, description="minimum corner of the octree (m); default: centred on the area"
-    )
-    occupancy_fill_height: bool = Field(
-        False, description="also search below obstacles (under tables...)"
-    )
+    octree_size: int = _LOCAL["octree_size"][1]
+    resolution: float = _LOCAL["resolution"][1]
+    origin: Vec3 | None = _LOCAL["origin"][1]
+    occupancy_fill_height: bool = _LOCAL["occupancy_fill_height"][1]
     camera: Camera | None = Field(
         None, description="camera frustum; default: the robot driver's camera_model()"
     )
-    detector_model: DetectorQuality = Field(
-        default_factory=DetectorQuality, description="detector quality"
+    detector_model: DetectorModel = Field(
+        default_factory=DetectorModel, description="detector quality"
     )
-    view_graph: ViewGraph = Field(
-        default_factory=ViewGraph, description="the 3D view-position graph"
+    view_graph: ViewGraphConfig = Field(
+        default_factory=ViewGraphConfig, description="the 3D view-position graph"
     )
-    planner: Planner = Field(default_factory=Planner, description="the 3D planner")
+    planner: PlannerConfig = Field(default_factory=PlannerConfig, description="the 3D planner")
     motion: Motion = Field(default_factory=Motion, description="robot speeds")
-    find_angle_deg: float = Field(
-        30.0, gt=0, le=180, description="Find counts targets within this angle of view"
-    )
+    find_angle_deg: float = _LOCAL["find_angle_deg"][1]
     hierarchical: Hierarchical | None = Field(
         None, description="2D + 3D parameters; only with mode: hierarchical"
     )
-
-    _pow2 = field_validator("octree_size")(lambda n: _check_pow2(n))
 
     @model_validator(mode="after")
     def _mode(self):
@@ -479,6 +289,22 @@ class AgentSpec(_Section):
                     f"duplicate id {t.id!r} (also targets[{seen[t.id]}]); ids must be unique",
                 )
             seen[t.id] = i
+        return self
+
+    @model_validator(mode="after")
+    def _groundtruth_in_area(self):
+        bounds = self.area.bounds
+        for i, t in enumerate(self.targets):
+            position = t.prior.params.get("position") if t.prior.name == "groundtruth" else None
+            nums = finite_numbers(position, 3) if bounds is not None else None
+            if nums is None:
+                continue  # no bounds to check against, or the prior itself refuses the value
+            if any(not lo <= x <= hi for x, lo, hi in zip(nums, bounds.min, bounds.max)):
+                raise FieldProblem(
+                    ("targets", i, "prior", "params", "position"),
+                    f"{nums} lies outside the search area (area.bounds min {list(bounds.min)}, "
+                    f"max {list(bounds.max)}); fix the position or the bounds",
+                )
         return self
 
 

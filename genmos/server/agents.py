@@ -72,8 +72,7 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
     mission schema's planner section: CreatePlanner takes what a mission's ``search.planner``
     takes, with the same messages (prefixed ``planner.``)."""
     try:
-        from genmos.mission.build import planner_config
-        from genmos.mission.schema import MissionError, Planner, parse
+        from genmos.mission.schema import MissionError, parse
     except ModuleNotFoundError as exc:
         raise ValueError(
             f"planner: this server cannot parse planner configs ({exc.name} is not available)"
@@ -81,7 +80,7 @@ def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
     if set(d) == {"planner"} and isinstance(d["planner"], dict):
         d = d["planner"]
     try:
-        return planner_config(parse(dict(d), Planner))
+        return parse(dict(d), PlannerConfig)
     except MissionError as exc:
         raise ValueError("; ".join(f"planner.{e}" for e in exc.errors)) from None
 
