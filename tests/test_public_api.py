@@ -50,3 +50,18 @@ def test_the_agents_implement_the_facade_with_its_defaults():
         assert SearchAgent in cls.__mro__
         for member in ("belief_grid", "set_planner", "update_search_region"):
             assert callable(getattr(cls, member))
+
+
+def test_the_server_builds_agents_without_the_mission_runner():
+    # CreateAgent / CreatePlanner parse and build through genmos.spec and genmos.factory
+    statement = (
+        "from genmos.server.agents import GenmosBuilder, planner_from_dict; "
+        "from genmos.geometry import Pose; "
+        "b = GenmosBuilder(); p = b.parse({'targets': [{'id': 'cup'}], "
+        "'search': {'octree_size': 8, 'planner': {'kind': 'greedy'}}, "
+        "'area': {'bounds': {'min': [0, 0, 0], 'max': [1.6, 1.6, 0.8]}}}); "
+        "b.build(b.with_planner(p, planner_from_dict({'kind': 'random'})), None, Pose([0.8, 0.8, 0.5]), None)"
+    )
+    loaded = _imported_after(statement)
+    assert "genmos.factory" in loaded and "genmos.local3d.agent" in loaded
+    assert sorted(m for m in loaded if m.startswith("genmos.mission")) == []

@@ -3,7 +3,7 @@ paper's defaults.
 
 :class:`GraphConfig2D` is a pydantic section; :class:`HierarchicalConfig` a pydantic dataclass
 whose user-facing fields (all but ``targets``, ``area_box``, ``local`` and ``seed``) are also
-the mission's ``search.hierarchical`` section (built from them by ``genmos.mission.schema``).
+the mission's ``search.hierarchical`` section (built from them by :mod:`genmos.spec`).
 """
 
 from __future__ import annotations

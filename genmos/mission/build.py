@@ -1,13 +1,12 @@
 """From a validated mission to the objects that run it: agent configs, plugins, priors, agents.
 
-- :func:`agent_config_from_dict` / :func:`local_config`: the ``search`` / ``targets`` / ``area``
-  sections as a :class:`~genmos.local3d.config.LocalSearchConfig` (also used by the gRPC server
-  on ``CreateAgent`` config bytes).
+- :func:`agent_config_from_dict`: a mission's (or agent sections') ``search`` / ``targets`` /
+  ``area`` as a :class:`~genmos.local3d.config.LocalSearchConfig` (through :mod:`genmos.factory`,
+  which builds agents for the runner and the gRPC server alike).
 - :func:`check_mission`: every plugin name and params of a mission, checked against the installed
   plugins (factories construct light, so this connects to nothing), and the files it names.
   Priors are plugins (the built-in ones too); the agents look them up in the registry.
-- :func:`make_agent`: the local, hierarchical or remote agent for a mission; :func:`agent_for`:
-  the in-process agent for agent sections (the gRPC server's CreateAgent).
+- :func:`make_agent`: the local, hierarchical or remote agent for a mission.
 """
 
 from __future__ import annotations
@@ -19,9 +18,17 @@ from typing import Any
 import numpy as np
 import yaml
 
+from genmos.factory import (  # noqa: F401 - agent construction, re-exported for its users
+    agent_for,
+    frustum,
+    hierarchical_config,
+    local_config,
+    region_box,
+    target_specs,
+)
 from genmos.geometry import Pose
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.config import Camera, LocalSearchConfig, TargetSpec
+from genmos.local3d.config import Camera, LocalSearchConfig
 from genmos.mission.schema import AgentSpec, Mission, MissionError, parse
 from genmos.plugins.manager import PluginError, PluginRegistry
 
@@ -58,92 +65,12 @@ def agent_config_from_yaml(text: str | bytes, **kwargs) -> LocalSearchConfig:
     return agent_config_from_dict(data, **kwargs)
 
 
-def frustum(spec: AgentSpec, default: FrustumCamera | None = None) -> FrustumCamera:
-    c = spec.search.camera
-    if c is None:
-        return default or FrustumCamera()
-    return c.frustum()
-
-
-def region_box(spec: AgentSpec, point_cloud: np.ndarray | None = None):
-    """The area as ((min xyz), (max xyz)): its bounds, or the point cloud's bounding box."""
-    if spec.area.bounds is not None:
-        return (tuple(spec.area.bounds.min), tuple(spec.area.bounds.max))
-    if point_cloud is not None and len(point_cloud):
-        pts = np.asarray(point_cloud, dtype=float)
-        return (tuple(map(float, pts.min(axis=0))), tuple(map(float, pts.max(axis=0))))
-    return None
-
-
-def target_specs(spec: AgentSpec) -> tuple[TargetSpec, ...]:
-    return tuple(
-        TargetSpec(
-            object_id=t.id,
-            size=tuple(t.size),
-            prior=t.prior.name,
-            prior_params=dict(t.prior.params),
-        )
-        for t in spec.targets
-    )
-
-
-def local_config(
-    spec: AgentSpec,
-    *,
-    camera: FrustumCamera | None = None,
-    point_cloud: np.ndarray | None = None,
-    seed: int | None = None,
-) -> LocalSearchConfig:
-    """The validated agent sections as a LocalSearchConfig (in hierarchical mode: the config
-    of one local region, with the hierarchical octree size and resolution)."""
-    s = spec.search
-    if s.mode == "hierarchical":
-        size, res, origin = s.hierarchical.local_octree_size, s.hierarchical.local_resolution, None
-    else:
-        size, res, origin = s.octree_size, s.resolution, s.origin
-    return LocalSearchConfig(
-        targets=target_specs(spec),
-        octree_size=size,
-        resolution=res,
-        region_box=region_box(spec, point_cloud),
-        origin=None if origin is None else tuple(origin),
-        occupancy_fill_height=s.occupancy_fill_height,
-        camera=frustum(spec, camera),
-        detector=s.detector_model,
-        view_graph=s.view_graph,
-        planner=s.planner,
-        motion=s.motion.model(),
-        find_angle_deg=s.find_angle_deg,
-        seed=spec.seed if seed is None else int(seed),
-    )
-
-
 def agent_yaml(spec: AgentSpec, camera: FrustumCamera | None = None) -> str:
     """The agent sections as YAML (what a remote genmos server's CreateAgent is sent)."""
     data = spec.model_dump(mode="json", include=set(AgentSpec.model_fields), exclude_unset=True)
     if spec.search.camera is None and camera is not None:
         data.setdefault("search", {})["camera"] = Camera.of(camera).model_dump(mode="json")
     return yaml.safe_dump(data, sort_keys=False)
-
-
-def hierarchical_config(
-    spec: AgentSpec, local: LocalSearchConfig, point_cloud: np.ndarray | None = None
-):
-    """The ``search.hierarchical`` section as a genmos.global2d HierarchicalConfig; ``local``
-    (from :func:`local_config`) is the template of every local 3D search."""
-    from genmos.global2d.config import RUNTIME_FIELDS, HierarchicalConfig
-
-    h = spec.search.hierarchical
-    shared = {
-        k: getattr(h, k) for k in HierarchicalConfig.__pydantic_fields__ if k not in RUNTIME_FIELDS
-    }
-    return HierarchicalConfig(
-        targets=local.targets,
-        area_box=region_box(spec, point_cloud),
-        local=local,
-        seed=local.seed,
-        **shared,
-    )
 
 
 # --- paths, plugins, priors ----------------------------------------------------------------------
@@ -269,38 +196,6 @@ def make_agent(
         return _remote_agent(mission, point_cloud, camera_pose, camera)
     config = local_config(mission, camera=camera, point_cloud=point_cloud, seed=seed)
     return agent_for(mission, config, point_cloud, camera_pose, registry)
-
-
-def agent_for(
-    spec: AgentSpec,
-    config: LocalSearchConfig,
-    point_cloud: np.ndarray | None,
-    camera_pose: Pose,
-    registry: PluginRegistry | None = None,
-):
-    """The in-process agent for validated agent sections and their :func:`local_config` (which
-    the caller may have adjusted): LocalSearchAgent or HierarchicalSearch. The targets' priors
-    are looked up in ``registry`` (default: the installed plugins)."""
-    if spec.search.mode == "hierarchical":
-        return _hierarchical_agent(spec, config, point_cloud, camera_pose, registry)
-    from genmos.local3d.agent import LocalSearchAgent
-
-    return LocalSearchAgent(config, point_cloud, camera_pose, registry=registry)
-
-
-def _hierarchical_agent(
-    spec: AgentSpec, local: LocalSearchConfig, point_cloud, camera_pose, registry
-):
-    try:
-        from genmos.global2d import hierarchy
-    except ModuleNotFoundError as exc:
-        raise MissionError(
-            [
-                f"search.mode: hierarchical search is not available in this build ({exc}); use mode: local"
-            ]
-        ) from None
-    config = hierarchical_config(spec, local, point_cloud)
-    return hierarchy.HierarchicalSearch(config, point_cloud, camera_pose, registry=registry)
 
 
 def _remote_agent(mission: Mission, point_cloud, camera_pose, camera):

@@ -69,14 +69,10 @@ def load_yaml_mapping(data: bytes, field: str = "config") -> dict[str, Any]:
 
 def planner_from_dict(d: dict[str, Any]) -> PlannerConfig:
     """A planner mapping (optionally under a ``planner:`` key) -> PlannerConfig, checked by the
-    mission schema's planner section: CreatePlanner takes what a mission's ``search.planner``
-    takes, with the same messages (prefixed ``planner.``)."""
-    try:
-        from genmos.mission.schema import MissionError, parse
-    except ModuleNotFoundError as exc:
-        raise ValueError(
-            f"planner: this server cannot parse planner configs ({exc.name} is not available)"
-        ) from None
+    planner section itself: CreatePlanner takes what a mission's ``search.planner`` takes, with
+    the same messages (prefixed ``planner.``)."""
+    from genmos.spec import MissionError, parse
+
     if set(d) == {"planner"} and isinstance(d["planner"], dict):
         d = d["planner"]
     try:
@@ -114,7 +110,7 @@ class EchoBuilder:
 
 @dataclass(frozen=True)
 class GenmosConfig:
-    """A validated agent config (``genmos.mission.schema.AgentSpec``) and a CreatePlanner override."""
+    """A validated agent config (``genmos.spec.AgentSpec``) and a CreatePlanner override."""
 
     spec: Any
     planner: PlannerConfig | None = None
@@ -131,7 +127,7 @@ class GenmosBuilder:
 
     def parse(self, config: dict[str, Any]) -> GenmosConfig:
         try:
-            from genmos.mission.build import agent_spec_from_dict
+            from genmos.factory import agent_spec
         except ModuleNotFoundError as exc:
             raise ValueError(
                 f"config: this server cannot parse agent configs ({exc.name} is not available); "
@@ -139,7 +135,7 @@ class GenmosBuilder:
             ) from None
         from genmos.server.files import confine_prior_paths
 
-        return GenmosConfig(confine_prior_paths(agent_spec_from_dict(config), self.data_dir))
+        return GenmosConfig(confine_prior_paths(agent_spec(config), self.data_dir))
 
     def with_planner(self, parsed: GenmosConfig, planner: PlannerConfig) -> GenmosConfig:
         return dataclasses.replace(parsed, planner=planner)
@@ -150,8 +146,8 @@ class GenmosBuilder:
         return agent_spec_bytes(parsed.spec)
 
     def build(self, parsed: GenmosConfig, point_cloud, camera_pose, region_box) -> SearchAgent:
-        # One place builds agents from agent sections: the mission runner's agent_for.
-        from genmos.mission.build import agent_for, local_config
+        # One place builds agents from agent sections, for missions and the server alike.
+        from genmos.factory import agent_for, local_config
 
         spec = parsed.spec
         config = local_config(spec, point_cloud=point_cloud)

@@ -77,8 +77,8 @@ def _echo_pair(address: str, seed: int):
 
 def _local_pair(address: str, seed: int):
     from genmos.client import RemoteSearchAgent
+    from genmos.factory import agent_spec, local_config
     from genmos.local3d.agent import LocalSearchAgent
-    from genmos.mission.build import agent_config_from_dict
 
     mission = {
         "targets": [{"id": "cup", "size": [0.12, 0.12, 0.12]}],
@@ -97,7 +97,7 @@ def _local_pair(address: str, seed: int):
     )
     floor = floor.reshape(-1, 3).astype(np.float32).astype(np.float64)
     pose = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
-    local = LocalSearchAgent(agent_config_from_dict(mission), floor, pose)
+    local = LocalSearchAgent(local_config(agent_spec(mission)), floor, pose)
     remote = RemoteSearchAgent(address, f"bench-local-{seed}", mission, floor, pose)
     return local, remote
 
@@ -113,8 +113,8 @@ def run(steps: int = 300, seed: int = 0, cloud_points: int = 10_000) -> dict:
         (f"echo+{cloud_points}pts", EchoBuilder(), _echo_pair, cloud),
     ]
     try:
+        import genmos.factory  # noqa: F401
         import genmos.local3d.agent  # noqa: F401
-        import genmos.mission.build  # noqa: F401
 
         cases.append(("local16-greedy", GenmosBuilder(), _local_pair, None))
     except ModuleNotFoundError:
