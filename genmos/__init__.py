@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import importlib
 import os as _os
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 # The compiled line-of-sight kernels run on numba's OpenMP pool. By default its idle threads spin
 # on their core, and beside another busy process (a robot's ROS stack) every short kernel call
@@ -35,7 +35,7 @@ _EXPORTS = {
     "Box3D": "genmos.geometry",
     "Pose": "genmos.geometry",
     "Action": "genmos.agent",
-    "BeliefGrid": "genmos.agent",
+    "BeliefGrid": "genmos.types",
     "BeliefSummary": "genmos.agent",
     "FindAction": "genmos.agent",
     "FoundObject": "genmos.agent",
@@ -62,6 +62,11 @@ _EXPORTS = {
     "MoveResult": "genmos.plugins.interfaces",
     "MoveStatus": "genmos.plugins.interfaces",
     "default_registry": "genmos.plugins.manager",
+    "AgentSpec": "genmos.spec",
+    "MissionError": "genmos.spec",
+    "agent_spec": "genmos.factory",
+    "local_config": "genmos.factory",
+    "agent_for": "genmos.factory",
 }
 
 __all__ = ["__version__", *_EXPORTS]
@@ -78,41 +83,3 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(__all__)
-
-
-if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
-    from genmos.agent import (  # noqa: F401
-        Action,
-        BeliefGrid,
-        BeliefSummary,
-        FindAction,
-        FoundObject,
-        MoveAction,
-        Observation,
-        RegionRequest,
-        SearchAgent,
-    )
-    from genmos.geometry import Box3D, Pose  # noqa: F401
-    from genmos.global2d.config import GraphConfig2D, HierarchicalConfig  # noqa: F401
-    from genmos.global2d.hierarchy import HierarchicalSearch  # noqa: F401
-    from genmos.local3d.agent import LocalSearchAgent  # noqa: F401
-    from genmos.local3d.camera import FrustumCamera  # noqa: F401
-    from genmos.local3d.config import (  # noqa: F401
-        LocalSearchConfig,
-        MotionModel,
-        PlannerConfig,
-        TargetSpec,
-        ViewGraphConfig,
-    )
-    from genmos.local3d.observation import DetectorModel  # noqa: F401
-    from genmos.plugins.interfaces import (  # noqa: F401
-        CameraFrame,
-        Detector,
-        MoveResult,
-        MoveStatus,
-        Prior,
-        PriorContext,
-        RobotDriver,
-    )
-    from genmos.plugins.manager import default_registry  # noqa: F401
-    from genmos.types import Detection, UpdateReport  # noqa: F401

@@ -20,7 +20,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from genmos.geometry import Box3D, Pose
-from genmos.types import Detection, UpdateReport
+from genmos.types import BeliefGrid, Detection, UpdateReport
 
 
 @dataclass(frozen=True)
@@ -108,15 +108,6 @@ def check_action_id(pending: Action | None, observation: Observation) -> None:
     ):
         expected = None if pending is None else pending.action_id
         raise ValueError(f"action_id: got {observation.action_id!r}, expected {expected!r}")
-
-
-@dataclass(frozen=True)
-class BeliefGrid:
-    """The levels :meth:`SearchAgent.object_belief` takes: 0 (finest) .. ``depth``, and the side
-    (m) of a level-0 voxel (a level-``l`` voxel is ``resolution * 2**l``)."""
-
-    depth: int
-    resolution: float
 
 
 @runtime_checkable

@@ -3,7 +3,7 @@ levels exchange.
 
 :class:`Detection` is what a detector plugin returns and what an
 :class:`~genmos.agent.Observation` carries; :class:`UpdateReport` is what
-``SearchAgent.update`` returns. They depend on :mod:`genmos.geometry` only, so any floor may
+``SearchAgent.update`` returns, :class:`BeliefGrid` what ``SearchAgent.belief_grid`` does. They depend on :mod:`genmos.geometry` only, so any floor may
 import them (the plugin interfaces, the facade, the gRPC conversions, the server).
 """
 
@@ -21,6 +21,15 @@ class Detection:
     object_id: str
     box: Box3D | None = None
     score: float = 1.0
+
+
+@dataclass(frozen=True)
+class BeliefGrid:
+    """The levels ``SearchAgent.object_belief`` takes: 0 (finest) .. ``depth``, and the side (m)
+    of a level-0 voxel (a level-``l`` voxel is ``resolution * 2**l``)."""
+
+    depth: int
+    resolution: float
 
 
 @dataclass

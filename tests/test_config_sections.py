@@ -19,6 +19,7 @@ from genmos.local3d.config import LocalSearchConfig, PlannerConfig
 from genmos.mission.build import agent_config_from_dict, hierarchical_config, local_config
 from genmos.mission.schema import AgentSpec, Hierarchical, Mission, MissionError, PriorSpec, parse
 from genmos.server.agents import planner_from_dict
+from genmos.spec import _unwrap_model
 
 DOCS = Path(__file__).parents[1] / "docs" / "missions.md"
 
@@ -173,22 +174,11 @@ def doc_rows() -> dict[str, str]:
     return rows
 
 
-def _submodel(annotation) -> type[BaseModel] | None:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _submodel(arg)
-        if found is not None:
-            return found
-    origin = getattr(annotation, "__origin__", None)
-    return _submodel(origin) if origin is not None and origin is not annotation else None
-
-
 def leaf_fields(model: type[BaseModel], prefix: str = ""):
     """(path, FieldInfo, is_section) of every key of a mission, as the docs name them."""
     for name, info in model.model_fields.items():
         path = f"{prefix}{name}"
-        sub = _submodel(info.annotation)
+        sub = _unwrap_model(info.annotation)
         if name == "targets" and prefix == "":
             yield path, info, True
             yield from leaf_fields(sub, "targets[i].")

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 
 from genmos.agent import (
-    BeliefGrid,
     BeliefSummary,
     FindAction,
     FoundObject,
@@ -53,6 +52,7 @@ from genmos.local3d.views import (
 from genmos.planning.planners import PlanningContext, make_planner
 from genmos.planning.pomdp import FIND, Find
 from genmos.planning.tables import Tables
+from genmos.types import BeliefGrid
 
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
 

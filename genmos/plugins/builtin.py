@@ -228,13 +228,12 @@ class ValuesPrior(Prior):
     ``values``, one per ground voxel, shaped like the octree (indexed [x, y, z])."""
 
     def __init__(self, params: Mapping[str, Any] | None = None):
-        params = dict(params or {})
-        _check_keys("values", params, ("values",))
-        if "values" not in params:
+        _check_keys("values", params or {}, ("values",))
+        self.array = (params or {}).get("values")
+        if self.array is None:
             raise ValueError(
                 "prior 'values': needs params.values: a dense array shaped like the octree"
             )
-        self.array = params["values"]
 
     def values(self, context: PriorContext) -> np.ndarray:
         try:

@@ -30,7 +30,6 @@ import numpy as np
 from genmos import interrupt
 from genmos.agent import (
     Action,
-    BeliefGrid,
     BeliefSummary,
     FindAction,
     FoundObject,
@@ -41,7 +40,7 @@ from genmos.agent import (
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.config import PlannerConfig
-from genmos.types import UpdateReport
+from genmos.types import BeliefGrid, UpdateReport
 
 
 def _think(seconds: float) -> None:
