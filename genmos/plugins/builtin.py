@@ -19,6 +19,7 @@ import numpy as np
 
 from genmos.plugins.hookspecs import hookimpl
 from genmos.plugins.interfaces import Prior, PriorContext
+from genmos.sections import MAX_OCTREE_SIZE
 
 
 def _check_keys(prior: str, params: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
@@ -50,8 +51,7 @@ def _number(
     return x
 
 
-# An octree has at most 1024 voxels a side (genmos.sections.MAX_OCTREE_SIZE), i.e. depth 10.
-MAX_LEVEL = 10
+MAX_LEVEL = MAX_OCTREE_SIZE.bit_length() - 1  # the depth of the largest octree
 
 
 def _check_level(prior: str, level: Any, depth: int = MAX_LEVEL, size: int | None = None) -> int:
