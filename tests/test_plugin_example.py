@@ -18,6 +18,7 @@ import pytest
 
 from genmos.mission.runner import run_mission
 from genmos.mission.schema import Mission, parse
+from genmos.plugins import builtin
 from genmos.plugins.interfaces import RobotDriver
 from genmos.plugins.manager import discover
 
@@ -44,7 +45,8 @@ def test_the_docs_include_the_example_files_verbatim():
 
 def test_a_mission_with_the_example_plugin_finds_the_cup(tmp_path):
     module = load_example()
-    registry = discover(entry_points=False, plugins=[module])
+    # the agent looks its targets' priors up in the registry: the built-in ones are a plugin too
+    registry = discover(entry_points=False, plugins=[module, builtin])
     assert {"toyrobot", "toydetector"} <= {info.name for info in registry.all()}
     mission = parse(
         {

@@ -65,3 +65,20 @@ def test_the_server_builds_agents_without_the_mission_runner():
     loaded = _imported_after(statement)
     assert "genmos.factory" in loaded and "genmos.local3d.agent" in loaded
     assert sorted(m for m in loaded if m.startswith("genmos.mission")) == []
+
+
+def test_no_server_module_imports_the_mission_package():
+    import ast
+    from pathlib import Path
+
+    server = Path(genmos.__file__).parent / "server"
+    offenders = []
+    for path in sorted(server.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            offenders += [f"{path.name}: {n}" for n in names if n.startswith("genmos.mission")]
+    assert offenders == []

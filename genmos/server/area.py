@@ -98,6 +98,6 @@ def agent_camera(parsed: Any) -> tuple[FrustumCamera | None, bool]:
 
     if not isinstance(parsed, GenmosConfig):
         return None, False
-    from genmos.mission.build import frustum
+    from genmos.factory import frustum
 
     return frustum(parsed.spec), parsed.spec.search.camera is None
