@@ -23,6 +23,7 @@ from genmos.sections import (  # noqa: F401 - the value types, re-exported for t
     Size3,
     Vec3,
     check_pow2,
+    finite_numbers,
 )
 from genmos.spec import (  # noqa: F401 - the agent sections and messages, re-exported
     MAX_MESSAGE,
@@ -40,11 +41,16 @@ from genmos.spec import (  # noqa: F401 - the agent sections and messages, re-ex
     SpecSection,
     Target,
     ViewGraph,
+    _line_of,  # noqa: F401 - for the world files' messages (genmos.sim)
     _unwrap_model,
     format_loc,
     validation_messages,
 )
 from genmos.spec import parse as _parse
+
+# the names other schemas (genmos.sim.worldfile) build on, as they were called here
+_numbers = finite_numbers
+_Section = SpecSection
 
 
 class Plugin(SpecSection):

@@ -29,16 +29,11 @@ import yaml
 from pydantic import BeforeValidator, Field, ValidationError, model_validator
 
 from genmos import yamlio
-from genmos.mission.schema import (
-    FieldProblem,
-    Vec3,
-    _line_of,
-    _numbers,
-    _Section,
-    format_loc,
-    validation_messages,
-)
+from genmos.sections import FieldProblem, Vec3
+from genmos.sections import finite_numbers as _numbers
 from genmos.sim import scenarios as sc
+from genmos.spec import SpecSection as _Section
+from genmos.spec import _line_of, format_loc, validation_messages
 
 SHIPPED = ("lobby", "tables", "kitchen")  # genmos/sim/worlds/<name>.yaml
 
