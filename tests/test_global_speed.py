@@ -127,7 +127,7 @@ def tiled_search():
         targets=(TargetSpec("cat", (0.1,) * 3),),
         area_box=area,
         stay_cost=1e6,
-        graph=replace(cfg.graph, num_nodes=3),
+        graph=cfg.graph.model_copy(update={"num_nodes": 3}),
     )
     hs = HierarchicalSearch(cfg, points, pose)
     hs.update(Observation(pose, []))
