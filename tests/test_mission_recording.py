@@ -37,7 +37,7 @@ def mission(**extra) -> Mission:
 @pytest.fixture
 def registry():
     ScriptedDriver.instances.clear()
-    return manager.discover(entry_points=False, plugins=[FakePlugin()])
+    return manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
 
 
 def run(m, registry, observers, **kw):
