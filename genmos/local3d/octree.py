@@ -206,6 +206,8 @@ class LinearOctree:
         nodes, in order, and the index in ``codes`` of the node holding each)."""
         firsts = codes << (3 * level)
         ia = np.searchsorted(self.starts, firsts, side="left")
+        if level == 0:  # a ground cell is one leaf
+            return ia, np.arange(codes.size)
         ib = np.searchsorted(self.starts, firsts + (1 << (3 * level)), side="left")
         lengths = ib - ia
         node = np.repeat(np.arange(codes.size), lengths)
@@ -241,8 +243,9 @@ class LinearOctree:
         """
         codes = np.asarray(codes, dtype=np.int64)
         values = np.broadcast_to(np.asarray(log_density, dtype=np.float64), codes.shape)
-        codes, last = _last_of_each(codes)
-        values = values[last]
+        if codes.size > 1 and not np.all(codes[1:] > codes[:-1]):  # else: sorted and unique
+            codes, last = _last_of_each(codes)
+            values = values[last]
         self._split_sorted(level, codes)
         leaf, node = self._leaves_in(level, codes)
         # After the split each node is a run of leaves: its first leaf becomes the node.
