@@ -201,15 +201,20 @@ def _draw_scene_boxes(ax, scene: list[tuple[str, Any, Any]] | None, skip=()) -> 
 # --- the floor plan -----------------------------------------------------------------------------
 
 
+def _map_and_beliefs(result):
+    """The run's map points, the drawn area (lo, hi) and each target's non-empty 3D belief."""
+    points = None if result.trace is None else result.trace.point_cloud
+    lo, hi = area_of(result, points)
+    beliefs = {t.id: agentview.belief_3d(result.agent, t.id, 0) for t in result.mission.targets}
+    return points, lo, hi, {k: v for k, v in beliefs.items() if len(v)}
+
+
 def plot_floor_plan(result, path: Path, history: BeliefHistory | None = None) -> bool:
     plt = _plt()
     from matplotlib.lines import Line2D
 
     targets = [t.id for t in result.mission.targets]
-    points = None if result.trace is None else result.trace.point_cloud
-    lo, hi = area_of(result, points)
-    beliefs = {oid: agentview.belief_3d(result.agent, oid, 0) for oid in targets}
-    beliefs = {k: v for k, v in beliefs.items() if len(v)}
+    points, lo, hi, beliefs = _map_and_beliefs(result)
     if not beliefs:
         return False
     n = len(beliefs)
@@ -321,11 +326,7 @@ def mass_window(
 
 def plot_belief_slices(result, path: Path, n_slices: int = 4) -> bool:
     plt = _plt()
-    targets = [t.id for t in result.mission.targets]
-    points = None if result.trace is None else result.trace.point_cloud
-    lo, hi = area_of(result, points)
-    beliefs = {oid: agentview.belief_3d(result.agent, oid, 0) for oid in targets}
-    beliefs = {k: v for k, v in beliefs.items() if len(v)}
+    points, lo, hi, beliefs = _map_and_beliefs(result)
     if not beliefs:
         return False
     rows = len(beliefs)
