@@ -22,6 +22,7 @@ import py_trees
 from py_trees.common import Status
 
 from genmos.agent import FoundObject
+from genmos.local3d import warmup
 from genmos.mission import behaviours, build
 from genmos.mission.behaviours import KEYS, RunStats, describe_exception
 from genmos.mission.schema import Mission
@@ -145,6 +146,15 @@ def run_mission(
             trace=trace, versions=versions, seed=seed,
         )  # fmt: skip
 
+    if mission.server is None and agent_factory is build.make_agent:
+        # genmos's agent runs here: its kernels are compiled before the search's clock starts
+        try:
+            warm_s = warmup.warm_up()
+        except Exception as exc:  # the search compiles them itself then, inside its first step
+            stats.events.append(f"kernel warm-up failed: {describe_exception(exc)}")
+        else:
+            if warm_s > 5.0:
+                stats.events.append(f"compiled the line-of-sight kernels in {warm_s:.1f} s")
     ns = f"/genmos/run{next(_RUN_IDS)}"
     board = py_trees.blackboard.Client(name="mission runner", namespace=ns)
     for key in KEYS:

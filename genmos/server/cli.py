@@ -133,6 +133,7 @@ def _security(args: argparse.Namespace):
 
 
 def main(args: argparse.Namespace) -> int:
+    from genmos.local3d import warmup
     from genmos.server.service import GenMOSServer
 
     logs.configure(args.log_level, args.log_json)
@@ -181,6 +182,8 @@ def main(args: argparse.Namespace) -> int:
             max_session_mb=args.max_session_mb,
             max_total_mb=args.max_total_mb,
         )
+        if args.agent != "echo":  # compiled before the first robot's first plan
+            warmup.warm_up()
         server.start()
     except (ValueError, RuntimeError) as exc:
         print(f"genmos serve: {exc}", file=sys.stderr)

@@ -1,0 +1,28 @@
+"""The kernel warm-up compiles every signature a search uses, before the search starts."""
+
+import json
+import subprocess
+import sys
+
+SCRIPT = """
+import json
+from genmos.local3d import warmup
+warmup.warm_up()
+again = warmup.warm_up()
+before = {k: list(map(str, v.signatures)) for k, v in warmup.kernels().items()}
+from genmos.bench import hier, paper
+paper.run_trial(paper.BY_NAME["occupancy-32-pouct"], 3, max_steps=2)
+hier.run_trial(101, max_steps=3)
+after = {k: list(map(str, v.signatures)) for k, v in warmup.kernels().items()}
+print(json.dumps({"again": again, "before": before, "after": after}))
+"""
+
+
+def test_a_search_after_the_warm_up_compiles_nothing_new():
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=600, check=True
+    )
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["again"] == 0.0  # once per process
+    assert all(result["before"].values()), f"a kernel was not compiled: {result['before']}"
+    assert result["after"] == result["before"]
