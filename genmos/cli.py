@@ -135,6 +135,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=7,
         help="repeats per timing (core); plans after the first (global)",
     )
+    bench.add_argument(
+        "--large",
+        action="store_true",
+        help="core: also 256^3 (an update after 100 updates, view-graph resamples); minutes",
+    )
     bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
     bench.add_argument(
         "--seed",

@@ -229,3 +229,44 @@ def test_the_cached_look_matrix_scores_views_as_most_mass_views_does(fine):
     expected = views.visible[:-1] @ mass + views.find_visible[:-1] @ mass
     assert np.allclose(views.look_matrix @ mass, expected, rtol=1e-5)
     assert np.array_equal(views.seen_by_nodes, views.visible[:-1].any(axis=0))
+
+
+def _node_facing_brute_force(dirs, positions, d, centers, visible, cos_find):
+    """Voxel by voxel: the first view with the highest (alignment + 2 if seen), and the cones."""
+    k, n = len(positions), len(centers)
+    best = np.zeros((k, n), dtype=np.int64)
+    cone = np.zeros((k * d, n), dtype=bool)
+    for node in range(k):
+        for c in range(n):
+            u = centers[c] - positions[node]
+            dist = float(np.sqrt(u @ u))
+            u = u / max(dist, 1e-9)
+            scores = [dirs[node * d + r] @ u + 2.0 * visible[node * d + r, c] for r in range(d)]
+            top = max(scores)
+            best[node, c] = node * d + next(r for r in range(d) if scores[r] >= top - 1e-12)
+            for r in range(d):
+                cone[node * d + r, c] = dirs[node * d + r] @ u >= cos_find and dist > 1e-9
+    return best, cone
+
+
+def test_node_facing_matches_brute_force_with_ties_to_the_first_view():
+    from genmos.local3d.views import node_facing
+
+    rng = np.random.default_rng(3)
+    d, k, n = 6, 3, 200
+    axes = rng.normal(size=(d, 3))
+    axes[3] = axes[1]  # two views with the same axis: the first must win
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    dirs = np.tile(axes, (k, 1))
+    positions = rng.uniform(0, 1, (k, 3))
+    centers = rng.uniform(0, 1, (n, 3))
+    centers[0] = positions[1]  # a centre at a node: in none of its cones
+    visible = rng.random((k * d, n)) < 0.3
+    visible[3::d] = visible[1::d]
+    cos_find = float(np.cos(np.radians(40.0)))
+    best, cone = node_facing(dirs, positions, d, centers, visible, cos_find)
+    want_best, want_cone = _node_facing_brute_force(dirs, positions, d, centers, visible, cos_find)
+    np.testing.assert_array_equal(best, want_best)
+    np.testing.assert_array_equal(cone, want_cone)
+    assert not (best % d == 3).any()  # the duplicate of view 1 is never chosen
+    assert not cone[d : 2 * d, 0].any()

@@ -18,11 +18,14 @@ import numpy as np
 
 from genmos.geometry import Box3D, look_at
 from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import Detection, DetectorModel, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.prior import occupancy_prior, region_belief, region_mask
+from genmos.local3d.view_graph import sample_view_graph
+from genmos.local3d.views import build_views, planning_level
 from genmos.scene import boxes_points, shelf, table, wall
 
 SIZES = (32, 64, 128)
@@ -90,6 +93,33 @@ def steady_update_ms(size: int, updates: int = 100, repeats: int = 5, seed: int 
     }
 
 
+def resample_ms(size: int, repeats: int = 3, seed: int = 0) -> dict:
+    """A view-graph resample at ``size``^3, as the local agent makes one: the graph sampled
+    from the belief (``first_ms`` includes inflating the obstacles, once per map change) and
+    every view's visible volume at the planning level (``later_ms``: the median of later ones,
+    over the unchanged map)."""
+    camera = FrustumCamera(60, 1.0, 0.2, 2.0)
+    grid = VoxelGrid((0.0, 0.0, 0.0), 3.2 / size, size)
+    occ = OccupancyOctree(grid)
+    occ.add_points(scene_points())
+    mask = region_mask(grid)
+    beliefs = [region_belief(mask, [occupancy_prior(occ)])]
+    config = ViewGraphConfig(num_nodes=12, height_range=(0.3, 2.2), inflation=0.1)
+    rng = np.random.default_rng(seed)
+    start = look_at([0.4, 0.4, 1.2], [2.0, 2.0, 0.5])
+    level = planning_level(grid)
+
+    def resample() -> float:
+        t0 = time.perf_counter()
+        graph = sample_view_graph(grid, occ, beliefs, start.position, config, rng, mask)
+        build_views(graph, camera, grid, occ, start, level)
+        return time.perf_counter() - t0
+
+    first = resample()
+    later = [resample() for _ in range(repeats)]
+    return {"first_ms": first * 1e3, "later_ms": median(later) * 1e3}
+
+
 def busy_neighbour_visible_ms(sizes=(16, 32, 64), repeats: int = 25) -> dict:
     """Median visible-volume time per octree size, idle and beside a process spinning one core.
 
@@ -130,7 +160,7 @@ def busy_neighbour_visible_ms(sizes=(16, 32, 64), repeats: int = 25) -> dict:
     return {"idle": idle, "busy": busy}
 
 
-def run(repeats: int = 7) -> dict:
+def run(repeats: int = 7, large: bool = False) -> dict:
     camera = FrustumCamera(60, 1.0, 0.2, 2.0)
     points = scene_points()
     model = DetectorModel(alpha=1e7, beta=0.1)
@@ -177,6 +207,9 @@ def run(repeats: int = 7) -> dict:
     result["untouched_256_mb"] = OctreeBelief(256).nbytes / 2**20
     result["steady_update"] = {str(m): steady_update_ms(m) for m in SIZES}
     result["busy_neighbour_visible_ms"] = busy_neighbour_visible_ms()
+    if large:  # minutes: 100 updates and the view graph at 256^3
+        result["steady_update"]["256"] = steady_update_ms(256, repeats=3)
+        result["resample"] = {str(m): resample_ms(m) for m in (*SIZES, 256)}
     return result
 
 
@@ -242,6 +275,21 @@ def print_table(result: dict, console) -> None:
     s.add_row("batched samples / s", f"{result['sample_batch_per_s']:,.0f}", ">= 1,000,000")
     s.add_row("single sample, us", f"{result['sample_single_us']:.2f}", "<= 10")
     s.add_row("untouched 256^3 belief, MB", f"{result['untouched_256_mb']:.6f}", "< 10")
+    if "resample" in result:  # --large
+        big = result["steady_update"]["256"]
+        s.add_row("256^3 update after 100 updates, ms", f"{big['steady_ms']:.0f}", "<= 1000")
+        s.add_row("  the same on a fresh belief, ms", f"{big['fresh_ms']:.0f}", "")
+        s.add_row(
+            "  belief after 100 updates, MB (dense)",
+            f"{big['belief_mb']:.1f} ({big['dense_mb']:.1f})",
+            "<= dense",
+        )
+        for m, r in result["resample"].items():
+            s.add_row(
+                f"view-graph resample {m}^3, ms: first (later)",
+                f"{r['first_ms']:.0f} ({r['later_ms']:.0f})",
+                "later <= 1000" if m == "256" else "",
+            )
     console.print(s)
 
 
@@ -250,7 +298,7 @@ def main(args) -> int:
 
     console = Console()
     with console.status("measuring the belief engine..."):
-        result = run(repeats=args.repeats)
+        result = run(repeats=args.repeats, large=getattr(args, "large", False))
     print_table(result, console)
     if args.json:
         with open(args.json, "w") as f:

@@ -15,6 +15,7 @@ from functools import cache, cached_property
 
 import numpy as np
 import scipy.sparse
+from numba import njit, prange
 
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
@@ -211,22 +212,57 @@ def build_views(
     )
     visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
-    best = np.zeros((len(graph), side**3), dtype=np.int32)
-    cone = np.zeros_like(visible)
-    cos_find = np.cos(np.radians(find_angle_deg))
-    for n, p in enumerate(graph.positions):
-        # One cosine table per node serves both the best view (the most aligned that sees
-        # the voxel) and the Find cone; find_cone over all views at once made (V, n) float
-        # arrays and was most of the build time.
-        block = slice(n * d, (n + 1) * d)
-        u = centers - p
-        dist = np.linalg.norm(u, axis=1)
-        u /= np.maximum(dist, 1e-9)[:, None]
-        cos = dirs[block] @ u.T
-        best[n] = n * d + np.argmax(cos + 2.0 * visible[block], axis=0)
-        cone[block] = (cos >= cos_find) & (dist > 1e-9)
+    best, cone = node_facing(
+        dirs, np.ascontiguousarray(graph.positions, dtype=np.float64), d, centers, visible,
+        float(np.cos(np.radians(find_angle_deg))),
+    )  # fmt: skip
+    cone = np.vstack([cone, np.zeros((1, side**3), dtype=bool)])
     cone[-1] = find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0]
     rows = [bytes(row) for row in table]
     find_visible = visible & cone
     find_rows = [bytes(row) for row in find_visible.view(np.uint8)]
     return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
+
+
+@njit(cache=True, parallel=True)
+def node_facing(dirs, positions, d, centers, visible, cos_find):
+    """Per node, the view that best faces each voxel, and each node view's Find cone.
+
+    For node ``k`` (at ``positions[k]``, views ``k * d .. k * d + d - 1`` with unit axes
+    ``dirs``) and voxel centre ``c``: ``best[k, c]`` is the view that sees ``c`` with the axis
+    most aligned to ``c - p`` (the most aligned of all when none sees it), the first such view
+    when several are equally aligned; ``cone[v, c]`` says ``c`` lies within the angle whose
+    cosine is ``cos_find`` of view ``v``'s axis (a centre at the node itself is in no cone).
+    One pass over the voxels per view, in a fixed order of arithmetic: the same result
+    whatever the memory layout (a matrix product's summation order can depend on alignment).
+    Parallel over nodes.
+    """
+    k, n = positions.shape[0], centers.shape[0]
+    best = np.empty((k, n), dtype=np.int32)
+    cone = np.zeros((k * d, n), dtype=np.bool_)
+    for node in prange(k):
+        p0, p1, p2 = positions[node, 0], positions[node, 1], positions[node, 2]
+        u = np.empty((n, 3))
+        at_node = np.empty(n, dtype=np.bool_)
+        for c in range(n):
+            u0, u1, u2 = centers[c, 0] - p0, centers[c, 1] - p1, centers[c, 2] - p2
+            dist = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+            s = max(dist, 1e-9)
+            u[c, 0], u[c, 1], u[c, 2] = u0 / s, u1 / s, u2 / s
+            at_node[c] = dist <= 1e-9
+        top = np.full(n, -np.inf)
+        arg = np.zeros(n, dtype=np.int32)
+        for r in range(d):
+            v = node * d + r
+            a0, a1, a2 = dirs[v, 0], dirs[v, 1], dirs[v, 2]
+            seen, row = visible[v], cone[v]
+            for c in range(n):
+                cos = a0 * u[c, 0] + a1 * u[c, 1] + a2 * u[c, 2]
+                score = cos + 2.0 if seen[c] else cos
+                if score > top[c] + 1e-12:  # near-equal alignments: the first view
+                    top[c] = score
+                    arg[c] = r
+                row[c] = cos >= cos_find and not at_node[c]
+        for c in range(n):
+            best[node, c] = node * d + arg[c]
+    return best, cone

@@ -7,8 +7,8 @@ rays, no holes at the far plane. The first occupied voxel on a line (a surface) 
 visible; the camera's own voxel never occludes.
 
 Walking a line per voxel is a loop that numpy cannot express, so this module is compiled with
-numba (``parallel=True`` over slabs of the frustum's bounding box). It is the only compiled
-kernel in genmos; keep it tiny.
+numba (``parallel=True`` over slabs of the frustum's bounding box). Keep it tiny; the only
+other compiled kernel is the view set's :func:`~genmos.local3d.views.node_facing`.
 """
 
 from __future__ import annotations

@@ -1,15 +1,16 @@
-"""Compile the line-of-sight kernels before a search starts, so the first step is not slow.
+"""Compile the numba kernels (line of sight, views) before a search starts.
 
-numba compiles :mod:`genmos.local3d.visibility`'s kernels the first time they are called with
-a given signature, and caches the machine code next to the module (``cache=True``): the first
-search after an install (or after the module changed) would otherwise pay seconds of
-compilation inside its first planning step, where it counts as planning time. :func:`warm_up`
-runs a tiny real search (a 16^3 room with a box, one update, one plan, one more update, and
-the simulated detectors' test of a point) so the
-kernels are compiled or loaded with exactly the signatures a search uses, and then compiles the
-parallel frustum kernel with the serial one's signature (a 16^3 room's frustum boxes are too
-small to reach it). The mission runner and ``genmos serve`` call it before their clocks start;
-``./dev setup`` calls it once so the cache is on disk before the first mission.
+numba compiles :mod:`genmos.local3d.visibility`'s kernels and the view set's
+:func:`~genmos.local3d.views.node_facing` the first time they are called with a given
+signature, and caches the machine code next to the module (``cache=True``): the first search
+after an install (or after the module changed) would otherwise pay tens of seconds of
+compilation inside its first planning step, where it counts as planning time.
+:func:`warm_up` runs a tiny real search (a 16^3 room with a box: one update, one plan, one more
+update, and the simulated detectors' test of a point), so the kernels are compiled or loaded
+with exactly the signatures a search uses, then compiles the parallel frustum kernel with the
+serial one's signature (a 16^3 room's frustum boxes are too small to reach it). The mission
+runner and ``genmos serve`` call it before their clocks start; ``./dev setup`` calls it once so
+that the cache is on disk before the first mission.
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ _DONE = False
 
 def kernels() -> dict[str, object]:
     """The compiled kernels by name (numba dispatchers), e.g. to count their signatures."""
-    return {
+    from genmos.local3d import views
+
+    found = {
         name: getattr(visibility, name)
         for name in (
             "_frustum_mask_serial",
@@ -37,6 +40,7 @@ def kernels() -> dict[str, object]:
             "visible_mass",
         )
     }
+    return {**found, "node_facing": views.node_facing}
 
 
 def warm_up(force: bool = False) -> float:
