@@ -16,6 +16,7 @@ from functools import cache, cached_property
 import numpy as np
 import scipy.sparse
 from numba import njit, prange
+from scipy.spatial.transform import Rotation
 
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
@@ -197,7 +198,11 @@ def build_views(
     node_of = np.append(np.repeat(np.arange(len(graph)), d), graph.nearest(current_pose.position))
     dirs = np.vstack([np.tile(node_dirs, (len(graph), 1)), current_pose.rotation[:, 2]])
     cams = np.array([p.position for p in poses])
-    rots = np.ascontiguousarray(np.array([p.rotation.T for p in poses]))
+    # every node has the same d orientations: d rotation matrices, not one per view
+    node_rots = Rotation.from_quat([p.quaternion for p in poses[:d]]).as_matrix()
+    rots = np.concatenate(
+        [np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1)), current_pose.rotation.T[None]]
+    )
     table = view_table(
         np.ascontiguousarray(occ),
         grid.lo,
