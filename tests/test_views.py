@@ -270,3 +270,23 @@ def test_node_facing_matches_brute_force_with_ties_to_the_first_view():
     np.testing.assert_array_equal(cone, want_cone)
     assert not (best % d == 3).any()  # the duplicate of view 1 is never chosen
     assert not cone[d : 2 * d, 0].any()
+
+
+def test_frustum_boxes_hold_every_voxel_centre_in_the_frustum():
+    from genmos.geometry import Pose
+    from genmos.local3d.visibility import frustum_boxes
+
+    rng = np.random.default_rng(5)
+    grid = VoxelGrid((-0.3, 0.2, 0.0), 0.1, 32)
+    side = grid.side(0)
+    centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), 0)
+    cams = rng.uniform(-1.0, 4.0, (60, 3))
+    poses = [look_at(c, c + rng.normal(size=3)) for c in cams]
+    rots = np.array([p.rotation.T for p in poses])
+    local = CAMERA.corners(Pose(np.zeros(3)))
+    blo, bhi = frustum_boxes(local, cams, rots, grid.lo, 0.1, side)
+    idx = np.argwhere(np.ones((side,) * 3, bool))
+    for v, pose in enumerate(poses):
+        inside = CAMERA.in_frustum(pose, centers)
+        in_box = np.all((idx >= blo[v]) & (idx < bhi[v]), axis=1)
+        assert not np.any(inside & ~in_box), f"view {v}: a voxel in the frustum is outside its box"

@@ -23,7 +23,7 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
-from genmos.local3d.visibility import view_table
+from genmos.local3d.visibility import frustum_boxes, view_table
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
@@ -203,6 +203,8 @@ def build_views(
     rots = np.concatenate(
         [np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1)), current_pose.rotation.T[None]]
     )
+    local = camera.corners(Pose(np.zeros(3)))  # the camera frame's corners
+    blo, bhi = frustum_boxes(local, cams, rots, grid.lo, grid.voxel_size(level), side)
     table = view_table(
         np.ascontiguousarray(occ),
         grid.lo,
@@ -213,6 +215,8 @@ def build_views(
         camera.tan_v,
         camera.near,
         camera.far,
+        blo,
+        bhi,
         True,
     )
     visible = table.view(bool)

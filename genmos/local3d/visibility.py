@@ -166,28 +166,40 @@ def lines_clear(occ, lo, vs, cam, targets, surface=False):
 
 
 @njit(cache=True, parallel=True)
-def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, surface=False):
+def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, blo, bhi, surface=False):
     """uint8 (V, n) table: row v marks the voxels (flat C order over ``occ``) seen by view v.
 
     The batched form of :func:`frustum_mask` for many camera poses (``cams`` (V, 3) positions,
-    ``rots`` (V, 3, 3) world-to-camera rotations), parallel over views.
+    ``rots`` (V, 3, 3) world-to-camera rotations; ``blo``, ``bhi`` (V, 3): each frustum's box of
+    voxels, clipped to the grid, as :func:`frustum_boxes` gives), parallel over views.
     """
     n0, n1, n2 = occ.shape
     out = np.zeros((cams.shape[0], n0 * n1 * n2), dtype=np.uint8)
     for v in prange(cams.shape[0]):
         r = rots[v]
         c0, c1, c2 = (cams[v, 0] - lo[0]) / vs, (cams[v, 1] - lo[1]) / vs, (cams[v, 2] - lo[2]) / vs
-        for i in range(n0):
+        for i in range(blo[v, 0], bhi[v, 0]):
             px = lo[0] + (i + 0.5) * vs - cams[v, 0]
-            for j in range(n1):
+            for j in range(blo[v, 1], bhi[v, 1]):
                 py = lo[1] + (j + 0.5) * vs - cams[v, 1]
-                for k in range(n2):
+                for k in range(blo[v, 2], bhi[v, 2]):
                     pz = lo[2] + (k + 0.5) * vs - cams[v, 2]
                     if not _in_frustum(r, px, py, pz, tan_h, tan_v, near, far):
                         continue
                     if _clear(occ, c0, c1, c2, i, j, k, surface):
                         out[v, (i * n1 + j) * n2 + k] = 1
     return out
+
+
+def frustum_boxes(local_corners, cams, rots, lo, vs, side):
+    """Each frustum's box of voxels [blo, bhi) (two (V, 3) int64 arrays), clipped to a grid of
+    ``side`` voxels a side: the voxels whose centres can lie in the frustum, from its corners
+    (``local_corners`` (8, 3) in the camera frame; ``rots`` world-to-camera, as in
+    :func:`view_table`). The box reaches at least half a voxel past every corner."""
+    world = np.einsum("cj,vjk->vck", local_corners, rots) + cams[:, None, :]
+    blo = np.floor((world.min(axis=1) - lo) / vs).astype(np.int64)
+    bhi = np.ceil((world.max(axis=1) - lo) / vs).astype(np.int64) + 1
+    return np.clip(blo, 0, side), np.clip(bhi, 0, side)
 
 
 @njit(cache=True, parallel=True)
