@@ -9,7 +9,6 @@ the mission's ``search.hierarchical`` section (built from them by :mod:`genmos.s
 from __future__ import annotations
 
 from dataclasses import field
-from typing import Literal
 
 import pydantic
 from pydantic import ConfigDict, Field
@@ -127,12 +126,6 @@ class HierarchicalConfig:
         gt=0,
         le=1,
         description="the planner's estimate of a local search finding a target in its region",
-    )
-    stay_model: Literal["learned", "fixed"] = Field(
-        "learned",
-        description="learned: the planner's stay_cost and local_success are the prior of running "
-        "means over the local searches that ended (their durations and detection chances); "
-        "fixed: the configured values",
     )
     seconds_per_step: float | None = Field(
         5.0,

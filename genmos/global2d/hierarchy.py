@@ -50,7 +50,6 @@ from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_gra
 from genmos.global2d.handover import LocalSearches
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.stay_model import StayModel
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.grid import VoxelGrid
@@ -172,14 +171,6 @@ class HierarchicalSearch(SearchAgent):
         self.last_stats: dict = {}
         self.local_visits: list[tuple[float, float]] = []
         self._find_failed = False  # the last global Find found nothing
-        # what the global planner expects of a Stay: learned from the local searches that ended
-        # (the configured values its prior), or the configured values alone
-        self.stay_model = StayModel(
-            config.stay_cost,
-            config.local_success,
-            prior_weight=1.0 if config.stay_model == "learned" else float("inf"),
-        )
-        self._stay_start: tuple[float, float] | None = None  # (elapsed s, box mass) at start
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
         """Prior weights of one target over the coarse map, from its named prior (plugin priors
@@ -284,7 +275,7 @@ class HierarchicalSearch(SearchAgent):
         if self.active is not None and self.locals.should_end(
             self.beliefs2d, self._found, self.targets
         ):
-            self._end_local()
+            self.locals.end()
         if self.active is not None:
             self.locals.steps += 1
             action = self.active.plan()
@@ -319,7 +310,7 @@ class HierarchicalSearch(SearchAgent):
             # A kept search holds every target unfound when it was made, so one is left while
             # the search goes on.
             agent = self.locals.resume(key, self.camera_pose, self._found)
-            self._activate(key, agent, steps=1)
+            self.locals.activate(key, agent, self._local_mass(agent), steps=1)
             action = agent.plan()
             self.last_stats = {"level": "local", **agent.last_stats}
             return action, "local"
@@ -426,8 +417,8 @@ class HierarchicalSearch(SearchAgent):
             len(self.targets),
             self.region.centers(),
             local_rows=self._views.local_rows,
-            stay_cost=self.stay_model.stay_cost,
-            local_success=self.stay_model.local_success,
+            stay_cost=self.config.stay_cost,
+            local_success=self.config.local_success,
             turn_in_place=self.config.planner.turn_in_place,
             fractional_rows=True,
             seconds_per_step=self.config.seconds_per_step,
@@ -474,20 +465,6 @@ class HierarchicalSearch(SearchAgent):
         return most_mass_views(self._fractions, mass, len(self._graph))
 
     # ----------------------------------------------------------------------------- local search
-    def _activate(self, key, agent: LocalSearchAgent, steps: int) -> None:
-        """Make ``agent`` the active local search; note when it started and its box's mass."""
-        mass = self._local_mass(agent)
-        self.locals.activate(key, agent, mass, steps=steps)
-        self._stay_start = (self.elapsed_s, mass)
-
-    def _end_local(self) -> None:
-        """End the active local search; the Stay model learns what it took and saw."""
-        if self._stay_start is not None and self.active is not None:
-            t0, mass0 = self._stay_start
-            self.stay_model.observe(self.elapsed_s - t0, mass0, self._local_mass(self.active))
-        self._stay_start = None
-        self.locals.end()
-
     def _local_mass(self, agent: LocalSearchAgent) -> float:
         unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
         return self.locals.mass(agent, self.beliefs2d, unfound)
@@ -510,7 +487,9 @@ class HierarchicalSearch(SearchAgent):
             )
             agent = self._create_local(pending.box, points)
             self._refresh_2d(self.locals.write_back(agent, self._found))
-            self._activate(self.locals.key(pending.box.center[:2]), agent, steps=0)
+            self.locals.activate(
+                self.locals.key(pending.box.center[:2]), agent, self._local_mass(agent), steps=0
+            )
             self._pending = self._pending_level = None
             self._global_update_s += time.perf_counter() - t0
             return UpdateReport()
