@@ -13,7 +13,8 @@ mission's view graph):
   the robot can take sees the target's centre, within the camera's range, with no box of the
   scene on the line of sight. A camera position is one the robot's ``move_to`` accepts: at a
   height in the arm's range (sampled at ``heights`` levels), clear of every box by the camera's
-  clearance, within ``arm_reach`` of reachable floor. The camera turns to any yaw and pitch,
+  clearance, within ``arm_reach`` of reachable floor and joined, at its height, to the free
+  air above that floor (the arm does not reach through a wall into a closed crate). The camera turns to any yaw and pitch,
   so its field of view never hides a point in range: only the range and occlusion matter.
 
 Everything is vectorised over the floor raster (distance transforms, connected components,
@@ -165,8 +166,9 @@ def _spots_reachable(scenario, spots, reachable, shape, res) -> np.ndarray:
 
 def camera_cells(area, lo, hi, reachable, robot: RobotReach) -> tuple[np.ndarray, np.ndarray]:
     """(H,) camera heights and (H, nx, ny) bool: where the robot can hold its camera at each
-    height (in the room, clear of boxes by ``camera_radius``, within arm reach of reachable
-    floor)."""
+    height: in the room, clear of boxes by ``camera_radius``, within arm reach of reachable
+    floor, and joined at that height to the air above reachable floor (the arm does not pass
+    through a closed box or a wall)."""
     res, r = robot.resolution, robot.camera_radius
     shape = reachable.shape
     heights = np.linspace(robot.min_height, robot.max_height, max(robot.heights, 1))
@@ -182,8 +184,11 @@ def camera_cells(area, lo, hi, reachable, robot: RobotReach) -> tuple[np.ndarray
     out = np.empty((len(heights), *shape), bool)
     for k, z in enumerate(heights):  # a few heights: a loop over levels, not cells
         near_z = (lo[:, 2] - r < z) & (hi[:, 2] + r > z)
-        blocked = box_cells(area, lo[near_z, :2] - r, hi[near_z, :2] + r, res, shape)
-        out[k] = in_reach & inside & ~blocked
+        clear = inside & ~box_cells(area, lo[near_z, :2] - r, hi[near_z, :2] + r, res, shape)
+        # the camera gets there through free space from above the floor the base walks on
+        labels, _ = ndimage.label(clear)
+        joined = np.unique(labels[clear & reachable])
+        out[k] = in_reach & np.isin(labels, joined[joined > 0])
     return heights, out
 
 
