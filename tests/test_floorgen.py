@@ -163,3 +163,41 @@ def test_bad_api_arguments_raise_a_clear_error():
         floorgen.generate_floor(100, -1)
     with pytest.raises(floorgen.FloorGenError, match="--area: expected a number"):
         floorgen.generate_floor("big", 0)
+
+
+MISSIONS = __import__("pathlib").Path(__file__).resolve().parent.parent / "missions"
+
+
+@pytest.mark.parametrize(
+    "name, area, seed", [("office", 100, 1), ("floor", 400, 3)], ids=["office", "floor"]
+)
+def test_the_shipped_generated_missions_validate_and_are_the_generators_output(
+    name, area, seed, capsys
+):
+    world = MISSIONS / "worlds" / f"{name}.yaml"
+    assert world.read_text() == floorgen.generate_floor(area, seed).yaml()
+    assert cli.main(["world", "check", str(world)]) == 0
+    assert cli.main(["validate", str(MISSIONS / f"{name}.yaml")]) == 0
+    assert "OK" in capsys.readouterr().out
+    mission = yaml.safe_load((MISSIONS / f"{name}.yaml").read_text())
+    (x0, y0), (x1, y1) = yaml.safe_load(world.read_text())["floor"].values()
+    assert mission["area"]["bounds"] == {"min": [x0, y0, 0.0], "max": [x1, y1, 1.5]}
+
+
+@pytest.mark.slow
+def test_the_office_mission_starts_and_runs_a_few_hierarchical_steps():
+    from genmos.mission.build import resolve_paths
+    from genmos.mission.runner import run_mission
+    from genmos.mission.schema import load_mission
+
+    mission = resolve_paths(load_mission(MISSIONS / "office.yaml"), MISSIONS)
+    search = mission.search.model_copy(
+        update={"planner": mission.search.planner.model_copy(update={"num_sims": 20})}
+    )
+    mission = mission.model_copy(
+        update={"budget": mission.budget.model_copy(update={"steps": 2}), "search": search}
+    )
+    result = run_mission(mission)
+    assert result.stats.steps == 2, result.message
+    assert "step budget" in result.message and result.ground_truth is not None
+    assert result.ground_truth["cat"] == pytest.approx((9.263, 0.217, 0.795), abs=0.01)

@@ -5,6 +5,11 @@ the outer walls around the floor, the inner walls (their doorways are the gaps),
 furniture as the outline of its box model with its name, the spots where targets can be
 (numbered, named in the legend), the distractor surfaces hatched, the search region dashed,
 and the robot's start with its heading.
+
+A large floor (a generated one: more than ``LARGE_SPOTS`` spots or a side over ``LARGE_SIDE``
+m) is drawn bigger (up to ``LARGE_PIXELS`` along its longer side) with smaller labels: spots
+at the same place share one marker labelled with their numbers, small pieces (chairs) go
+unnamed (their spots name them), and the numbered list of spots is set in columns below.
 """
 
 from __future__ import annotations
@@ -15,6 +20,21 @@ from pathlib import Path
 from genmos.sim.scenarios import Scenario
 
 MIN_PIXELS = 900  # the longer side of the picture, at least
+LARGE_SPOTS = 24
+LARGE_SIDE = 12.0  # m
+LARGE_PIXELS = 2200
+SMALL_PIECE_M2 = 0.3  # unnamed on a large floor
+COLUMN_IN = 2.7  # width of a column of the spot list (inches)
+
+
+def _number_ranges(numbers: list[int]) -> str:
+    """1, 2, 3, 5 -> '1-3,5'."""
+    out, start = [], numbers[0]
+    for a, b in zip(numbers, numbers[1:] + [None]):
+        if b != a + 1:
+            out.append(f"{start}-{a}" if a > start else str(a))
+            start = b
+    return ",".join(out)
 
 
 def draw(scenario: Scenario, output: str | Path, dpi: int = 100) -> Path:
@@ -28,15 +48,27 @@ def draw(scenario: Scenario, output: str | Path, dpi: int = 100) -> Path:
     x0, y0, x1, y1 = scenario.area
     t = scenario.wall_thickness
     w, h = x1 - x0 + 2 * t, y1 - y0 + 2 * t
-    longest = max((len(sp.name) for sp in scenario.spots), default=10)
-    legend_w = max(4.0, 0.1 * longest + 2.0)  # inches beside the plan for the legend
-    plan_in = MIN_PIXELS / dpi
-    scale = plan_in / max(w, h)
-    fig_w, fig_h = w * scale + 1.0 + legend_w, max(h * scale + 1.4, MIN_PIXELS / dpi)
-    fig = plt.figure(figsize=(fig_w, fig_h), dpi=dpi)
-    axw = (w * scale) / fig_w
-    ax = fig.add_axes([0.8 / fig_w, 0.7 / fig_h, axw, 1 - 1.3 / fig_h])
-    panel = (1.0 + w * scale) / fig_w + 0.01  # left edge of the legend panel (figure fraction)
+    large = len(scenario.spots) > LARGE_SPOTS or max(w, h) > LARGE_SIDE
+    if large:
+        scale = min(LARGE_PIXELS / max(w, h), 100.0) / dpi  # inches per metre
+        columns = max(1, min(5, int(w * scale // COLUMN_IN) - 1))  # and the legend beside them
+        rows = -(-len(scenario.spots) // columns)
+        list_h = 0.16 * rows + 0.6
+        fig_w, fig_h = w * scale + 1.2, h * scale + 1.4 + list_h
+        fig = plt.figure(figsize=(fig_w, fig_h), dpi=dpi)
+        ax = fig.add_axes(
+            [0.8 / fig_w, (0.5 + list_h) / fig_h, w * scale / fig_w, h * scale / fig_h]
+        )
+    else:
+        longest = max((len(sp.name) for sp in scenario.spots), default=10)
+        legend_w = max(4.0, 0.1 * longest + 2.0)  # inches beside the plan for the legend
+        plan_in = MIN_PIXELS / dpi
+        scale = plan_in / max(w, h)
+        fig_w, fig_h = w * scale + 1.0 + legend_w, max(h * scale + 1.4, MIN_PIXELS / dpi)
+        fig = plt.figure(figsize=(fig_w, fig_h), dpi=dpi)
+        axw = (w * scale) / fig_w
+        ax = fig.add_axes([0.8 / fig_w, 0.7 / fig_h, axw, 1 - 1.3 / fig_h])
+        panel = (1.0 + w * scale) / fig_w + 0.01  # left edge of the legend panel (figure fraction)
     ax.set_aspect("equal")
     ax.set_xlim(x0 - t - 0.1, x1 + t + 0.1)
     ax.set_ylim(y0 - t - 0.1, y1 + t + 0.1)
@@ -101,17 +133,43 @@ def draw(scenario: Scenario, output: str | Path, dpi: int = 100) -> Path:
             )
             xs += [lo[0], hi[0]]
             ys += [lo[1], hi[1]]
+        if large and (max(xs) - min(xs)) * (max(ys) - min(ys)) < SMALL_PIECE_M2:
+            continue
         ax.text(  # above the piece: the spots on it stay visible
             (min(xs) + max(xs)) / 2,
             max(ys) + 0.04,
             piece.name,
             ha="center",
             va="bottom",
-            fontsize=10,
+            fontsize=6 if large else 10,
             zorder=5,
-            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85},
+            bbox={
+                "boxstyle": "round,pad=0.1" if large else "round,pad=0.2",
+                "fc": "white",
+                "ec": "none",
+                "alpha": 0.6 if large else 0.85,
+            },
         )
-    for k, spot in enumerate(scenario.spots, 1):
+    if large:
+        places: dict[tuple[int, int], list[int]] = {}
+        for k, spot in enumerate(scenario.spots, 1):
+            x, y, _ = spot.position
+            places.setdefault((round(x / 0.05), round(y / 0.05)), []).append(k)
+        for numbers in places.values():
+            x, y, _ = scenario.spots[numbers[0] - 1].position
+            ax.plot(x, y, "o", ms=6, mfc="#d1495b", mec="white", mew=0.8, zorder=6)
+            ax.text(
+                x + 0.09,
+                y + 0.04,
+                _number_ranges(numbers),
+                ha="left",
+                va="bottom",
+                color="#8e1b2c",
+                fontsize=6,
+                fontweight="bold",
+                zorder=7,
+            )
+    for k, spot in enumerate(scenario.spots if not large else (), 1):
         x, y, z = spot.position
         ax.plot(x, y, "o", ms=13, mfc="#d1495b", mec="white", mew=1.5, zorder=6)
         ax.text(
@@ -150,29 +208,53 @@ def draw(scenario: Scenario, output: str | Path, dpi: int = 100) -> Path:
         Rectangle((0, 0), 1, 1, color=wall),
     ]
     labels += ["spot (numbered below)", "wall (gaps: doorways)"]
-    spots = "\n".join(
-        f"{k:>2}  {sp.name}  (z {sp.position[2]:.2f} m)" for k, sp in enumerate(scenario.spots, 1)
-    )
-    fig.legend(
-        handles,
-        labels,
-        loc="upper left",
-        fontsize=11,
-        framealpha=1.0,
-        facecolor="white",
-        edgecolor="#888888",
-        bbox_to_anchor=(panel, 0.93),
-    )
-    fig.text(
-        panel,
-        0.66,
-        "spots\n" + spots,
-        ha="left",
-        va="top",
-        fontsize=11 if len(scenario.spots) <= 20 else 8,
-        family="monospace",
-        bbox={"boxstyle": "round,pad=0.5", "fc": "white", "ec": "#888888"},
-    )
+    pad = 3 if large else 2
+    lines = [
+        f"{k:>{pad}}  {sp.name}  (z {sp.position[2]:.2f} m)"
+        for k, sp in enumerate(scenario.spots, 1)
+    ]
+    if large:
+        fig.legend(
+            handles,
+            labels,
+            loc="upper right",
+            fontsize=9,
+            framealpha=1.0,
+            edgecolor="#888888",
+            bbox_to_anchor=((0.8 + w * scale) / fig_w, (0.3 + list_h) / fig_h),
+        )
+        for c in range(columns):
+            fig.text(
+                (0.8 + c * COLUMN_IN) / fig_w,
+                (0.3 + list_h) / fig_h,
+                ("spots\n" if c == 0 else "\n") + "\n".join(lines[c * rows : (c + 1) * rows]),
+                ha="left",
+                va="top",
+                fontsize=7,
+                family="monospace",
+            )
+    else:
+        spots = "\n".join(lines)
+        fig.legend(
+            handles,
+            labels,
+            loc="upper left",
+            fontsize=11,
+            framealpha=1.0,
+            facecolor="white",
+            edgecolor="#888888",
+            bbox_to_anchor=(panel, 0.93),
+        )
+        fig.text(
+            panel,
+            0.66,
+            "spots\n" + spots,
+            ha="left",
+            va="top",
+            fontsize=11 if len(scenario.spots) <= 20 else 8,
+            family="monospace",
+            bbox={"boxstyle": "round,pad=0.5", "fc": "white", "ec": "#888888"},
+        )
     output = Path(output)
     fig.savefig(output, dpi=dpi, facecolor="white")
     plt.close(fig)
