@@ -201,3 +201,40 @@ def test_the_office_mission_starts_and_runs_a_few_hierarchical_steps():
     assert result.stats.steps == 2, result.message
     assert "step budget" in result.message and result.ground_truth is not None
     assert result.ground_truth["cat"] == pytest.approx((9.263, 0.217, 0.795), abs=0.01)
+
+
+def test_the_rendered_camera_detects_the_cat_from_each_kind_of_spots_witness(tmp_path):
+    """The check against the simulator: with the cat on a spot of each kind, the robot moves
+    its camera to the check's witness viewpoint, looks at the spot, and the sim detector
+    (rendered segmentation, 30 pixels) reports the cat."""
+    from genmos.geometry import look_at
+    from genmos.sim.detector import SimDetector
+    from genmos.sim.robot import SimRobotDriver
+
+    floor = floorgen.generate_floor(60, 1)
+    world = dict(floor.world, distractors=0)
+    names = [s["name"] for s in world["spots"]]
+    kinds = ("on_top_of", "under", "behind", "inside")
+    picks = {next((n for s, n in zip(world["spots"], names) if k in s), None) for k in kinds}
+    picks |= {n for n in names if "board" in n}
+    picks.discard(None)
+    assert len(picks) >= 4
+    others = [n for n in names if n not in picks][:2]
+    world["placements"] = [{"cat": n, "mug": others[0], "duck": others[1]} for n in sorted(picks)]
+    path = tmp_path / "w.yaml"
+    path.write_text(yaml.safe_dump(world, sort_keys=False))
+    scenario = parse_world(world, "w")
+    report = reach.check(scenario)
+    for i, name in enumerate(sorted(picks)):
+        k = names.index(name)
+        robot = SimRobotDriver(
+            {"world": str(path), "target_placement": i, "targets": ["cat"], "distractors": 0}
+        )
+        robot.connect()
+        try:
+            centre = np.array(scenario.spots[k].position) + [0, 0, reach.TARGET_HALF_HEIGHT]
+            moved = robot.move_to(look_at(np.array(report.witnesses[k]), centre))
+            assert moved.ok, (name, moved.message)
+            assert SimDetector({"objects": ["cat"]}).detect(robot.capture()), name
+        finally:
+            robot.close()

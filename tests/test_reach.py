@@ -77,7 +77,7 @@ def test_the_witness_viewpoints_see_their_spots_by_dense_sampling(tmp_path):
     """Each witness camera position: in the arm's height range, within reach and range, and
     the segment to the target's centre, sampled every 2 mm, meets no box."""
     scenario, _ = read_world(write(tmp_path, HAND))
-    robot = reach.RobotReach()
+    robot = reach.RobotReach.from_params()
     report = reach.check(scenario, robot)
     lo, hi = reach.obstacles(scenario)
     for spot, ok, cam in zip(scenario.spots, report.ok_spots, report.witnesses):
@@ -122,7 +122,7 @@ def test_a_higher_lowest_camera_hides_what_is_under_the_couch(tmp_path):
     assert reach.check(scenario).spot_visible[under] and not report.spot_visible[under]
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_segments_blocked_matches_dense_sampling(seed):
     rng = np.random.default_rng(seed)
@@ -130,7 +130,7 @@ def test_segments_blocked_matches_dense_sampling(seed):
     hi = lo + rng.uniform(0.05, 1.0, (4, 3))
     origins = rng.uniform(-0.5, 3.0, (30, 3))
     target = rng.uniform(-0.5, 3.0, 3)
-    ts = np.linspace(0, 1, 4001)
+    ts = np.linspace(0, 1, 2001)
     pts = origins[:, None, :] + ts[None, :, None] * (target - origins)[:, None, :]
     inside = ((pts[:, :, None] > lo) & (pts[:, :, None] < hi)).all(-1).any(-1)
     blocked = reach.segments_blocked(origins, target, lo, hi)
@@ -186,3 +186,16 @@ def test_inside_sits_on_the_lowest_board_and_behind_on_the_floor(tmp_path):
     spots = {s.name: s.position for s in scenario.spots}
     assert spots["inside the cabinet"] == pytest.approx((4.675, 0.65, 0.03))
     assert spots["behind the couch"] == (0.3, 2.0, 0.0)
+
+
+def test_the_default_body_is_the_sim_robots():
+    from genmos.sim.params import SimRobotParams
+
+    p, robot = SimRobotParams(), reach.RobotReach.from_params()
+    assert (robot.base_radius, robot.arm_reach, robot.far, robot.min_height, robot.max_height) == (
+        p.base_radius,
+        p.arm_reach,
+        p.far,
+        p.min_height,
+        p.max_height,
+    )

@@ -548,7 +548,7 @@ def generate_floor(area_m2: float, seed: int, robot=None) -> GeneratedFloor:
         raise FloorGenError(f"--seed: expected an integer >= 0, got {seed!r}")
     rng = np.random.default_rng(int(seed))
     style = str(rng.choice(["office", "home"]))
-    robot = robot or reach.RobotReach()
+    robot = robot or reach.RobotReach.from_params()
     for _ in range(MAX_LAYOUTS):
         lay = _layout(rng, area, style)
         furniture, spots, surfaces = _furnish(rng, lay, _Namer())

@@ -10,8 +10,8 @@ mission's view graph):
 - free floor the robot cannot reach (pockets and closed rooms), with their area;
 - per spot, whether it is *reachable* (the open space it lies in, bounded by walls only, holds
   reachable floor: a spot in a room without a door is not) and *visible*: some camera position
-  the robot can take sees the target's centre, within the camera's range, with no box of the
-  scene on the line of sight. A camera position is one the robot's ``move_to`` accepts: at a
+  the robot can take sees the target's centre, within the camera's range (and ``TARGET_RADIUS``
+  clear of the target's centre), with no box of the scene on the line of sight. A camera position is one the robot's ``move_to`` accepts: at a
   height in the arm's range (sampled at ``heights`` levels), clear of every box by the camera's
   clearance, within ``arm_reach`` of reachable floor and joined, at its height, to the free
   air above that floor (the arm does not reach through a wall into a closed crate). The camera turns to any yaw and pitch,
@@ -32,23 +32,25 @@ from scipy import ndimage
 from genmos.sim.navigation import box_cells, free_floor, grid_shape
 from genmos.sim.scenarios import Scenario
 
-CHUNK = 256  # candidate rays tested at once (nearest first)
+CHUNK = 256  # candidate rays tested at once (those nearest half the camera's range first)
 TARGET_HALF_HEIGHT = 0.07  # the centre of a target above its spot (the cat is about 0.14 m tall)
+TARGET_RADIUS = 0.2  # a camera keeps this far from a target's centre (the cat's box and a margin)
 
 
 @dataclass(frozen=True)
 class RobotReach:
-    """The robot's body as the check needs it (defaults: the sim robot's defaults)."""
+    """The robot's body as the check needs it; :meth:`from_params` takes it from the sim
+    robot's parameters (their defaults are the one definition of the defaults)."""
 
-    base_radius: float = 0.25
-    base_height: float = 0.7
-    arm_reach: float = 0.8
-    camera_radius: float = 0.05
-    min_height: float = 0.3
-    max_height: float = 1.2
-    near: float = 0.2
-    far: float = 1.5
-    resolution: float = 0.05
+    base_radius: float
+    base_height: float
+    arm_reach: float
+    camera_radius: float
+    min_height: float
+    max_height: float
+    near: float
+    far: float
+    resolution: float
     heights: int = 5  # camera heights sampled from min_height to max_height
     view_step: float = 0.1  # spacing of the candidate camera positions (m)
 
@@ -103,9 +105,9 @@ def obstacles(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 def check(scenario: Scenario, robot: RobotReach | None = None, min_pocket_m2: float = 0.5):
-    """The :class:`ReachReport` of ``scenario`` for ``robot`` (default :class:`RobotReach`);
-    ``pockets`` lists unreachable free floor of at least ``min_pocket_m2``."""
-    robot = robot or RobotReach()
+    """The :class:`ReachReport` of ``scenario`` for ``robot`` (default: the sim robot's
+    defaults); ``pockets`` lists unreachable free floor of at least ``min_pocket_m2``."""
+    robot = robot or RobotReach.from_params()
     res = robot.resolution
     area = scenario.area
     shape = grid_shape(area, res)
@@ -235,11 +237,13 @@ def _spots_visible(area, lo, hi, spots, reachable, shape, robot: RobotReach):
         k_idx, i_idx, j_idx = np.nonzero(sub[:, i0:i1, j0:j1])
         cand = np.stack([xs[i0 + i_idx], ys[j0 + j_idx], heights[k_idx]], axis=1)
         dist = np.linalg.norm(cand - target, axis=1)
-        keep = (dist >= robot.near) & (dist <= robot.far)
+        keep = (dist >= max(robot.near, TARGET_RADIUS + robot.camera_radius)) & (dist <= robot.far)
         cand, dist = cand[keep], dist[keep]
         if not len(cand):
             continue
-        cand = cand[np.argsort(dist, kind="stable")]  # the nearest first: most spots end early
+        # mid-range first: most spots end in the first chunk, with a witness that sees the
+        # whole target rather than a close-up
+        cand = cand[np.argsort(np.abs(dist - robot.far / 2), kind="stable")]
         gap = np.maximum(np.maximum(lo[:, :2] - target[:2], target[:2] - hi[:, :2]), 0.0)
         close = np.hypot(gap[:, 0], gap[:, 1]) <= robot.far
         box_lo, box_hi = lo[close], hi[close]
