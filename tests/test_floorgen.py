@@ -132,7 +132,9 @@ def test_generate_writes_a_file_world_check_accepts(tmp_path, capsys):
     out = tmp_path / "floor.yaml"
     assert cli.main(["world", "generate", "--area", "80", "--seed", "7", "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
-    assert out.read_text() == floorgen.generate_floor(80, 7).yaml()
+    floor = floorgen.generate_floor(80, 7)
+    assert out.read_text() == floor.yaml()
+    assert read_world(out)[0] == floor.scenario("floor")
     assert yaml.safe_load(out.read_text())["floor"]["max"]
     read_world(out)
     assert cli.main(["world", "check", str(out)]) == 0

@@ -57,7 +57,6 @@ def _path(name: str) -> str:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from genmos.fileio import atomic_write_text
     from genmos.sim.floorgen import AREA_RANGE, FloorGenError, generate_floor
 
     if args.file is not None:
@@ -79,7 +78,7 @@ def _generate(args: argparse.Namespace) -> int:
         print(f"genmos world generate: {exc}", file=sys.stderr)
         return 2
     try:
-        atomic_write_text(args.output, floor.yaml())
+        floor.write(args.output)
     except OSError as exc:
         print(
             f"genmos world generate: cannot write {args.output}: {exc.strerror or exc}",

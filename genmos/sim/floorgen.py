@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -97,6 +98,19 @@ class GeneratedFloor:
     corridors: tuple[Rect, ...]
     doors: tuple[Doorway, ...]
     dropped_spots: tuple[str, ...]
+
+    def scenario(self, name: str | None = None):
+        """The :class:`~genmos.sim.scenarios.Scenario` of the world (for ``SimWorld``)."""
+        from genmos.sim.worldfile import parse_world
+
+        return parse_world(self.world, name or f"floor-{self.area_m2:g}-{self.seed}")
+
+    def write(self, path) -> Path:
+        """Write the world file (atomically) at ``path``; returns the path (a mission's
+        ``world: ./floor.yaml`` reads it)."""
+        from genmos.fileio import atomic_write_text
+
+        return atomic_write_text(path, self.yaml())
 
     def yaml(self) -> str:
         """The world file's text (same bytes for the same seed and area)."""
