@@ -227,3 +227,18 @@ def test_adding_occluders_never_reveals_a_cell():
         b = fan_visible(grid_region(more, 0.3), xy, yaw, 70.0, 3.0)
         # a cell newly made an occluder may be seen now only if it was seen before
         assert not (b & ~a).any()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_short_fan_in_a_large_area_is_the_reference_fan(seed):
+    """fan_visible looks only at the cells within ``far`` of the camera: in an area much larger
+    than the fan (the camera inside, on the edge or outside it) the result is still the
+    all-cells reference."""
+    rng = np.random.default_rng(seed)
+    region = grid_region(empty(60), cell=0.3, origin=(-2.0, 1.0))
+    for _ in range(15):
+        xy = region.origin + rng.uniform(-1.0, 19.0, 2)
+        yaw, fov, far = rng.uniform(-4, 4), rng.uniform(20, 180), rng.uniform(0.2, 4.0)
+        near = rng.uniform(0, far / 2)
+        got = fan_visible(region, xy, yaw, fov, far, near)
+        assert np.array_equal(got, fan_reference(region, xy, yaw, fov, far, near))

@@ -24,15 +24,25 @@ def fan_visible(
 ) -> np.ndarray:
     """Bool mask [ix, iy] of the cells seen from (x, y) looking along ``yaw`` (rad)."""
     xy = np.asarray(xy, dtype=float)[:2]
-    centers = region.centers().reshape(region.shape + (2,))
-    d = centers - xy
+    # only the cells whose centres can lie within ``far`` (a cell of margin each side): the
+    # work stays the fan's, whatever the area
+    shape = np.array(region.shape)
+    lo = np.clip(np.floor((xy - far - region.origin) / region.cell_size) - 1, 0, shape)
+    hi = np.clip(np.ceil((xy + far - region.origin) / region.cell_size) + 1, 0, shape)
+    lo, hi = lo.astype(np.int64), hi.astype(np.int64)
+    window = np.stack(
+        np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij"), -1
+    )
+    d = region.centers(window.reshape(-1, 2)).reshape(window.shape) - xy
     dist = np.linalg.norm(d, axis=2)
     ang = np.abs((np.arctan2(d[..., 1], d[..., 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
-    cand = (dist >= near) & (dist <= far) & (ang <= np.radians(fov_deg) / 2)
+    cand = np.zeros(region.shape, dtype=bool)
+    cand[lo[0] : hi[0], lo[1] : hi[1]] = (
+        (dist >= near) & (dist <= far) & (ang <= np.radians(fov_deg) / 2)
+    )
     cells = np.argwhere(cand)
     if len(cells) == 0 or not region.occluders.any():
         return cand
-    shape = np.array(region.shape)
     p = (xy - region.origin) / region.cell_size  # in cell units
     q = cells + 0.5
     seg = q - p  # (K, 2)
