@@ -8,6 +8,10 @@ is the bench's cat, with the support prior, and Stays are priced out so that eve
 global one. The first plan after the first observation is timed (it samples the topological
 graph), then ``plans`` more, each after a move to where the planner sent the robot. The
 points are sampled every 0.05 m (``bench hier``: 0.03 m), which only the set-up feels.
+
+Beside the plans, the map of the area: the sparse :class:`~genmos.global2d.chunkmap.ChunkedMap`
+at the local search's resolution (its build time from the points and its memory) against the
+one cube the hierarchy holds (its voxel side grows with the area; its memory as dense bools).
 """
 
 from __future__ import annotations
@@ -74,6 +78,30 @@ def tiled_lobby(n: int, spacing: float = 0.03) -> tuple[np.ndarray, tuple]:
     return points, ((0.0, 0.0, 0.0), (n * ROOM, n * ROOM, 1.5))
 
 
+def time_map(points: np.ndarray, area: tuple, resolution: float, cube) -> dict:
+    """Build time (ms) and memory (MB) of the sparse map of ``points`` at ``resolution``, beside
+    the hierarchy's cube ``cube`` (a VoxelGrid): its voxel side, the build time of its
+    OccupancyOctree and its size as dense bools."""
+    from genmos.global2d.chunkmap import ChunkedMap
+    from genmos.local3d.occupancy import OccupancyOctree
+
+    t0 = time.perf_counter()
+    chunked = ChunkedMap(area[0], resolution)
+    chunked.add_points(points)
+    t1 = time.perf_counter()
+    OccupancyOctree(cube).add_points(points)
+    t2 = time.perf_counter()
+    return {
+        "map_voxel_m": resolution,
+        "map_build_ms": 1000 * (t1 - t0),
+        "map_mb": chunked.nbytes / 1e6,
+        "map_chunks": len(chunked.chunks),
+        "cube_voxel_m": cube.resolution,
+        "cube_build_ms": 1000 * (t2 - t1),
+        "cube_mb": cube.size**3 / 1e6,
+    }
+
+
 def time_plans(n: int, plans: int = 5, spacing: float = 0.05, seed: int = 0) -> dict:
     """Times (ms) of the first global plan and the next ``plans`` global plans in an ``n`` x
     ``n`` tiled lobby, with the ``bench hier`` configuration (Stays priced out, so that every
@@ -104,6 +132,7 @@ def time_plans(n: int, plans: int = 5, spacing: float = 0.05, seed: int = 0) -> 
         "next_plan_ms": median(times[1:]) if plans else float("nan"),
         "graph_samples": agent.graph_samples,
         "plans": plans + 1,
+        **time_map(points, area, cfg.local.resolution, agent.map_grid),
     }
 
 
@@ -124,7 +153,15 @@ def main(args) -> int:
         rows.append(time_plans(n, args.repeats, seed=args.seed))
         console.print(f"{rows[-1]['area_m2']:.0f} m^2 done", style="dim")
     t = Table(title="genmos bench global: one global plan in a tiled lobby (ms)")
-    for col in ("area m^2", "first plan ms", "next plan ms (median)", "graph samples"):
+    cols = (
+        "area m^2",
+        "first plan ms",
+        "next plan ms (median)",
+        "graph samples",
+        "sparse map: voxel m / build ms / MB",
+        "cube: voxel m / build ms / MB",
+    )
+    for col in cols:
         t.add_column(col, justify="right")
     for r in rows:
         t.add_row(
@@ -132,6 +169,8 @@ def main(args) -> int:
             f"{r['first_plan_ms']:.0f}",
             f"{r['next_plan_ms']:.0f}",
             f"{r['graph_samples']} / {r['plans']}",
+            f"{r['map_voxel_m']:.2f} / {r['map_build_ms']:.0f} / {r['map_mb']:.1f}",
+            f"{r['cube_voxel_m']:.3f} / {r['cube_build_ms']:.0f} / {r['cube_mb']:.1f}",
         )
     console.print(t)
     if args.json:
