@@ -74,6 +74,10 @@ class HierarchicalConfig:
         local_mass_threshold: a local search ends when the 2D belief mass of its region (over
             unfound targets, averaged) drops below this fraction of what it was at hand-over.
         local_max_steps: ... or after this many local steps.
+        max_local_searches: at most this many local searches are kept (their octrees, views and
+            planners); past it the least recently used is dropped. Its beliefs are in the
+            record already (every frame it took was written back, and the 2D belief is the
+            record's marginal), so a return there makes a fresh search from the record.
         stay_cost: the planner's estimate (s) of what a local search costs.
         local_success: the planner's estimate of the chance a local search finds a target
             that is in its region.
@@ -116,6 +120,10 @@ class HierarchicalConfig:
         description="a local search ends when its region keeps less than this share of its mass",
     )
     local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
+    # a lobby search (300 s, local searches of 30-45 s) makes fewer than 16: unchanged there
+    max_local_searches: int = Field(
+        16, ge=1, description="local searches kept; past it the least recently used is dropped"
+    )
     # stay_cost / local_success: what a 15-step local search takes and clears of its box in the
     # lobby (about 30-45 s, 50-60% of the box's mass).
     stay_cost: float = Field(

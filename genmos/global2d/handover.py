@@ -6,7 +6,9 @@ the robot with the most unfound 2D mass, or a kept region nearly as good), its o
 map grid by whole voxels (:meth:`LocalSearches.box`). The local agent made there gets its
 beliefs before construction: slices of the belief of record
 (:class:`~genmos.global2d.area_belief.AreaBelief`). Agents are kept by region; a return visit
-resumes one through :meth:`LocalSearchAgent.resume` with fresh slices. The active search ends
+resumes one through :meth:`LocalSearchAgent.resume` with fresh slices; past
+``max_local_searches`` the least recently used is dropped (:meth:`LocalSearches.activate`), its
+time kept in the totals. The active search ends
 when its region's mass drops below a share of what it held, its targets are found, its step
 budget is spent, or it saw a target beyond its box.
 """
@@ -59,6 +61,11 @@ class LocalSearches:
         self.steps = 0  # local steps of the active search since it was (re)started
         self.exit_requested = False  # end the active search at the next plan
         self._mass0 = 1.0
+        # planning and update seconds of the searches dropped past max_local_searches
+        self.dropped_planning_s = 0.0
+        self.dropped_update_s = 0.0
+        self._last_use: dict[Key, int] = {}  # per kept search, when it was last made active
+        self._uses = 0
 
     # ----------------------------------------------------------------------------- where
     def box(self, center_xy) -> Box3D:
@@ -177,8 +184,23 @@ class LocalSearches:
     def activate(self, key: Key, agent: LocalSearchAgent, mass: float, steps: int) -> None:
         """Make ``agent`` the active search; its region now holds ``mass`` (see :meth:`mass`)."""
         self.agents[key] = agent
+        self._uses += 1
+        self._last_use[key] = self._uses
         self.active, self.active_key = agent, key
         self._mass0, self.steps = max(mass, 1e-12), steps
+        self._drop_least_recent()
+
+    def _drop_least_recent(self) -> None:
+        """Drop the least recently used searches past ``max_local_searches``. Nothing of their
+        beliefs is lost: every frame they took was written back into the record (a write now
+        would undo what later frames folded in there)."""
+        while len(self.agents) > self.config.max_local_searches:
+            key = min(self.agents, key=self._last_use.__getitem__)
+            agent = self.agents.pop(key)
+            del self._last_use[key]
+            self._recorded.pop(id(agent), None)
+            self.dropped_planning_s += agent.planning_s
+            self.dropped_update_s += agent.update_s
 
     def end(self) -> None:
         self.active = self.active_key = None

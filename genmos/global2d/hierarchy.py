@@ -208,11 +208,13 @@ class HierarchicalSearch(SearchAgent):
 
     @property
     def planning_s(self) -> float:
-        return self._global_planning_s + sum(a.planning_s for a in self.local_agents.values())
+        kept = sum(a.planning_s for a in self.local_agents.values())
+        return self._global_planning_s + kept + self.locals.dropped_planning_s
 
     @property
     def update_s(self) -> float:
-        return self._global_update_s + sum(a.update_s for a in self.local_agents.values())
+        kept = sum(a.update_s for a in self.local_agents.values())
+        return self._global_update_s + kept + self.locals.dropped_update_s
 
     @property
     def elapsed_s(self) -> float:
