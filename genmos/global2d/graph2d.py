@@ -10,8 +10,10 @@ Only the K x K lengths between the nodes are worked out (:func:`node_distances`)
 at most :data:`PATH_PIXELS` pixels: the fine raster itself in a room or a small floor (exact), and
 above that a sub-lattice of every f-th fine pixel (f a power of two), whose edges are fine paths
 of the same length. The work per graph is then bounded whatever the area; the lengths are those
-of paths on the fine raster, so never shorter than its shortest ones but for the joins of the
-cells to the lattice, and stay within a tested bound of them (``test_lattice_*``).
+of paths on the fine raster, so never shorter than its shortest ones by more than the joins of
+the cells to the lattice (2 sqrt 2 f fine pixels), and on the tiled lobby with its furniture at
+most 10% + 5 lattice steps longer (``test_lattice_lengths_are_within_the_bound_*``); a passage
+narrower than the lattice can see makes a longer detour, never an infinite one.
 """
 
 from __future__ import annotations
