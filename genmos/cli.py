@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from genmos.cliutil import HelpFormatter, add_command
+
 DESCRIPTION = """\
 genmos searches for objects in 3D with a robot's movable camera: it keeps a belief over
 where each target is, plans the next viewpoint, and says when a target is found and where.
@@ -35,15 +37,18 @@ examples:
 (missions.md, plugins.md, protocol.md) in the source tree."""
 
 
-class HelpFormatter(argparse.HelpFormatter):
-    """Fills description paragraphs to the terminal; keeps an ``example(s):`` block as written."""
+BENCH_HELP = """\
+measure speed and search success (belief engine, the paper's Table I, ...)
 
-    def _fill_text(self, text, width, indent):
-        if text.lstrip().startswith(("example:", "examples:")):
-            return "".join(indent + line for line in text.splitlines(keepends=True))
-        paragraphs = [p for p in text.split("\n\n") if p.strip()]
-        fill = super()._fill_text
-        return "\n\n".join(fill(p, width, indent) for p in paragraphs)
+Run one of the benchmarks whose figures the README reports: core (belief updates, sampling and
+inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded trials per prior, resolution and
+planner), hier (the hierarchical search in the lobby), global (one global plan in tiled lobbies of
+25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.
+
+examples:
+  genmos bench core --json core.json
+  genmos bench paper --only occupancy-32-pouct --trials 5
+"""
 
 
 class _VersionAction(argparse.Action):
@@ -116,17 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    bench = sub.add_parser(
-        "bench",
-        help="measure speed and search success (belief engine, the paper's Table I, ...)",
-        description="Run one of the benchmarks whose figures the README reports: core (belief "
-        "updates, sampling and inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded "
-        "trials per prior, resolution and planner), hier (the hierarchical search in the lobby), "
-        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
-        epilog="examples:\n  genmos bench core --json core.json\n"
-        "  genmos bench paper --only occupancy-32-pouct --trials 5",
-        formatter_class=HelpFormatter,
-    )
+    bench = add_command(sub, "bench", _bench, BENCH_HELP)
     bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument(
@@ -164,7 +159,6 @@ def build_parser() -> argparse.ArgumentParser:
     from genmos.bench.executor import add_arguments
 
     add_arguments(bench)
-    bench.set_defaults(func=_bench)
 
     for register in _extra_commands():
         register(sub)

@@ -70,3 +70,16 @@ def test_version_names_genmos_python_and_the_key_libraries():
         assert table[dist] == metadata.version(dist)
     o3d = "open3d-cpu" if "open3d-cpu" in table else "open3d"
     assert table[o3d] == metadata.version(o3d)
+
+
+def test_a_help_block_splits_into_summary_description_and_examples():
+    from genmos.cliutil import split_help
+
+    text = "say hello\n\nSay hello to\nthe world.\n\nSecond paragraph.\n\nexamples:\n  genmos hi\n"
+    assert split_help(text) == (
+        "say hello",
+        "Say hello to\nthe world.\n\nSecond paragraph.",
+        "examples:\n  genmos hi",
+    )
+    with pytest.raises(ValueError, match="summary line"):
+        split_help("say hello\n\nno examples here\n")

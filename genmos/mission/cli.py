@@ -6,25 +6,37 @@ import argparse
 import sys
 from pathlib import Path
 
+from genmos.cliutil import add_command
+
+RUN_HELP = """\
+search: run a mission file on its robot (or in simulation)
+
+Run a mission: connect the robot the mission names, search until every target is found or the
+budget ends, and write the report folder (report.json first, then the pictures). SIGINT (Ctrl-C),
+SIGTERM and SIGHUP stop the run cleanly: the report is written and the robot released. Exit status:
+0 every target found, 1 partial or failed, 2 invalid mission, 128 + the signal's number when
+stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
+
+examples:
+  genmos run missions/lobby.yaml       the simulated lobby; report in reports/lobby
+  genmos run missions/kitchen.yaml --seed 3 --report /tmp/k3
+mission files: docs/missions.md
+"""
+
+VALIDATE_HELP = """\
+check a mission file without running it
+
+Check a mission file without moving anything: every key and value, the robot and detector plugin
+names and their params, and the files it names. Prints every problem with its line; exit 1 on
+error.
+
+example:
+  genmos validate missions/kitchen.yaml
+"""
+
 
 def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
-
-    run = subparsers.add_parser(
-        "run",
-        help="search: run a mission file on its robot (or in simulation)",
-        description="Run a mission: connect the robot the mission names, search until every target "
-        "is found or the budget ends, and write the report folder (report.json first, then the "
-        "pictures). SIGINT (Ctrl-C), SIGTERM and SIGHUP stop the run cleanly: the report is "
-        "written and the robot released. Exit status: 0 every target found, 1 partial or failed, "
-        "2 invalid mission, 128 + the signal's number when stopped (130 Ctrl-C, 143 SIGTERM, "
-        "129 SIGHUP).",
-        epilog="examples:\n"
-        "  genmos run missions/lobby.yaml       the simulated lobby; report in reports/lobby\n"
-        "  genmos run missions/kitchen.yaml --seed 3 --report /tmp/k3\n"
-        "mission files: docs/missions.md",
-        formatter_class=HelpFormatter,
-    )
+    run = add_command(subparsers, "run", run_command, RUN_HELP)
     run.add_argument("mission", help="the mission YAML file")
     run.add_argument(
         "--report",
@@ -48,20 +60,10 @@ def register(subparsers) -> None:
         help="stream the search live to a rerun viewer (needs a display); the recording is "
         "written as well",
     )
-    run.set_defaults(func=run_command)
 
-    validate = subparsers.add_parser(
-        "validate",
-        help="check a mission file without running it",
-        description="Check a mission file without moving anything: every key and value, the robot "
-        "and detector plugin names and their params, and the files it names. Prints every problem "
-        "with its line; exit 1 on error.",
-        epilog="example:\n  genmos validate missions/kitchen.yaml",
-        formatter_class=HelpFormatter,
-    )
+    validate = add_command(subparsers, "validate", validate_command, VALIDATE_HELP)
     validate.add_argument("mission", help="the mission YAML file")
     validate.add_argument("--no-plugins", action="store_true", help="check the schema only")
-    validate.set_defaults(func=validate_command)
 
     from genmos.mission import show
 

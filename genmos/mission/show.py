@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from genmos.cliutil import add_command
+
 RECORDING = "search.rrd"
 
 
@@ -79,23 +81,23 @@ def show(target: str | Path, web: bool = False) -> int:
         return 130
 
 
-def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
+SHOW_HELP = """\
+replay a run's recording in the rerun viewer
 
-    p = subparsers.add_parser(
-        "show",
-        help="replay a run's recording in the rerun viewer",
-        description="Open the recording genmos run wrote into a report folder (search.rrd) in "
-        "rerun's viewer: the map, each target's belief, the view graph, the camera with its "
-        "images and detections, step by step on the step and simulated-time timelines. Without "
-        "a display it says how to look: --web serves the viewer to a browser on 127.0.0.1.",
-        epilog="examples:\n"
-        "  genmos show reports/lobby          open the lobby run's recording\n"
-        "  genmos show --web reports/lobby    serve it to a browser (http://127.0.0.1:9090)",
-        formatter_class=HelpFormatter,
-    )
+Open the recording genmos run wrote into a report folder (search.rrd) in rerun's viewer: the map,
+each target's belief, the view graph, the camera with its images and detections, step by step on
+the step and simulated-time timelines. Without a display it says how to look: --web serves the
+viewer to a browser on 127.0.0.1.
+
+examples:
+  genmos show reports/lobby          open the lobby run's recording
+  genmos show --web reports/lobby    serve it to a browser (http://127.0.0.1:9090)
+"""
+
+
+def register(subparsers) -> None:
+    p = add_command(subparsers, "show", lambda args: show(args.report, args.web), SHOW_HELP)
     p.add_argument("report", metavar="REPORT_DIR", help="a report folder (or an .rrd file)")
     p.add_argument(
         "--web", action="store_true", help="serve the viewer to a browser on 127.0.0.1:9090"
     )
-    p.set_defaults(func=lambda args: show(args.report, args.web))

@@ -6,22 +6,24 @@ import argparse
 import json
 import sys
 
+from genmos.cliutil import add_command
+
+PLUGINS_HELP = """\
+list the installed robot drivers, detectors and priors
+
+List the robot drivers, detectors and priors a mission can name (its robot.plugin, detector.plugin
+and prior), with the distribution that provides each. Install more with pip (see docs/plugins.md).
+Exits 1 if a plugin failed to load or two plugins claim one name.
+
+examples:
+  genmos plugins
+  pip install plugins/spot && genmos plugins
+"""
+
 
 def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
-
-    p = subparsers.add_parser(
-        "plugins",
-        help="list the installed robot drivers, detectors and priors",
-        description="List the robot drivers, detectors and priors a mission can name (its "
-        "robot.plugin, detector.plugin and prior), with the distribution that provides each. "
-        "Install more with pip (see docs/plugins.md). Exits 1 if a plugin failed to load or two "
-        "plugins claim one name.",
-        epilog="examples:\n  genmos plugins\n  pip install plugins/spot && genmos plugins",
-        formatter_class=HelpFormatter,
-    )
+    p = add_command(subparsers, "plugins", run, PLUGINS_HELP)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

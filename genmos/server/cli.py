@@ -9,29 +9,29 @@ import sys
 import threading
 from pathlib import Path
 
+from genmos.cliutil import add_command
 from genmos.server import logs
 from genmos.server.agents import BUILDERS
 from genmos.server.memory import DEFAULT_SESSION_MB
 
+SERVE_HELP = """\
+serve searches over gRPC to robot programs in any language
+
+Run the genmos gRPC server (service genmos.v1.GenMOS): a robot program creates a search agent,
+sends its point cloud, then asks for the next viewpoint and reports what it saw, until every target
+is found. One agent per robot id; many robots at once. Logs one line per call on stderr. Runs until
+Ctrl-C or SIGTERM.
+
+examples:
+  genmos serve                          127.0.0.1:50051, this machine only
+  genmos serve --port 0 --agent echo    any free port; a computation-free agent for protocol tests
+  genmos serve --log-json --log-level warning   only failed calls, as JSON lines
+protocol and how to drive it from your robot: docs/protocol.md
+"""
+
 
 def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
-
-    p = subparsers.add_parser(
-        "serve",
-        help="serve searches over gRPC to robot programs in any language",
-        description="Run the genmos gRPC server (service genmos.v1.GenMOS): a robot program "
-        "creates a search agent, sends its point cloud, then asks for the next viewpoint and "
-        "reports what it saw, until every target is found. One agent per robot id; many robots "
-        "at once. Logs one line per call on stderr. Runs until Ctrl-C or SIGTERM.",
-        epilog="examples:\n"
-        "  genmos serve                          127.0.0.1:50051, this machine only\n"
-        "  genmos serve --port 0 --agent echo    any free port; a computation-free agent for "
-        "protocol tests\n"
-        "  genmos serve --log-json --log-level warning   only failed calls, as JSON lines\n"
-        "protocol and how to drive it from your robot: docs/protocol.md",
-        formatter_class=HelpFormatter,
-    )
+    p = add_command(subparsers, "serve", main, SERVE_HELP)
     p.add_argument(
         "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
     )
@@ -99,7 +99,6 @@ def register(subparsers) -> None:
         help="allow a non-loopback --host without TLS and a token (anyone reaching it can use it)",
     )
     logs.add_arguments(p)
-    p.set_defaults(func=main)
 
 
 def _is_loopback(host: str) -> bool:

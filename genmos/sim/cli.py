@@ -5,32 +5,29 @@ from __future__ import annotations
 import argparse
 import sys
 
-EXAMPLES = """\
+from genmos.cliutil import add_command
+
+WORLD_HELP = """\
+check a simulation world file or draw its floor plan
+
+A world file describes a simulated building in YAML: the floor, walls with doorways, furniture, the
+spots where targets can be, and where the robot starts (docs/simulation.md). 'check' reports every
+schema error and geometric problem (furniture or spots outside the floor, a start that is not free
+floor) with its line, and exits 1 if there is any; 'show' draws the floor plan as a PNG. FILE is a
+world file or the name of a shipped scene (lobby, tables, kitchen).
+
 examples:
   genmos world check my_office.yaml           schema errors and geometric problems, with lines
   genmos world show lobby -o lobby.png        the floor plan of a shipped scene
-  genmos world show my_office.yaml -o plan.png"""
+  genmos world show my_office.yaml -o plan.png
+"""
 
 
 def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
-
-    p = subparsers.add_parser(
-        "world",
-        help="check a simulation world file or draw its floor plan",
-        description="A world file describes a simulated building in YAML: the floor, walls with "
-        "doorways, furniture, the spots where targets can be, and where the robot starts "
-        "(docs/simulation.md). 'check' reports every schema error and geometric problem (furniture "
-        "or spots outside the floor, a start that is not free floor) with its line, and exits 1 "
-        "if there is any; 'show' draws the floor plan as a PNG. FILE is a world file or the name "
-        "of a shipped scene (lobby, tables, kitchen).",
-        epilog=EXAMPLES,
-        formatter_class=HelpFormatter,
-    )
+    p = add_command(subparsers, "world", run, WORLD_HELP)
     p.add_argument("action", choices=["check", "show"], help="check the file, or draw it")
     p.add_argument("file", metavar="FILE", help="a world file, or lobby / tables / kitchen")
     p.add_argument("-o", "--output", metavar="PNG", help="show: the picture to write")
-    p.set_defaults(func=run)
 
 
 def _path(name: str) -> str:

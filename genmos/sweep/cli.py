@@ -6,30 +6,32 @@ import argparse
 import sys
 from pathlib import Path
 
+from genmos.cliutil import add_command
+
+SWEEP_HELP = """\
+run a parameter sweep (a grid of missions or benchmark trials)
+
+Run every cell of a sweep file (docs/sweeps.md), appending each result to a CSV as it finishes;
+cells already in the CSV are skipped, so an interrupted sweep resumes. Then print success and time
+per setting with 95% intervals and plot them. Exit status: 0 all cells ran, 1 some failed, 2
+invalid sweep, 130 interrupted.
+
+examples:
+  genmos sweep sweeps/paper-sims.yaml --dry-run      list the cells, run nothing
+  genmos sweep sweeps/paper-sims.yaml --workers 2    run them on a local Ray
+sweep files and clusters: docs/sweeps.md
+"""
+
 
 def register(subparsers) -> None:
     from genmos.bench.executor import add_arguments
-    from genmos.cli import HelpFormatter
 
-    p = subparsers.add_parser(
-        "sweep",
-        help="run a parameter sweep (a grid of missions or benchmark trials)",
-        description="Run every cell of a sweep file (docs/sweeps.md), appending each result to "
-        "a CSV as it finishes; cells already in the CSV are skipped, so an interrupted sweep "
-        "resumes. Then print success and time per setting with 95% intervals and plot them. "
-        "Exit status: 0 all cells ran, 1 some failed, 2 invalid sweep, 130 interrupted.",
-        epilog="examples:\n"
-        "  genmos sweep sweeps/paper-sims.yaml --dry-run      list the cells, run nothing\n"
-        "  genmos sweep sweeps/paper-sims.yaml --workers 2    run them on a local Ray\n"
-        "sweep files and clusters: docs/sweeps.md",
-        formatter_class=HelpFormatter,
-    )
+    p = add_command(subparsers, "sweep", sweep_command, SWEEP_HELP)
     p.add_argument("sweep", help="the sweep YAML file")
     p.add_argument("--out", metavar="CSV", help="results file (default: the sweep's output)")
     p.add_argument("--dry-run", action="store_true", help="validate and list the cells only")
     p.add_argument("--no-plot", action="store_true", help="do not draw the summary plot")
     add_arguments(p)
-    p.set_defaults(func=sweep_command)
 
 
 def sweep_command(args: argparse.Namespace) -> int:
