@@ -1,29 +1,5 @@
-"""Runs plugins/movo/tests (genmos-movo) in the main pytest run, whose testpaths is only tests/.
+"""Runs plugins/movo/tests (genmos-movo) in the main pytest run (see plugin_shim.py)."""
 
-Loads each plugin test module by path and re-exports its tests and fixtures here (one shim per
-plugin, so fixture names of different plugins cannot clash). Skips if genmos-movo is not
-installed. If pyproject's testpaths ever includes "plugins", delete this file.
-"""
+from plugin_shim import plugin_tests
 
-from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
-
-import pytest
-
-_TESTS = Path(__file__).resolve().parents[1] / "plugins" / "movo" / "tests"
-
-if importlib.util.find_spec("genmos_movo") is None:
-
-    def test_genmos_movo_installed():
-        pytest.skip("genmos-movo is not installed (pip install -e plugins/movo)")
-
-else:
-    for _path in sorted(_TESTS.glob("test_*.py")):
-        _spec = importlib.util.spec_from_file_location(
-            f"genmos_plugin_tests_movo.{_path.stem}", _path
-        )
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        globals().update({k: v for k, v in vars(_module).items() if not k.startswith("__")})
+globals().update(plugin_tests("movo"))

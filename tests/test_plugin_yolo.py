@@ -1,29 +1,5 @@
-"""Runs plugins/yolo/tests (genmos-yolo) in the main pytest run, whose testpaths is only tests/.
+"""Runs plugins/yolo/tests (genmos-yolo) in the main pytest run (see plugin_shim.py)."""
 
-Loads each plugin test module by path and re-exports its tests and fixtures here (one shim per
-plugin, so fixture names of different plugins cannot clash). Skips if genmos-yolo is not
-installed. If pyproject's testpaths ever includes "plugins", delete this file.
-"""
+from plugin_shim import plugin_tests
 
-from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
-
-import pytest
-
-_TESTS = Path(__file__).resolve().parents[1] / "plugins" / "yolo" / "tests"
-
-if importlib.util.find_spec("genmos_yolo") is None:
-
-    def test_genmos_yolo_installed():
-        pytest.skip("genmos-yolo is not installed (pip install -e plugins/yolo)")
-
-else:
-    for _path in sorted(_TESTS.glob("test_*.py")):
-        _spec = importlib.util.spec_from_file_location(
-            f"genmos_plugin_tests_yolo.{_path.stem}", _path
-        )
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        globals().update({k: v for k, v in vars(_module).items() if not k.startswith("__")})
+globals().update(plugin_tests("yolo"))

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import pluggy
-
+from genmos.plugins import hookimpl
 from genmos.plugins.interfaces import RobotDriver
-
-hookimpl = pluggy.HookimplMarker("genmos")
 
 
 def _make_movo(config: dict) -> RobotDriver:
