@@ -40,6 +40,7 @@ from genmos.local3d.config import (
     ViewGraphConfig,
 )
 from genmos.local3d.observation import DetectorModel
+from genmos.problems import Problems
 from genmos.sections import (  # noqa: F401 - the value types, re-exported for their users
     FieldProblem,
     IntRange2,
@@ -53,16 +54,14 @@ from genmos.sections import (  # noqa: F401 - the value types, re-exported for t
 )
 
 
-class MissionError(ValueError):
-    """A mission (file or dict) that does not validate; ``errors`` holds one line per problem."""
+class MissionError(Problems):
+    """A mission (file or dict) that does not validate; ``errors`` holds one line per problem
+    (each bounded in length)."""
+
+    kind = "mission"
 
     def __init__(self, errors: list[str], source: str | None = None):
-        self.errors = [_bounded(str(e), 4 * MAX_MESSAGE) for e in errors]
-        self.source = source
-        head = f"{source}: " if source else ""
-        super().__init__(
-            head + f"{len(errors)} error(s) in the mission:\n  " + "\n  ".join(self.errors)
-        )
+        super().__init__([_bounded(str(e), 4 * MAX_MESSAGE) for e in errors], source)
 
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"

@@ -21,6 +21,7 @@ Every refusal is a :class:`YamlError` (a ``ValueError``) whose message starts wi
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -212,11 +213,34 @@ def load(
         loader.dispose()
 
 
-def load_file(path: str | os.PathLike, source: str | None = None, **bounds) -> tuple[Any, Any]:
+def load_file(
+    path: str | os.PathLike,
+    source: str | None = None,
+    *,
+    kind: str = "YAML",
+    error: Callable[[list[str], str], Exception] | None = None,
+    **bounds,
+) -> tuple[Any, Any]:
     """:func:`load` on a file's bytes (never reads more than the size bound); ``source`` names
-    the file in messages (default: its name). ``OSError`` passes through."""
+    the file in messages (default: its name).
+
+    Without ``error``, ``OSError`` and :class:`YamlError` pass through. With it (a
+    :class:`genmos.problems.Problems` class such as ``MissionError``), a file that cannot be read
+    raises ``error(["cannot read the <kind> file: <why>"], path)`` and refused YAML
+    ``error([message], source)``: what each kind of file's reader reports."""
     path = Path(path)
+    source = source or path.name
     max_bytes = bounds.get("max_bytes", MAX_BYTES)
-    with open(path, "rb") as f:
-        data = f.read(max_bytes + 1)
-    return load(data, source or path.name, **bounds)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        if error is None:
+            raise
+        raise error([f"cannot read the {kind} file: {exc.strerror or exc}"], str(path)) from None
+    try:
+        return load(data, source, **bounds)
+    except YamlError as exc:
+        if error is None:
+            raise
+        raise error([str(exc)], source) from None

@@ -171,3 +171,43 @@ def test_quoted_values_in_errors_are_bounded():
     assert all(len(line) <= 400 for line in e.value.errors)
     assert len(str(e.value)) < 1500
     assert any(line.startswith("seed:") and "..." in line for line in e.value.errors)
+
+
+@pytest.mark.parametrize(
+    "load, error, kind",
+    [
+        ("genmos.mission.schema:load_mission", "genmos.spec:MissionError", "mission"),
+        ("genmos.sim.worldfile:read_world", "genmos.sim.worldfile:WorldError", "world"),
+        ("genmos.sweep.spec:load_sweep", "genmos.sweep.spec:SweepError", "sweep"),
+    ],
+)
+def test_each_file_reader_names_the_file_and_its_kind_on_a_bad_file(tmp_path, load, error, kind):
+    import importlib
+
+    def named(text):
+        module, name = text.split(":")
+        return getattr(importlib.import_module(module), name)
+
+    load, error = named(load), named(error)
+    missing = tmp_path / "nothere.yaml"
+    with pytest.raises(error) as raised:
+        load(missing)
+    assert raised.value.source == str(missing)
+    assert raised.value.errors[0].startswith(f"cannot read the {kind} file: ")
+    assert str(raised.value).startswith(f"{missing}: 1 error(s) in the {kind}:\n  cannot read")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("a: 1\na: 2\n")
+    with pytest.raises(error) as raised:
+        load(bad)
+    assert raised.value.source == "bad.yaml"
+    assert raised.value.errors == [
+        "bad.yaml:2:1: duplicate key 'a' (first at line 1); a key may appear once in a mapping"
+    ]
+
+
+def test_load_file_without_an_error_class_lets_oserror_and_yamlerror_through(tmp_path):
+    with pytest.raises(OSError):
+        yamlio.load_file(tmp_path / "nothere.yaml")
+    (tmp_path / "bad.yaml").write_text("[1, 2")
+    with pytest.raises(yamlio.YamlError, match="bad.yaml:"):
+        yamlio.load_file(tmp_path / "bad.yaml")

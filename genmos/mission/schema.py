@@ -146,12 +146,5 @@ def read_yaml(text: str | bytes, filename: str | None = None) -> tuple[Any, yaml
 def load_mission(path: str | Path) -> Mission:
     """Read and validate a mission file; raises :class:`MissionError`."""
     path = Path(path)
-    try:
-        data, node = yamlio.load_file(path)
-    except OSError as exc:
-        raise MissionError(
-            [f"cannot read the mission file: {exc.strerror or exc}"], str(path)
-        ) from None
-    except yamlio.YamlError as exc:
-        raise MissionError([str(exc)], path.name) from None
+    data, node = yamlio.load_file(path, kind="mission", error=MissionError)
     return parse(data, Mission, node=node, filename=path.name)

@@ -29,6 +29,7 @@ import yaml
 from pydantic import BeforeValidator, Field, ValidationError, model_validator
 
 from genmos import yamlio
+from genmos.problems import Problems
 from genmos.sections import FieldProblem, Vec3
 from genmos.sections import finite_numbers as _numbers
 from genmos.sim import scenarios as sc
@@ -38,14 +39,10 @@ from genmos.spec import _line_of, format_loc, validation_messages
 SHIPPED = ("lobby", "tables", "kitchen")  # genmos/sim/worlds/<name>.yaml
 
 
-class WorldError(ValueError):
+class WorldError(Problems):
     """A world file that does not validate; ``errors`` holds one line per problem."""
 
-    def __init__(self, errors: list[str], source: str | None = None):
-        self.errors = list(errors)
-        self.source = source
-        head = f"{source}: " if source else ""
-        super().__init__(head + f"{len(errors)} error(s) in the world:\n  " + "\n  ".join(errors))
+    kind = "world"
 
 
 # --- value types ---------------------------------------------------------------------------------
@@ -580,14 +577,7 @@ def read_world(path: str | Path) -> tuple[sc.Scenario, yaml.Node | None]:
     """Read and validate a world file; returns the scenario and the YAML node tree (for line
     numbers). Raises :class:`WorldError`."""
     path = Path(path)
-    try:
-        data, node = yamlio.load_file(path)
-    except OSError as exc:
-        raise WorldError(
-            [f"cannot read the world file: {exc.strerror or exc}"], str(path)
-        ) from None
-    except yamlio.YamlError as exc:
-        raise WorldError([str(exc)], path.name) from None
+    data, node = yamlio.load_file(path, kind="world", error=WorldError)
     return parse_world(data, path.stem, node, path.name), node
 
 

@@ -38,6 +38,9 @@ from typing import Any
 import yaml
 from pydantic import BaseModel
 
+from genmos import yamlio
+from genmos.problems import Problems
+
 MAX_CELLS = 100_000  # a sweep larger than this is most likely a typo in a range
 TOP_KEYS = ("mission", "bench", "grid", "points", "fixed", "seeds", "output", "name")
 
@@ -93,14 +96,10 @@ BENCH_PARAMS: dict[str, dict[str, tuple[str, Any]]] = {
 }
 
 
-class SweepError(ValueError):
+class SweepError(Problems):
     """A sweep file that does not validate; ``errors`` holds one line per problem."""
 
-    def __init__(self, errors: list[str], source: str | None = None):
-        self.errors = list(errors)
-        self.source = source
-        head = f"{source}: " if source else ""
-        super().__init__(head + f"{len(errors)} error(s) in the sweep:\n  " + "\n  ".join(errors))
+    kind = "sweep"
 
 
 @dataclass(frozen=True)
@@ -279,19 +278,8 @@ def _line(node: yaml.Node | None, *keys: str) -> int | None:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file, expanding it into cells; raises :class:`SweepError`."""
-    from genmos.mission.schema import MissionError, read_yaml
-
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise SweepError(
-            [f"cannot read the sweep file: {exc.strerror or exc}"], str(path)
-        ) from None
-    try:
-        data, node = read_yaml(raw, path.name)  # safe, bounded, no duplicate keys
-    except MissionError as exc:
-        raise SweepError(exc.errors, path.name) from None
+    data, node = yamlio.load_file(path, kind="sweep", error=SweepError)
     return parse_sweep(data, path.resolve().parent, node=node, filename=path.name)
 
 
