@@ -16,6 +16,8 @@ from genmos.agent import (
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.camera import FrustumCamera
+from genmos.mission.runner import run_mission
+from genmos.mission.schema import Mission, parse
 from genmos.plugins import hookimpl
 from genmos.plugins.interfaces import (
     CameraFrame,
@@ -25,6 +27,7 @@ from genmos.plugins.interfaces import (
     RobotDriver,
     RobotError,
 )
+from genmos.plugins.manager import PluginRegistry, discover
 from genmos.types import Detection, UpdateReport
 
 CUP = np.array([2.0, 1.0, 0.5])
@@ -200,3 +203,55 @@ class FakeAgent:
 
     def close(self):  # as a remote agent frees its server session
         self.closed = getattr(self, "closed", 0) + 1
+
+
+def fake_mission(name: str, robot_params=None, budget=None, targets=("cup",), **extra) -> Mission:
+    """A mission for the fakes: the scripted robot, the near detector, ``targets`` in a
+    3 x 3 x 1.5 m area, 100 s and 20 steps (``budget`` overrides them); ``extra`` top keys."""
+    data = {
+        "name": name,
+        "robot": {"plugin": "scripted", "params": robot_params or {}, "call_timeout_s": 0.5},
+        "detector": {"plugin": "near"},
+        "targets": [{"id": t} for t in targets],
+        "area": {"bounds": {"min": [0, 0, 0], "max": [3, 3, 1.5]}},
+        "budget": {"time_s": 100, "steps": 20, **(budget or {})},
+        **extra,
+    }
+    return parse(data, Mission)
+
+
+def fake_registry(*more) -> PluginRegistry:
+    """The fakes' plugins (and ``more``, e.g. the built-in priors), no installed ones; forgets
+    the scripted drivers made before."""
+    ScriptedDriver.instances.clear()
+    return discover(entry_points=False, plugins=[FakePlugin(), *more])
+
+
+def run_fake_agent(m: Mission, registry, observers=(), **agent_kwargs):
+    """Runs ``m`` with a :class:`FakeAgent` (``agent_kwargs``) and the ``observers``."""
+
+    def factory(mission, registry, point_cloud, camera_pose, camera, seed):
+        return FakeAgent([t.id for t in mission.targets], **agent_kwargs)
+
+    return run_mission(
+        m, registry=registry, agent_factory=factory, poll_s=0.01, observers=observers
+    )
+
+
+def fake_cli(monkeypatch) -> list[FakeAgent]:
+    """``genmos run`` / ``validate`` through the CLI on the fakes: the default registry is the
+    fakes' (with the built-in priors) and every agent built is a :class:`FakeAgent`, appended to
+    the list returned."""
+    from genmos.mission import build
+    from genmos.plugins import builtin, manager
+
+    registry = fake_registry(builtin)
+    monkeypatch.setattr(manager, "default_registry", lambda: registry)
+    agents = []
+
+    def make_agent(m, r, pc, pose, cam, seed):
+        agents.append(FakeAgent([t.id for t in m.targets]))
+        return agents[-1]
+
+    monkeypatch.setattr(build, "make_agent", make_agent)
+    return agents

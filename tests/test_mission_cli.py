@@ -6,13 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
-from mission_fakes import FakeAgent, FakePlugin, ScriptedDriver
+from mission_fakes import ScriptedDriver, fake_cli
 from rich.console import Console
 
 from genmos import cli
-from genmos.mission import build
 from genmos.mission.progress import render
-from genmos.plugins import builtin, manager
 
 FIXTURES = Path(__file__).parent / "fixtures" / "missions"
 MISSION = """
@@ -27,17 +25,7 @@ output: %s
 
 @pytest.fixture
 def fakes(monkeypatch):
-    ScriptedDriver.instances.clear()
-    registry = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
-    monkeypatch.setattr(manager, "default_registry", lambda: registry)
-    agents = []
-
-    def make_agent(m, r, pc, pose, cam, seed):
-        agents.append(FakeAgent([t.id for t in m.targets]))
-        return agents[-1]
-
-    monkeypatch.setattr(build, "make_agent", make_agent)
-    return agents
+    return fake_cli(monkeypatch)
 
 
 def write(tmp_path, moves="[]") -> Path:

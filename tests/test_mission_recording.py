@@ -6,47 +6,30 @@ import json
 
 import numpy as np
 import pytest
-from mission_fakes import FakeAgent, FakePlugin, ScriptedDriver
+from mission_fakes import fake_cli, fake_mission, fake_registry, run_fake_agent
 
 pytest.importorskip("rerun")
 
 from genmos import cli  # noqa: E402
-from genmos.mission import build  # noqa: E402
 from genmos.mission.recording import Recording, prob_colors, read_recording  # noqa: E402
 from genmos.mission.report import report_dict  # noqa: E402
 from genmos.mission.runner import run_mission  # noqa: E402
-from genmos.mission.schema import Mission, parse  # noqa: E402
+from genmos.mission.schema import Mission  # noqa: E402
 from genmos.mission.show import how_to_look, show  # noqa: E402
 from genmos.mission.steplog import StepLog, read_steps  # noqa: E402
-from genmos.plugins import builtin, manager  # noqa: E402
+from genmos.plugins import builtin  # noqa: E402
 
 
 def mission(**extra) -> Mission:
-    data = {
-        "name": "rec",
-        "robot": {"plugin": "scripted", "call_timeout_s": 0.5},
-        "detector": {"plugin": "near"},
-        "targets": [{"id": "cup"}],
-        "area": {"bounds": {"min": [0, 0, 0], "max": [3, 3, 1.5]}},
-        "budget": {"time_s": 100, "steps": 20},
-        **extra,
-    }
-    return parse(data, Mission)
+    return fake_mission("rec", **extra)
 
 
 @pytest.fixture
 def registry():
-    ScriptedDriver.instances.clear()
-    return manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
+    return fake_registry(builtin)
 
 
-def run(m, registry, observers, **kw):
-    def factory(mission, registry, point_cloud, camera_pose, camera, seed):
-        return FakeAgent([t.id for t in mission.targets], **kw)
-
-    return run_mission(
-        m, registry=registry, agent_factory=factory, poll_s=0.01, observers=observers
-    )
+run = run_fake_agent
 
 
 def test_recording_has_every_entity_at_every_step(registry, tmp_path):
@@ -115,12 +98,7 @@ def test_prob_colors_are_ordered_by_probability():
 
 
 def test_cli_records_by_default_and_no_record_turns_it_off(capsys, monkeypatch, tmp_path):
-    ScriptedDriver.instances.clear()
-    reg = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
-    monkeypatch.setattr(manager, "default_registry", lambda: reg)
-    monkeypatch.setattr(
-        build, "make_agent", lambda m, r, pc, pose, cam, seed: FakeAgent([t.id for t in m.targets])
-    )
+    fake_cli(monkeypatch)
     text = (
         "name: clirec\nrobot: {plugin: scripted}\ndetector: {plugin: near}\n"
         "targets: [{id: cup}]\narea: {bounds: {min: [0, 0, 0], max: [3, 3, 1.5]}}\n"
@@ -163,12 +141,7 @@ def test_show_without_a_display_says_how(capsys, monkeypatch, tmp_path):
 
 
 def test_viewer_without_a_display_records_to_the_file(capsys, monkeypatch, tmp_path):
-    ScriptedDriver.instances.clear()
-    reg = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
-    monkeypatch.setattr(manager, "default_registry", lambda: reg)
-    monkeypatch.setattr(
-        build, "make_agent", lambda m, r, pc, pose, cam, seed: FakeAgent([t.id for t in m.targets])
-    )
+    fake_cli(monkeypatch)
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr("sys.platform", "linux")

@@ -7,31 +7,20 @@ import time
 
 import numpy as np
 import pytest
-from mission_fakes import CUP, START, VIEWS, FakeAgent, FakePlugin, ScriptedDriver
+from mission_fakes import CUP, START, VIEWS, FakeAgent, ScriptedDriver, fake_mission, fake_registry
 
 from genmos.mission.report import report_dict, write_report
 from genmos.mission.runner import run_mission
 from genmos.mission.schema import Mission, parse
-from genmos.plugins.manager import discover
 
 
 def mission(robot_params=None, budget=None, targets=("cup",), **extra) -> Mission:
-    data = {
-        "name": "test",
-        "robot": {"plugin": "scripted", "params": robot_params or {}, "call_timeout_s": 0.5},
-        "detector": {"plugin": "near"},
-        "targets": [{"id": t} for t in targets],
-        "area": {"bounds": {"min": [0, 0, 0], "max": [3, 3, 1.5]}},
-        "budget": {"time_s": 100, "steps": 20, **(budget or {})},
-        **extra,
-    }
-    return parse(data, Mission)
+    return fake_mission("test", robot_params, budget, targets, **extra)
 
 
 @pytest.fixture
 def registry():
-    ScriptedDriver.instances.clear()
-    return discover(entry_points=False, plugins=[FakePlugin()])
+    return fake_registry()
 
 
 def run(m: Mission, registry, **agent_kwargs):

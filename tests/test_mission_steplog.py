@@ -9,44 +9,27 @@ import json
 
 import numpy as np
 import pytest
-from mission_fakes import CUP, VIEWS, FakeAgent, FakePlugin, ScriptedDriver
+from mission_fakes import CUP, VIEWS, fake_cli, fake_mission, fake_registry, run_fake_agent
 
 from genmos import cli
 from genmos.mission import build
 from genmos.mission.progress import LineProgress, progress_line
 from genmos.mission.report import report_dict, write_report
 from genmos.mission.runner import run_mission
-from genmos.mission.schema import Mission, parse
+from genmos.mission.schema import Mission
 from genmos.mission.steplog import STEP_FIELDS, StepLog, read_steps
-from genmos.plugins import builtin, manager
 
 
 def mission(robot_params=None, budget=None, **extra) -> Mission:
-    data = {
-        "name": "steplog",
-        "robot": {"plugin": "scripted", "params": robot_params or {}, "call_timeout_s": 0.5},
-        "detector": {"plugin": "near"},
-        "targets": [{"id": "cup"}],
-        "area": {"bounds": {"min": [0, 0, 0], "max": [3, 3, 1.5]}},
-        "budget": {"time_s": 100, "steps": 20, **(budget or {})},
-        **extra,
-    }
-    return parse(data, Mission)
+    return fake_mission("steplog", robot_params, budget, **extra)
 
 
 @pytest.fixture
 def registry():
-    ScriptedDriver.instances.clear()
-    return manager.discover(entry_points=False, plugins=[FakePlugin()])
+    return fake_registry()
 
 
-def run(m, registry, observers, **agent_kwargs):
-    def factory(mission, registry, point_cloud, camera_pose, camera, seed):
-        return FakeAgent([t.id for t in mission.targets], **agent_kwargs)
-
-    return run_mission(
-        m, registry=registry, agent_factory=factory, poll_s=0.01, observers=observers
-    )
+run = run_fake_agent
 
 
 def is_vec(v, n=3) -> bool:
@@ -178,12 +161,7 @@ def test_a_failing_observer_is_dropped_and_the_search_goes_on(registry, tmp_path
 
 
 def test_cli_writes_steps_mission_digest_and_progress_lines(capsys, monkeypatch, tmp_path):
-    ScriptedDriver.instances.clear()
-    reg = manager.discover(entry_points=False, plugins=[FakePlugin(), builtin])
-    monkeypatch.setattr(manager, "default_registry", lambda: reg)
-    monkeypatch.setattr(
-        build, "make_agent", lambda m, r, pc, pose, cam, seed: FakeAgent([t.id for t in m.targets])
-    )
+    fake_cli(monkeypatch)
     path = tmp_path / "m.yaml"
     path.write_text(
         "name: clisteps\nrobot: {plugin: scripted}\ndetector: {plugin: near}\n"
