@@ -6,25 +6,16 @@ Topic, frame and action names default to the MOVO stack's; the head kinematics (
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, field_validator
 
-from genmos.geometry import Pose
+from genmos.plugins.robotconfig import DriverConfig, FrustumConfig, parse_robot_config
 
 
-class MovoCameraConfig(BaseModel):
+class MovoCameraConfig(FrustumConfig):
     """Frustum used for observations; fov/aspect default to the camera_info intrinsics."""
 
-    model_config = ConfigDict(extra="forbid")
-    fov: float | None = Field(None, gt=0, lt=180)
-    aspect: float | None = Field(None, gt=0)
     near: float = Field(0.3, ge=0)
     far: float = Field(3.0, gt=0)
-
-    @model_validator(mode="after")
-    def _near_far(self):
-        if self.near >= self.far:
-            raise ValueError(f"camera.near ({self.near}) must be < camera.far ({self.far})")
-        return self
 
 
 def _range(v, name):
@@ -34,12 +25,10 @@ def _range(v, name):
     return v
 
 
-class MovoConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+class MovoConfig(DriverConfig):
     host: str = Field(..., min_length=1, description="rosbridge host")
     port: int = Field(9090, ge=1, le=65535, description="rosbridge websocket port")
     world_frame: str = "map"
-    world_from_frame: list[float] = Field(default_factory=lambda: [0, 0, 0, 0, 0, 0, 1])
     camera_frame: str = "movo_camera_color_optical_frame"
     joint_states_topic: str = "/joint_states"
     cloud_topic: str = "/movo_camera/sd/points"
@@ -76,31 +65,12 @@ class MovoConfig(BaseModel):
     cloud_voxel: float = Field(0.02, gt=0)
     max_depth: float = Field(4.5, gt=0)
 
-    @field_validator("world_from_frame")
-    @classmethod
-    def _pose7(cls, v):
-        Pose.from_list(v)
-        return v
-
     @field_validator("torso_range", "tilt_range")
     @classmethod
     def _ranges(cls, v, info):
         return _range(v, info.field_name)
 
-    @property
-    def world_T_frame(self) -> Pose:
-        return Pose.from_list(self.world_from_frame)
-
 
 def parse_config(raw: dict) -> MovoConfig:
     """Validate a ``robot:`` mapping; raises ValueError naming each bad field and its fix."""
-    if not isinstance(raw, dict):
-        raise ValueError(f"movo: the robot config must be a mapping, got {type(raw).__name__}")
-    raw = {k: v for k, v in raw.items() if k not in ("driver", "name")}
-    try:
-        return MovoConfig.model_validate(raw)
-    except ValidationError as exc:
-        lines = [
-            f"robot.{'.'.join(map(str, e['loc'])) or '(root)'}: {e['msg']}" for e in exc.errors()
-        ]
-        raise ValueError("movo config is invalid:\n  " + "\n  ".join(lines)) from None
+    return parse_robot_config(MovoConfig, raw, "movo")

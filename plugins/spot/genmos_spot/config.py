@@ -9,31 +9,21 @@ from __future__ import annotations
 import os
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, model_validator
 
-from genmos.geometry import Pose
+from genmos.plugins.robotconfig import DriverConfig, FrustumConfig, parse_robot_config
 
 
-class SpotCameraConfig(BaseModel):
+class SpotCameraConfig(FrustumConfig):
     """Frustum used for observations; fov/aspect default to the hand camera's intrinsics."""
 
-    model_config = ConfigDict(extra="forbid")
-    fov: float | None = Field(None, gt=0, lt=180, description="vertical field of view (deg)")
-    aspect: float | None = Field(None, gt=0, description="width / height")
     near: float = Field(0.2, ge=0)
     far: float = Field(1.5, gt=0)
 
-    @model_validator(mode="after")
-    def _near_far(self):
-        if self.near >= self.far:
-            raise ValueError(f"camera.near ({self.near}) must be < camera.far ({self.far})")
-        return self
 
-
-class SpotConfig(BaseModel):
+class SpotConfig(DriverConfig):
     """Everything the Spot driver needs to reach, drive and look through a robot."""
 
-    model_config = ConfigDict(extra="forbid")
     hostname: str = Field(..., min_length=1, description="robot address, e.g. 192.168.80.3")
     port: int = Field(443, ge=1, le=65535, description="the robot's secure gRPC port")
     cert: str | None = Field(
@@ -42,10 +32,6 @@ class SpotConfig(BaseModel):
     username_env: str = "BOSDYN_CLIENT_USERNAME"
     password_env: str = "BOSDYN_CLIENT_PASSWORD"
     world_frame: Literal["odom", "vision"] = "odom"
-    world_from_frame: list[float] = Field(
-        default_factory=lambda: [0, 0, 0, 0, 0, 0, 1],
-        description="pose [x, y, z, qx, qy, qz, qw] of the robot's world_frame in the mission's world",
-    )
     color_source: str = "hand_color_image"
     depth_source: str = "hand_depth_in_hand_color_frame"
     cloud_sources: list[str] | None = Field(
@@ -77,12 +63,6 @@ class SpotConfig(BaseModel):
     )
     max_depth: float = Field(4.0, gt=0, description="depth returns beyond this are dropped (m)")
 
-    @field_validator("world_from_frame")
-    @classmethod
-    def _pose7(cls, v):
-        Pose.from_list(v)  # raises with a clear message
-        return v
-
     @model_validator(mode="after")
     def _heights(self):
         lo, hi = self.hand_height
@@ -91,10 +71,6 @@ class SpotConfig(BaseModel):
                 f"hand_height: expected [min, max] with min < max, got {list(self.hand_height)}"
             )
         return self
-
-    @property
-    def world_T_frame(self) -> Pose:
-        return Pose.from_list(self.world_from_frame)
 
     def credentials(self) -> tuple[str, str]:
         """Username and password from the environment (never from the mission file)."""
@@ -109,13 +85,4 @@ class SpotConfig(BaseModel):
 
 def parse_config(raw: dict) -> SpotConfig:
     """Validate a ``robot:`` mapping; raises ValueError naming each bad field and its fix."""
-    if not isinstance(raw, dict):
-        raise ValueError(f"spot: the robot config must be a mapping, got {type(raw).__name__}")
-    raw = {k: v for k, v in raw.items() if k not in ("driver", "name")}
-    try:
-        return SpotConfig.model_validate(raw)
-    except ValidationError as exc:
-        lines = [
-            f"robot.{'.'.join(map(str, e['loc'])) or '(root)'}: {e['msg']}" for e in exc.errors()
-        ]
-        raise ValueError("spot config is invalid:\n  " + "\n  ".join(lines)) from None
+    return parse_robot_config(SpotConfig, raw, "spot")
