@@ -9,14 +9,15 @@ level as the sum of its ground cells; a ground cell never inserted has the *defa
 Everything is exact (up to float rounding) and numerically safe: values are kept in log space
 on a :class:`~genmos.local3d.octree.LinearOctree`, and after each update the internal scale is
 re-centred (the paper's ``Val`` are still available as :meth:`log_value`). Sampling is exact:
-a searchsorted on the cumulative leaf masses, O(log |G|) each, and batched for planners.
+a searchsorted on the cumulative masses of the runs of equal density, O(log |G|) each, and
+batched for planners.
 
 A belief updated from many poses fragments: many voxels end up leaves of their own, and leaves
 (a start, a level and a value each) then cost more to update, and to keep, than one value per
 voxel. Past :data:`DENSE_AT_BYTES_PER_VOXEL` the belief keeps one log density per ground voxel
 instead, in Morton order (so a node is still one contiguous run). Values and probabilities are
-the same in both forms and samples come from the same distribution; :attr:`OctreeBelief.tree`
-gives the leaves whenever they are asked for.
+the same in both forms, and so are seeded samples (drawn by runs of equal density, which do not
+depend on the form); :attr:`OctreeBelief.tree` gives the leaves whenever they are asked for.
 """
 
 from __future__ import annotations
@@ -289,35 +290,41 @@ class OctreeBelief:
 
     # ----------------------------------------------------------------------------- sampling
     def _cumulative(self) -> np.ndarray:
+        """Cumulative masses of the belief's runs: maximal runs of ground voxels of one density,
+        in Morton order (``_starts``, ``_spans``).
+
+        The runs depend on the values only, not on the layout (leaves split or merged, or one
+        value per voxel), so a seeded draw picks the same voxel whichever way the belief is
+        stored; leaves or voxels directly would not (a voxel, and a leaf holding it, take their
+        draws differently, and their sums round differently)."""
         if self._cum is None:
             if self._cells is None:
-                self._cum = np.cumsum(np.exp(self._tree.leaf_log_mass()))
-                self._spans = (1 << (3 * self._tree.levels.astype(np.int64))).astype(np.float64)
-                self._starts = self._tree.starts
+                starts, logd = self._tree.starts, self._tree.logd
             else:
-                self._cum = np.cumsum(np.exp(self._cells))
-                self._spans = np.ones(1)  # every "leaf" is one voxel
-                self._starts = None
+                starts, logd = None, self._cells
+            first = np.empty(logd.size, dtype=bool)
+            first[0] = True
+            np.not_equal(logd[1:], logd[:-1], out=first[1:])
+            idx = np.flatnonzero(first)
+            self._starts = idx.astype(np.int64) if starts is None else starts[idx]
+            ends = np.append(self._starts[1:], np.int64(self.size) ** 3)
+            self._spans = (ends - self._starts).astype(np.float64)
+            self._cum = np.cumsum(np.exp(logd[idx]) * self._spans)
         return self._cum
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` exact, independent samples of the target's ground voxel, as an (n, 3) int array."""
+        """``n`` exact, independent samples of the target's ground voxel, as an (n, 3) int array:
+        a run of equal density by its mass, then a voxel of it uniformly (two draws each)."""
         cum = self._cumulative()
-        leaf = np.searchsorted(cum, rng.random(n) * cum[-1], side="right")
-        leaf = np.minimum(leaf, cum.size - 1)
-        if self._starts is None:  # dense: the leaf is the voxel (one draw, as for a leaf)
-            rng.random(n)
-            return morton.decode(leaf.astype(np.int64))
-        spans = self._spans[leaf]
+        run = np.searchsorted(cum, rng.random(n) * cum[-1], side="right")
+        run = np.minimum(run, cum.size - 1)
+        spans = self._spans[run]
         within = np.minimum((rng.random(n) * spans).astype(np.int64), spans.astype(np.int64) - 1)
-        return morton.decode(self._starts[leaf] + within)
+        return morton.decode(self._starts[run] + within)
 
     def sample_one(self, rng: np.random.Generator) -> tuple[int, int, int]:
         """One exact sample (a fast scalar path for planners that draw one state at a time)."""
         cum = self._cumulative()
-        leaf = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), cum.size - 1)
-        if self._starts is None:  # dense: the leaf is the voxel (one draw, as for a leaf)
-            rng.random()
-            return morton.decode_one(leaf)
-        span = int(self._spans[leaf])
-        return morton.decode_one(int(self._starts[leaf]) + min(int(rng.random() * span), span - 1))
+        run = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), cum.size - 1)
+        span = int(self._spans[run])
+        return morton.decode_one(int(self._starts[run]) + min(int(rng.random() * span), span - 1))

@@ -28,6 +28,8 @@ from genmos.local3d.visibility import frustum_boxes, view_table
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
 DIRECTIONS_PER_NODE = len(YAWS) * len(PITCHES)
+#: view scores within this relative margin of a node's best are tied (the first view wins)
+TIE_RTOL = 1e-9
 
 
 def view_direction(yaw: float, pitch: float) -> np.ndarray:
@@ -125,13 +127,19 @@ def best_view_per_node(
     seen: np.ndarray, n_nodes: int, exclude: np.ndarray | None = None
 ) -> list[int]:
     """Per node, the index of its view with the highest score ``seen`` (one per node view, nodes
-    owning equal consecutive blocks); views where ``exclude`` is set only if all of a node's are."""
+    owning equal consecutive blocks); views where ``exclude`` is set only if all of a node's are.
+
+    Scores within :data:`TIE_RTOL` of a node's best are tied and the first view wins: scores are
+    sums of belief mass, whose last bits depend on how the belief is stored (leaves or voxels),
+    and a seeded search must not turn another way because of them."""
     seen = np.array(seen, dtype=float)
     d = len(seen) // n_nodes
     if exclude is not None:
         seen[np.asarray(exclude[: n_nodes * d], bool)] = -np.inf
     seen = seen.reshape(n_nodes, d)
-    return (np.arange(n_nodes) * d + np.argmax(seen, axis=1)).tolist()
+    top = seen.max(axis=1, keepdims=True)
+    tied = seen >= np.where(np.isfinite(top), top - TIE_RTOL * np.abs(top), top)
+    return (np.arange(n_nodes) * d + np.argmax(tied, axis=1)).tolist()
 
 
 def near_current(views, angle_deg: float = 20.0) -> np.ndarray:
