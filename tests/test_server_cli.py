@@ -2,44 +2,19 @@
 
 from __future__ import annotations
 
-import re
 import signal
-import subprocess
-import sys
 import time
 
 import grpc
 import pytest
+from fixture_helpers import serve_process
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from genmos.client import GenMOSClient
 
 
 def test_serve_starts_answers_and_stops_on_sigterm():
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "genmos.cli",
-            "serve",
-            "--port",
-            "0",
-            "--agent",
-            "echo",
-            "--max-workers",
-            "4",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        line = proc.stdout.readline()
-        m = re.search(r"listening on (127\.0\.0\.1:\d+)", line)
-        assert m, (
-            f"unexpected first line {line!r}; stderr: {proc.stderr.read() if proc.poll() is not None else ''}"
-        )
-        address = m.group(1)
+    with serve_process() as (proc, address):
         with grpc.insecure_channel(address) as ch:
             reply = health_pb2_grpc.HealthStub(ch).Check(
                 health_pb2.HealthCheckRequest(), timeout=10
@@ -52,10 +27,6 @@ def test_serve_starts_answers_and_stops_on_sigterm():
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0
         assert time.monotonic() - t0 < 5
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.mark.parametrize(

@@ -6,12 +6,11 @@ import io
 import json
 import logging
 import re
-import subprocess
-import sys
 
 import grpc
 import numpy as np
 import pytest
+from fixture_helpers import serve_process
 
 from genmos.client import GenMOSClient, GenMOSError
 from genmos.geometry import Pose
@@ -179,27 +178,13 @@ def test_debug_is_genmos_debug_not_every_librarys(restore_logging):
 
 
 def test_serve_log_json_and_level_from_the_command_line():
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "genmos.cli", "serve", "--port", "0", "--agent", "echo"]
-        + ["--max-workers", "4", "--log-json", "--log-level", "warning"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        line = proc.stdout.readline()
-        m = re.search(r"listening on (127\.0\.0\.1:\d+)", line)
-        assert m, line
-        with GenMOSClient(m.group(1), timeout_s=10) as c:
+    with serve_process("--log-json", "--log-level", "warning") as (proc, address):
+        with GenMOSClient(address, timeout_s=10) as c:
             c.create_agent("cli-log", {"targets": ["cup"]})  # INFO: not shown at warning
             with pytest.raises(GenMOSError):
                 c.robot_belief("ghost")
         proc.terminate()
         _, err = proc.communicate(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     records = [json.loads(x) for x in err.splitlines() if x.strip()]
     rpcs = [r for r in records if r["logger"] == "genmos.server.rpc"]
     assert [r["rpc"] for r in rpcs] == ["GetRobotBelief"]

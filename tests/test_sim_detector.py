@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fixture_helpers import connected
 
 from genmos.geometry import Pose, look_at
 from genmos.plugins.interfaces import CameraFrame
@@ -14,19 +15,15 @@ from genmos.sim.robot import SimRobotDriver
 @pytest.fixture(scope="module")
 def lobby():
     """Placement 0: the cat on the tall chair, the duck under the couch."""
-    r = SimRobotDriver({"world": "lobby", "distractors": 0})
-    r.connect()
-    yield r
-    r.close()
+    yield from connected(SimRobotDriver({"world": "lobby", "distractors": 0}))
 
 
 @pytest.fixture(scope="module")
 def behind():
     """Placement 2: the cat on the floor behind the couch."""
-    r = SimRobotDriver({"world": "lobby", "target_placement": 2, "distractors": 0})
-    r.connect()
-    yield r
-    r.close()
+    yield from connected(
+        SimRobotDriver({"world": "lobby", "target_placement": 2, "distractors": 0})
+    )
 
 
 def frame_at(robot, eye, target) -> CameraFrame:

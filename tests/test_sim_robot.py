@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fixture_helpers import connected
 
 from genmos.geometry import Box3D, Pose, look_at, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
@@ -13,10 +14,7 @@ from genmos.sim.robot import SimRobotDriver, rotation_angle
 
 @pytest.fixture(scope="module")
 def robot():
-    r = SimRobotDriver({"world": "lobby", "distractors": 0})
-    r.connect()
-    yield r
-    r.close()
+    yield from connected(SimRobotDriver({"world": "lobby", "distractors": 0}))
 
 
 @pytest.fixture
