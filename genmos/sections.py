@@ -104,6 +104,13 @@ def _int_range2(value: Any) -> tuple[int, int]:
     return int(nums[0]), int(nums[1])
 
 
+def check_less(low: str, low_value: float, high: str, high_value: float) -> None:
+    """Raise ``ValueError("near (2.0) must be < far (1.0)")`` unless ``low_value < high_value``:
+    the one wording of two fields that must be in order (near and far, lowest and highest)."""
+    if not low_value < high_value:
+        raise ValueError(f"{low} ({low_value}) must be < {high} ({high_value})")
+
+
 def check_pow2(n: int) -> int:
     """An octree side: a power of 2, from 2 to :data:`MAX_OCTREE_SIZE`."""
     if n < 2 or n & (n - 1):

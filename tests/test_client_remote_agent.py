@@ -91,17 +91,17 @@ def test_remote_agent_seam_and_default_ids(echo_server):
 
 # -- the real local search, from a mission-style config, through gRPC ---------------------
 
+
+def floor(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Points on the grid ``xs`` x ``ys`` at z = 0. Points travel as float32: they are rounded
+    here so the in-process twin sees the very same cloud."""
+    grid = np.stack(np.meshgrid(xs, ys, [0.0], indexing="ij"), -1).reshape(-1, 3)
+    return grid.astype(np.float32).astype(np.float64)
+
+
 CAMERA = FrustumCamera(60.0, 1.0, 0.2, 2.0)
 TARGET = np.array([1.3, 2.1, 0.4])
-# Points travel as float32: round them here so the in-process twin sees the very same cloud.
-FLOOR = (
-    np.stack(
-        np.meshgrid(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17), [0.0], indexing="ij"), -1
-    )
-    .reshape(-1, 3)
-    .astype(np.float32)
-    .astype(np.float64)
-)
+FLOOR = floor(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17))
 
 
 def local_mission(planner: dict) -> dict:
@@ -228,14 +228,7 @@ def test_mission_runner_remote_mode_builds_a_remote_agent(genmos_server):
 # -- the hierarchical search (2D + 3D), whose RegionRequests travel to the client -----------
 
 BIG_TARGET = np.array([5.2, 3.9, 0.3])
-BIG_FLOOR = (
-    np.stack(
-        np.meshgrid(np.arange(0, 8.01, 0.2), np.arange(0, 6.01, 0.2), [0.0], indexing="ij"), -1
-    )
-    .reshape(-1, 3)
-    .astype(np.float32)
-    .astype(np.float64)
-)
+BIG_FLOOR = floor(np.arange(0, 8.01, 0.2), np.arange(0, 6.01, 0.2))
 
 
 def hierarchical_mission() -> dict:

@@ -257,3 +257,17 @@ def test_the_docs_table_names_no_key_that_does_not_exist():
     tops = {name for name in Mission.model_fields} | {"targets[i]"}
     stale = [k for k in doc_rows() if k.split(".")[0] in tops and k not in known]
     assert stale == []
+
+
+def test_two_fields_out_of_order_are_named_with_their_values():
+    from genmos.sections import check_less
+    from genmos.sim.params import MappingParams, SimRobotParams
+
+    check_less("near", 0.1, "far", 2.0)
+    for low, high in ((2.0, 1.0), (1.0, 1.0)):
+        with pytest.raises(ValueError, match=rf"^near \({low}\) must be < far \({high}\)$"):
+            check_less("near", low, "far", high)
+    with pytest.raises(ValueError, match=r"min_height \(2.0\) must be < max_height \(1.0\)"):
+        SimRobotParams(min_height=2, max_height=1)
+    with pytest.raises(ValueError, match=r"near \(5.0\) must be < far \(4.0\)"):
+        MappingParams(near=5, far=4)

@@ -13,6 +13,7 @@ from typing import TypeVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from genmos.geometry import Pose
+from genmos.sections import check_less
 
 
 class FrustumConfig(BaseModel):
@@ -27,8 +28,7 @@ class FrustumConfig(BaseModel):
 
     @model_validator(mode="after")
     def _near_far(self):
-        if self.near >= self.far:
-            raise ValueError(f"camera.near ({self.near}) must be < camera.far ({self.far})")
+        check_less("camera.near", self.near, "camera.far", self.far)
         return self
 
 

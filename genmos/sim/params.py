@@ -13,6 +13,7 @@ from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from genmos.sections import check_less
 from genmos.sim.worldfile import SHIPPED, get_scenario, is_file_name
 
 
@@ -43,8 +44,7 @@ class MappingParams(_Params):
 
     @model_validator(mode="after")
     def _check(self):
-        if self.near >= self.far:
-            raise ValueError(f"near ({self.near}) must be < far ({self.far})")
+        check_less("near", self.near, "far", self.far)
         return self
 
 
@@ -95,14 +95,10 @@ class SimRobotParams(_Params):
     def _check(self):
         if self.world not in SHIPPED and not is_file_name(self.world):
             get_scenario(self.world)  # raises, naming the scenes (and a did-you-mean)
-        if self.near >= self.far:
-            raise ValueError(f"near ({self.near}) must be < far ({self.far})")
+        check_less("near", self.near, "far", self.far)
         if self.far > self.render_far:
             raise ValueError(f"render_far ({self.render_far}) must be >= far ({self.far})")
-        if self.min_height >= self.max_height:
-            raise ValueError(
-                f"min_height ({self.min_height}) must be < max_height ({self.max_height})"
-            )
+        check_less("min_height", self.min_height, "max_height", self.max_height)
         return self
 
 
