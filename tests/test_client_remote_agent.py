@@ -132,16 +132,23 @@ def detect(pose: Pose) -> list[Detection]:
     return []
 
 
-def run_search(agent, pose: Pose, max_steps: int = 40) -> list[tuple[str, str]]:
-    agent.update(Observation(pose, detect(pose)))
+def run_search(
+    agent, pose: Pose, max_steps: int = 40, seen=detect, region=None
+) -> list[tuple[str, str]]:
+    """Plan and report (``seen(pose)`` detects) until done; the (kind, id) of each action. A
+    RegionRequest goes to ``region(action, pose)``; without it, none may come."""
+    agent.update(Observation(pose, seen(pose)))
     trace = []
     while not agent.done and len(trace) < max_steps:
         action = agent.plan()
         trace.append((type(action).__name__, action.action_id))
+        if isinstance(action, RegionRequest):
+            assert region is not None, action
+            region(action, pose)
+            continue
         if isinstance(action, MoveAction):
             pose = action.viewpoint
-        assert not isinstance(action, RegionRequest)
-        agent.update(Observation(pose, detect(pose), action_id=action.action_id, elapsed_s=0.5))
+        agent.update(Observation(pose, seen(pose), action_id=action.action_id, elapsed_s=0.5))
     return trace
 
 
@@ -261,19 +268,11 @@ def run_hierarchical(agent, pose: Pose, answer, max_steps: int = 120) -> list[tu
             return [Detection("cat", Box3D(BIG_TARGET, [0.2] * 3))]
         return []
 
-    agent.update(Observation(pose, seen(pose)))
-    trace = []
-    while not agent.done and len(trace) < max_steps:
-        action = agent.plan()
-        trace.append((type(action).__name__, action.action_id))
-        if isinstance(action, RegionRequest):
-            inside = np.all((BIG_FLOOR >= action.box.min) & (BIG_FLOOR <= action.box.max), axis=1)
-            answer(action, BIG_FLOOR[inside], pose)
-            continue
-        if isinstance(action, MoveAction):
-            pose = action.viewpoint
-        agent.update(Observation(pose, seen(pose), action_id=action.action_id, elapsed_s=0.5))
-    return trace
+    def region(action: RegionRequest, pose: Pose) -> None:
+        inside = np.all((BIG_FLOOR >= action.box.min) & (BIG_FLOOR <= action.box.max), axis=1)
+        answer(action, BIG_FLOOR[inside], pose)
+
+    return run_search(agent, pose, max_steps, seen, region)
 
 
 def test_hierarchical_search_through_grpc_finds_the_target(genmos_server):
