@@ -8,7 +8,6 @@ cells a local 3D search from there would cover (``local_rows``): what Stay can f
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -16,13 +15,14 @@ from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.global2d.fov2d import fan_visible
 from genmos.global2d.graph2d import TopoGraph
 from genmos.global2d.region2d import SearchRegion2D
+from genmos.planning.protocols import ViewTable
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 DIRECTIONS_PER_NODE = len(YAWS)
 
 
 @dataclass
-class ViewSet2D:
+class ViewSet2D(ViewTable):
     poses: list[Pose]
     yaws: np.ndarray
     node_of: np.ndarray
@@ -40,15 +40,6 @@ class ViewSet2D:
         """Flat cell index of (N, 2) cells."""
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
         return cells[:, 0] * self.shape[1] + cells[:, 1]
-
-    @property
-    def current(self) -> int:
-        return len(self.poses) - 1
-
-    @cached_property
-    def seen_by_nodes(self) -> np.ndarray:
-        """Bool over the cells: seen by some node view (the current view left out)."""
-        return self.visible[:-1].any(axis=0)
 
 
 def local_box_cells(region: SearchRegion2D, center_xy, extent: float) -> np.ndarray:

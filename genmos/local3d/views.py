@@ -24,6 +24,7 @@ from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
 from genmos.local3d.visibility import frustum_boxes, view_table
+from genmos.planning.protocols import ViewTable
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
@@ -45,7 +46,7 @@ def planning_level(grid: VoxelGrid, max_side: int = 32) -> int:
 
 
 @dataclass
-class ViewSet:
+class ViewSet(ViewTable):
     """Views ``node * D + d`` for the graph's nodes, plus one last view: the current camera pose.
 
     Attributes:
@@ -69,17 +70,8 @@ class ViewSet:
     find_rows: list[bytes] | None = None  # visible and within the Find cone of the view axis
     find_visible: np.ndarray | None = None  # the same as a bool (V, n_voxels) array
 
-    @property
-    def current(self) -> int:
-        return len(self.poses) - 1
-
     # The node views' rows never change after the build (only the current view's row is
     # refreshed), so what is derived from them is computed once per ViewSet.
-    @cached_property
-    def seen_by_nodes(self) -> np.ndarray:
-        """Bool over the voxels: seen by some node view (the current view left out)."""
-        return self.visible[:-1].any(axis=0)
-
     @cached_property
     def look_matrix(self) -> scipy.sparse.csr_matrix:
         """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in

@@ -4,12 +4,15 @@ implement these; nothing here imports either level).
 - :class:`Graph`: the nodes the robot moves between, their neighbours and path lengths.
 - :class:`Views`: the views at the nodes and the robot's current one, with the visibility table
   (per view, a byte per cell of the level: what it sees, and what Find counts).
+- :class:`ViewTable`: the current view and what the nodes' views see, derived once for both
+  levels' view sets.
 - :class:`CellBelief`: one target's belief over the level's cells (voxels, floor cells).
 - :class:`Motion` and :class:`PlannerSettings`: the robot's speeds, the planner's parameters.
 """
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -41,6 +44,27 @@ class Views(Protocol):
     def seen_by_nodes(self) -> np.ndarray: ...
 
     def flat_index(self, cells: np.ndarray) -> np.ndarray: ...
+
+
+class ViewTable:
+    """What every level's views derive the same way from their poses and visibility table (a
+    level's view set may inherit it): the current view, and what the nodes' views see.
+
+    The node views' rows never change after the build (only the current view's row is
+    refreshed), so :attr:`seen_by_nodes` is computed once per view set."""
+
+    poses: list
+    visible: np.ndarray
+
+    @property
+    def current(self) -> int:
+        """The robot's current view: the last, after the nodes' views."""
+        return len(self.poses) - 1
+
+    @cached_property
+    def seen_by_nodes(self) -> np.ndarray:
+        """Bool over the cells: seen by some node view (the current view left out)."""
+        return self.visible[:-1].any(axis=0)
 
 
 class CellBelief(Protocol):
