@@ -91,17 +91,17 @@ def test_remote_agent_seam_and_default_ids(echo_server):
 
 # -- the real local search, from a mission-style config, through gRPC ---------------------
 
+
+def floor(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Points on the grid ``xs`` x ``ys`` at z = 0. Points travel as float32: they are rounded
+    here so the in-process twin sees the very same cloud."""
+    grid = np.stack(np.meshgrid(xs, ys, [0.0], indexing="ij"), -1).reshape(-1, 3)
+    return grid.astype(np.float32).astype(np.float64)
+
+
 CAMERA = FrustumCamera(60.0, 1.0, 0.2, 2.0)
 TARGET = np.array([1.3, 2.1, 0.4])
-# Points travel as float32: round them here so the in-process twin sees the very same cloud.
-FLOOR = (
-    np.stack(
-        np.meshgrid(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17), [0.0], indexing="ij"), -1
-    )
-    .reshape(-1, 3)
-    .astype(np.float32)
-    .astype(np.float64)
-)
+FLOOR = floor(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17))
 
 
 def local_mission(planner: dict) -> dict:
@@ -132,16 +132,23 @@ def detect(pose: Pose) -> list[Detection]:
     return []
 
 
-def run_search(agent, pose: Pose, max_steps: int = 40) -> list[tuple[str, str]]:
-    agent.update(Observation(pose, detect(pose)))
+def run_search(
+    agent, pose: Pose, max_steps: int = 40, seen=detect, region=None
+) -> list[tuple[str, str]]:
+    """Plan and report (``seen(pose)`` detects) until done; the (kind, id) of each action. A
+    RegionRequest goes to ``region(action, pose)``; without it, none may come."""
+    agent.update(Observation(pose, seen(pose)))
     trace = []
     while not agent.done and len(trace) < max_steps:
         action = agent.plan()
         trace.append((type(action).__name__, action.action_id))
+        if isinstance(action, RegionRequest):
+            assert region is not None, action
+            region(action, pose)
+            continue
         if isinstance(action, MoveAction):
             pose = action.viewpoint
-        assert not isinstance(action, RegionRequest)
-        agent.update(Observation(pose, detect(pose), action_id=action.action_id, elapsed_s=0.5))
+        agent.update(Observation(pose, seen(pose), action_id=action.action_id, elapsed_s=0.5))
     return trace
 
 
@@ -228,14 +235,7 @@ def test_mission_runner_remote_mode_builds_a_remote_agent(genmos_server):
 # -- the hierarchical search (2D + 3D), whose RegionRequests travel to the client -----------
 
 BIG_TARGET = np.array([5.2, 3.9, 0.3])
-BIG_FLOOR = (
-    np.stack(
-        np.meshgrid(np.arange(0, 8.01, 0.2), np.arange(0, 6.01, 0.2), [0.0], indexing="ij"), -1
-    )
-    .reshape(-1, 3)
-    .astype(np.float32)
-    .astype(np.float64)
-)
+BIG_FLOOR = floor(np.arange(0, 8.01, 0.2), np.arange(0, 6.01, 0.2))
 
 
 def hierarchical_mission() -> dict:
@@ -268,19 +268,11 @@ def run_hierarchical(agent, pose: Pose, answer, max_steps: int = 120) -> list[tu
             return [Detection("cat", Box3D(BIG_TARGET, [0.2] * 3))]
         return []
 
-    agent.update(Observation(pose, seen(pose)))
-    trace = []
-    while not agent.done and len(trace) < max_steps:
-        action = agent.plan()
-        trace.append((type(action).__name__, action.action_id))
-        if isinstance(action, RegionRequest):
-            inside = np.all((BIG_FLOOR >= action.box.min) & (BIG_FLOOR <= action.box.max), axis=1)
-            answer(action, BIG_FLOOR[inside], pose)
-            continue
-        if isinstance(action, MoveAction):
-            pose = action.viewpoint
-        agent.update(Observation(pose, seen(pose), action_id=action.action_id, elapsed_s=0.5))
-    return trace
+    def region(action: RegionRequest, pose: Pose) -> None:
+        inside = np.all((BIG_FLOOR >= action.box.min) & (BIG_FLOOR <= action.box.max), axis=1)
+        answer(action, BIG_FLOOR[inside], pose)
+
+    return run_search(agent, pose, max_steps, seen, region)
 
 
 def test_hierarchical_search_through_grpc_finds_the_target(genmos_server):

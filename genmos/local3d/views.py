@@ -24,10 +24,13 @@ from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
 from genmos.local3d.visibility import frustum_boxes, view_table
+from genmos.planning.protocols import ViewTable
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
 DIRECTIONS_PER_NODE = len(YAWS) * len(PITCHES)
+#: view scores within this relative margin of a node's best are tied (the first view wins)
+TIE_RTOL = 1e-9
 
 
 def view_direction(yaw: float, pitch: float) -> np.ndarray:
@@ -43,7 +46,7 @@ def planning_level(grid: VoxelGrid, max_side: int = 32) -> int:
 
 
 @dataclass
-class ViewSet:
+class ViewSet(ViewTable):
     """Views ``node * D + d`` for the graph's nodes, plus one last view: the current camera pose.
 
     Attributes:
@@ -67,17 +70,8 @@ class ViewSet:
     find_rows: list[bytes] | None = None  # visible and within the Find cone of the view axis
     find_visible: np.ndarray | None = None  # the same as a bool (V, n_voxels) array
 
-    @property
-    def current(self) -> int:
-        return len(self.poses) - 1
-
     # The node views' rows never change after the build (only the current view's row is
     # refreshed), so what is derived from them is computed once per ViewSet.
-    @cached_property
-    def seen_by_nodes(self) -> np.ndarray:
-        """Bool over the voxels: seen by some node view (the current view left out)."""
-        return self.visible[:-1].any(axis=0)
-
     @cached_property
     def look_matrix(self) -> scipy.sparse.csr_matrix:
         """Sparse (node views, voxels): 1 where a view sees a voxel, 2 where it also holds it in
@@ -125,13 +119,19 @@ def best_view_per_node(
     seen: np.ndarray, n_nodes: int, exclude: np.ndarray | None = None
 ) -> list[int]:
     """Per node, the index of its view with the highest score ``seen`` (one per node view, nodes
-    owning equal consecutive blocks); views where ``exclude`` is set only if all of a node's are."""
+    owning equal consecutive blocks); views where ``exclude`` is set only if all of a node's are.
+
+    Scores within :data:`TIE_RTOL` of a node's best are tied and the first view wins: scores are
+    sums of belief mass, whose last bits depend on how the belief is stored (leaves or voxels),
+    and a seeded search must not turn another way because of them."""
     seen = np.array(seen, dtype=float)
     d = len(seen) // n_nodes
     if exclude is not None:
         seen[np.asarray(exclude[: n_nodes * d], bool)] = -np.inf
     seen = seen.reshape(n_nodes, d)
-    return (np.arange(n_nodes) * d + np.argmax(seen, axis=1)).tolist()
+    top = seen.max(axis=1, keepdims=True)
+    tied = seen >= np.where(np.isfinite(top), top - TIE_RTOL * np.abs(top), top)
+    return (np.arange(n_nodes) * d + np.argmax(tied, axis=1)).tolist()
 
 
 def near_current(views, angle_deg: float = 20.0) -> np.ndarray:

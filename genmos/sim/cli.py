@@ -6,32 +6,30 @@ from __future__ import annotations
 import argparse
 import sys
 
-EXAMPLES = """\
+from genmos.cliutil import add_command
+
+WORLD_HELP = """\
+check a simulation world file, draw its floor plan, or generate a floor
+
+A world file describes a simulated building in YAML: the floor, walls with doorways, furniture, the
+spots where targets can be, and where the robot starts (docs/simulation.md). 'check' reports every
+schema error and geometric problem (furniture or spots outside the floor, a start that is not free
+floor) with its line, and exits 1 if there is any, then what the robot cannot reach and which spots
+no viewpoint it can reach sees (for the sim robot's defaults); 'show' draws the floor plan as a
+PNG; 'generate' writes a seeded office or home floor of --area m^2 (rooms off corridors, doorways,
+furniture, spots the robot can see), the same file for the same seed. FILE is a world file or the
+name of a shipped scene (lobby, tables, kitchen).
+
 examples:
   genmos world check my_office.yaml           schema errors and geometric problems, with lines
   genmos world show lobby -o lobby.png        the floor plan of a shipped scene
   genmos world show my_office.yaml -o plan.png
-  genmos world generate --area 100 --seed 3 -o floor.yaml   a seeded office/home floor"""
+  genmos world generate --area 100 --seed 3 -o floor.yaml   a seeded office/home floor
+"""
 
 
 def register(subparsers) -> None:
-    from genmos.cli import HelpFormatter
-
-    p = subparsers.add_parser(
-        "world",
-        help="check a simulation world file, draw its floor plan, or generate a floor",
-        description="A world file describes a simulated building in YAML: the floor, walls with "
-        "doorways, furniture, the spots where targets can be, and where the robot starts "
-        "(docs/simulation.md). 'check' reports every schema error and geometric problem (furniture "
-        "or spots outside the floor, a start that is not free floor) with its line, and exits 1 "
-        "if there is any, then what the robot cannot reach and which spots no viewpoint it can reach "
-        "sees (for the sim robot's defaults); 'show' draws the floor plan as a PNG; 'generate' "
-        "writes a seeded office or home floor of --area m^2 (rooms off corridors, doorways, "
-        "furniture, spots the robot can see), the same file for the same seed. FILE is a world "
-        "file or the name of a shipped scene (lobby, tables, kitchen).",
-        epilog=EXAMPLES,
-        formatter_class=HelpFormatter,
-    )
+    p = add_command(subparsers, "world", run, WORLD_HELP)
     p.add_argument(
         "action", choices=["check", "show", "generate"], help="check or draw FILE, or generate"
     )
@@ -43,7 +41,6 @@ def register(subparsers) -> None:
     )
     p.add_argument("--area", type=float, metavar="M2", help="generate: the floor's area (m^2)")
     p.add_argument("--seed", type=int, default=0, help="generate: the seed (default 0)")
-    p.set_defaults(func=run)
 
 
 def _path(name: str) -> str:
