@@ -99,6 +99,12 @@ def _bench(args) -> int:
 
         argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
         return grpc_bench.main(argv)
+    if args.which == "server":
+        from genmos.server import bench as grpc_bench
+
+        argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
+        argv += ["--robots", *map(str, args.robots)] if args.robots else []
+        return grpc_bench.main_server(argv)
     raise AssertionError(args.which)
 
 
@@ -122,12 +128,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one of the benchmarks whose figures the README reports: core (belief "
         "updates, sampling and inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded "
         "trials per prior, resolution and planner), hier (the hierarchical search in the lobby), "
-        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
+        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), grpc (the per-call cost of remote mode), server (throughput, latency and memory of genmos serve with many robots). paper and hier take tens of minutes.",
         epilog="examples:\n  genmos bench core --json core.json\n"
         "  genmos bench paper --only occupancy-32-pouct --trials 5",
         formatter_class=HelpFormatter,
     )
-    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc"])
+    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc", "server"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument(
         "--repeats",
@@ -154,6 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help="global: lobby rooms per side (default 1 2 4 8: 25, 100, 400, 1,600 m^2)",
+    )
+    bench.add_argument(
+        "--robots",
+        nargs="+",
+        type=int,
+        metavar="N",
+        help="server: robots at once, one run each (default 1 4 16 64)",
     )
     bench.add_argument(
         "--placement",

@@ -1,6 +1,7 @@
-"""Per-call overhead of the gRPC server over in-process calls (``python -m genmos.server.bench``).
+"""What the gRPC server costs and how far it scales: ``genmos bench grpc`` and ``genmos bench server``.
 
-The same agent is driven twice with the same seed: directly (``agent.plan()`` /
+``genmos bench grpc`` (``python -m genmos.server.bench``): the per-call overhead over in-process
+calls. The same agent is driven twice with the same seed: directly (``agent.plan()`` /
 ``agent.update()``) and through a loopback server with :class:`~genmos.client.RemoteSearchAgent`.
 The overhead of an RPC is the difference of the median call times. Two agents:
 
@@ -9,16 +10,36 @@ The overhead of an RPC is the difference of the median call times. Two agents:
 - ``local``: the real LocalSearchAgent (16^3 octree, greedy planner), to put it in proportion.
 
 ProcessObservation is also timed with a point cloud attached, to show the cost per point.
+
+``genmos bench server --robots 1 4 16 64``: warm throughput and latency with many robots at
+once. For each robot count a fresh ``genmos serve`` runs in its own process (so the figures
+are the server's, not shared with the clients' interpreter); the robots are driven from
+client processes (threads in each, one channel per robot), each a ``local16`` agent of its own
+seed, plan then observe, as fast as the server answers. After a warm-up every robot waits at
+one barrier, then takes ``--steps`` timed steps: throughput is the steps of all robots over the
+wall time from the barrier to the last robot's end, latency the per-step time (PlanAction +
+ProcessObservation) of every robot. RSS per robot is the server's resident memory (its
+process and any children) with the robots built and warm, less that before them (with one
+warm robot that has compiled the kernels), over the robot count. Calls that failed are counted
+by gRPC code or reply status, never hidden.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import re
+import signal
 import statistics
+import subprocess
 import sys
+import tempfile
+import threading
 import time
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -75,12 +96,10 @@ def _echo_pair(address: str, seed: int):
     return local, remote
 
 
-def _local_pair(address: str, seed: int):
-    from genmos.client import RemoteSearchAgent
-    from genmos.factory import agent_spec, local_config
-    from genmos.local3d.agent import LocalSearchAgent
-
-    mission = {
+def local16_mission(seed: int) -> dict:
+    """The agent sections of the real LocalSearchAgent both benches drive: 16^3 at 0.2 m,
+    greedy planner, one target, a 3.2 x 3.2 x 1.6 m area."""
+    return {
         "targets": [{"id": "cup", "size": [0.12, 0.12, 0.12]}],
         "search": {
             "octree_size": 16,
@@ -92,10 +111,22 @@ def _local_pair(address: str, seed: int):
         "area": {"bounds": {"min": [0, 0, 0], "max": [3.2, 3.2, 1.6]}, "point_cloud": "none"},
         "seed": seed,
     }
+
+
+def local16_floor() -> np.ndarray:
+    """The floor of :func:`local16_mission` as a 17 x 17 point grid (float32 values)."""
     floor = np.stack(
         np.meshgrid(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17), [0.0], indexing="ij"), -1
     )
-    floor = floor.reshape(-1, 3).astype(np.float32).astype(np.float64)
+    return floor.reshape(-1, 3).astype(np.float32).astype(np.float64)
+
+
+def _local_pair(address: str, seed: int):
+    from genmos.client import RemoteSearchAgent
+    from genmos.factory import agent_spec, local_config
+    from genmos.local3d.agent import LocalSearchAgent
+
+    mission, floor = local16_mission(seed), local16_floor()
     pose = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
     local = LocalSearchAgent(local_config(agent_spec(mission)), floor, pose)
     remote = RemoteSearchAgent(address, f"bench-local-{seed}", mission, floor, pose)
@@ -148,6 +179,310 @@ def print_table(results: dict) -> None:
                 f"{name:<22} {rpc:<19} {r['in_process']['median_ms']:>14.3f} {r['grpc']['median_ms']:>9.3f} "
                 f"{r['overhead_ms']:>12.3f} {r['grpc']['p95_ms']:>9.3f}"
             )
+
+
+# -- genmos bench server: many robots at once ---------------------------------------------
+
+
+def _descendants(pid: int) -> list[int]:
+    """``pid`` and every process below it (Linux /proc; just ``pid`` elsewhere)."""
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        try:
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children") as f:
+                    todo.extend(int(c) for c in f.read().split())
+        except OSError:
+            continue
+    return out
+
+
+def tree_rss_bytes(pid: int) -> int:
+    """Resident memory of ``pid`` and its descendants (0 where /proc cannot tell)."""
+    total = 0
+    for p in _descendants(pid):
+        try:
+            with open(f"/proc/{p}/status") as f:
+                for line in f:
+                    if line.startswith("VmRSS:"):
+                        total += int(line.split()[1]) * 1024
+        except OSError:
+            continue
+    return total
+
+
+def tree_cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of ``pid`` and its descendants so far (0 where unknown)."""
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    total = 0.0
+    for p in _descendants(pid):
+        try:
+            with open(f"/proc/{p}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+        except (OSError, IndexError, ValueError):
+            continue
+    return total
+
+
+class ServerProcess:
+    """``genmos serve --port 0`` in a child process: ``with ServerProcess(args) as s: s.address``."""
+
+    def __init__(self, args: Sequence[str] = (), start_timeout_s: float = 120.0):
+        self.args = list(args)
+        self.start_timeout_s = start_timeout_s
+        self.proc: subprocess.Popen | None = None
+        self.address = ""
+        self._stderr = tempfile.TemporaryFile()
+
+    def __enter__(self) -> ServerProcess:
+        cmd = [sys.executable, "-m", "genmos.cli", "serve", "--port", "0", *self.args]
+        self.proc = subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=self._stderr, text=True, start_new_session=True
+        )
+        end = time.monotonic() + self.start_timeout_s
+        assert self.proc.stdout is not None
+        while time.monotonic() < end:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            m = re.search(r"listening on (\S+)", line)
+            if m:
+                self.address = m.group(1)
+                return self
+        self.__exit__()
+        raise RuntimeError(f"genmos serve did not start: {self.stderr_tail()}")
+
+    def stderr_tail(self, n: int = 2000) -> str:
+        self._stderr.seek(0)
+        return self._stderr.read().decode(errors="replace")[-n:]
+
+    @property
+    def pid(self) -> int:
+        assert self.proc is not None
+        return self.proc.pid
+
+    def __exit__(self, *exc) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(10)
+
+
+def _error_key(exc: BaseException) -> str:
+    code = getattr(exc, "code", None)
+    status = getattr(exc, "status", None)
+    if code is not None:
+        return code.name
+    return status or type(exc).__name__
+
+
+def _robot_steps(c, rid: str, steps: int, pose: Pose, errors: Counter) -> tuple[list, Pose]:
+    """``steps`` plan/observe steps of one robot; per-step seconds of the ones that succeeded."""
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        try:
+            action = c.plan_action(rid).action
+            if isinstance(action, MoveAction):
+                pose = action.viewpoint
+            c.process_observation(rid, Observation(pose, [], action_id=action.action_id))
+        except Exception as exc:  # counted and reported: a failed call is a result here
+            errors[_error_key(exc)] += 1
+            continue
+        times.append(time.perf_counter() - t0)
+    return times, pose
+
+
+def _client_process(address, robots, agent, warm, steps, ready, go, results) -> None:
+    """One client process: a thread per robot (its own channel): build, warm up, wait at the
+    barriers, take the timed steps; puts one result dict on ``results``."""
+    from genmos.client import GenMOSClient
+
+    out = {"times": [], "start": [], "end": [], "errors": Counter()}
+    lock = threading.Lock()
+
+    def robot(rid: str, seed: int) -> None:
+        errors: Counter = Counter()
+        times: list = []
+        start = end = None
+        pose = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
+        built = False
+        with GenMOSClient(address, timeout_s=300) as c:
+            try:
+                if agent == "echo":
+                    c.create_agent(rid, {"targets": ["cup"], "seed": seed})
+                    c.update_search_region(rid, None, pose)
+                else:
+                    c.create_agent(rid, local16_mission(seed))
+                    c.update_search_region(rid, local16_floor(), pose)
+                built = True
+                _, pose = _robot_steps(c, rid, warm, pose, errors)
+            except Exception as exc:
+                errors[_error_key(exc)] += 1
+            ready.wait(600)
+            go.wait(600)
+            if built:
+                start = time.monotonic()
+                times, pose = _robot_steps(c, rid, steps, pose, errors)
+                end = time.monotonic()
+                with contextlib.suppress(Exception):
+                    c.reset(rid)
+        with lock:
+            out["times"] += times
+            out["errors"].update(errors)
+            if start is not None:
+                out["start"].append(start)
+                out["end"].append(end)
+
+    threads = [threading.Thread(target=robot, args=r) for r in robots]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    out["errors"] = dict(out["errors"])
+    results.put(out)
+
+
+def _percentile(xs: list[float], q: float) -> float:
+    return float(np.percentile(xs, q)) if xs else float("nan")
+
+
+def run_server(
+    robot_counts: Sequence[int] = (1, 4, 16, 64),
+    *,
+    steps: int = 50,
+    warm: int = 5,
+    seed: int = 0,
+    clients: int = 2,
+    agent: str = "genmos",
+    server_args: Sequence[str] = (),
+) -> list[dict]:
+    """One row per robot count: throughput, latency, RSS per robot, server cores, failures."""
+    import multiprocessing as mp
+
+    from genmos.client import GenMOSClient
+
+    ctx = mp.get_context("spawn")  # never fork a process that may hold gRPC threads
+    rows = []
+    for n in robot_counts:
+        args = ["--agent", agent, "--log-level", "warning", *server_args]
+        if n + 1 > 256 and "--max-robots" not in server_args:
+            args += ["--max-robots", str(n + 1)]
+        with ServerProcess(args) as server:
+            with GenMOSClient(server.address, timeout_s=300) as c:  # compiles the kernels
+                pose = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
+                if agent == "echo":
+                    c.create_agent("bench-warm", {"targets": ["cup"], "seed": seed + 1_000_000})
+                    c.update_search_region("bench-warm", None, pose)
+                else:
+                    c.create_agent("bench-warm", local16_mission(seed + 1_000_000))
+                    c.update_search_region("bench-warm", local16_floor(), pose)
+                _robot_steps(c, "bench-warm", warm, pose, Counter())
+            rss0 = tree_rss_bytes(server.pid)
+            k = max(1, min(clients, n))
+            ready, go, results = ctx.Barrier(n + 1), ctx.Barrier(n + 1), ctx.Queue()
+            shares = [[(f"bench-{i}", seed + i) for i in range(j, n, k)] for j in range(k)]
+            procs = [
+                ctx.Process(
+                    target=_client_process,
+                    args=(server.address, share, agent, warm, steps, ready, go, results),
+                )
+                for share in shares
+            ]
+            for p in procs:
+                p.start()
+            ready.wait(900)
+            rss1 = tree_rss_bytes(server.pid)
+            cpu0 = tree_cpu_seconds(server.pid)
+            go.wait(60)
+            outs = [results.get(timeout=3600) for _ in procs]
+            cpu1 = tree_cpu_seconds(server.pid)
+            for p in procs:
+                p.join(60)
+        times = [t for o in outs for t in o["times"]]
+        starts = [t for o in outs for t in o["start"]]
+        ends = [t for o in outs for t in o["end"]]
+        wall = max(ends) - min(starts) if starts else float("nan")
+        errors: Counter = Counter()
+        for o in outs:
+            errors.update(o["errors"])
+        rows.append(
+            {
+                "robots": n,
+                "steps": len(times),
+                "steps_per_s": len(times) / wall if wall > 0 else float("nan"),
+                "p50_ms": 1e3 * _percentile(times, 50),
+                "p99_ms": 1e3 * _percentile(times, 99),
+                "rss_mb_per_robot": (rss1 - rss0) / n / MIB_BYTES,
+                "rss_mb": rss1 / MIB_BYTES,
+                "server_cores": (cpu1 - cpu0) / wall if wall > 0 else float("nan"),
+                "failed": dict(errors),
+            }
+        )
+    return rows
+
+
+MIB_BYTES = 1 << 20
+
+
+def print_server_table(rows: list[dict]) -> None:
+    print(
+        f"{'robots':>6} {'steps/s':>8} {'p50 ms':>8} {'p99 ms':>8} {'MB/robot':>9} "
+        f"{'RSS MB':>7} {'cores':>6}  failed"
+    )
+    for r in rows:
+        failed = ", ".join(f"{k} {v}" for k, v in sorted(r["failed"].items())) or "-"
+        print(
+            f"{r['robots']:>6} {r['steps_per_s']:>8.1f} {r['p50_ms']:>8.2f} {r['p99_ms']:>8.2f} "
+            f"{r['rss_mb_per_robot']:>9.2f} {r['rss_mb']:>7.1f} {r['server_cores']:>6.2f}  {failed}"
+        )
+
+
+def main_server(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="genmos bench server",
+        description="warm throughput, latency and memory of genmos serve with many robots",
+    )
+    p.add_argument("--robots", type=int, nargs="+", default=[1, 4, 16, 64], metavar="N")
+    p.add_argument("--steps", type=int, default=50, help="timed steps per robot (default 50)")
+    p.add_argument("--warm", type=int, default=5, help="untimed steps per robot first")
+    p.add_argument("--seed", type=int, default=0, help="robot i takes seed + i")
+    p.add_argument(
+        "--clients", type=int, default=2, help="client processes driving the robots (default 2)"
+    )
+    p.add_argument("--agent", choices=["genmos", "echo"], default="genmos")
+    p.add_argument(
+        "--server-arg",
+        action="append",
+        default=[],
+        metavar="ARG",
+        help="passed to genmos serve (repeat it: --server-arg=--max-workers --server-arg=64)",
+    )
+    p.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
+    args = p.parse_args(argv)
+    bad = [n for n in args.robots if n < 1]
+    if bad or args.steps < 1 or args.warm < 0 or args.clients < 1:
+        p.error("--robots, --steps and --clients: expected >= 1 (--warm >= 0)")
+    rows = run_server(
+        args.robots,
+        steps=args.steps,
+        warm=args.warm,
+        seed=args.seed,
+        clients=args.clients,
+        agent=args.agent,
+        server_args=args.server_arg,
+    )
+    print_server_table(rows)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=2)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
