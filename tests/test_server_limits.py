@@ -142,7 +142,8 @@ def test_k_plans_at_once_a_bounded_queue_then_busy_and_health_answers(server):
 
 def test_unary_calls_beyond_the_pool_are_refused_and_health_still_answers():
     # 5 workers: 3 unary calls admitted (one worker kept for health, one for Reset), the 4th
-    # refused at once; a Reset still gets through and stops its robot's plan.
+    # refused at once in the protocol's form (FAILED, not a gRPC error); a Reset still gets
+    # through and stops its robot's plan.
     with GenMOSServer(port=0, agent="echo", max_workers=5, max_plans=3) as server:
         with GenMOSClient(server.address, timeout_s=30) as c:
             for i in range(4):
@@ -151,8 +152,8 @@ def test_unary_calls_beyond_the_pool_are_refused_and_health_still_answers():
             wait_until(lambda: server.service.plan_slots.running == 3)
             with pytest.raises(GenMOSError) as busy:
                 c.plan_action("p3")
-            assert busy.value.code == grpc.StatusCode.RESOURCE_EXHAUSTED
-            assert "the server is busy" in str(busy.value)
+            assert busy.value.code is None and busy.value.status == "FAILED"
+            assert "the server is full" in str(busy.value)
             assert health(server.address) == health_pb2.HealthCheckResponse.SERVING
             c.reset("p0")
             runs[0][0].join(5)
@@ -259,7 +260,8 @@ def test_thirty_two_long_plans_do_not_freeze_the_server():
                 assert health(server.address) == health_pb2.HealthCheckResponse.SERVING
                 assert time.monotonic() - t0 < 1.0
             refused = [o["error"] for _, o in runs if "error" in o]
-            assert all("busy" in str(e) for e in refused)
+            # the plan queue's "busy" or, past the 30 admitted calls, the pool's "full"
+            assert all("busy" in str(e) or "server is full" in str(e) for e in refused)
             t0 = time.monotonic()
             for rid in ids:
                 c.reset(rid)

@@ -44,7 +44,13 @@ def register(subparsers) -> None:
         default="genmos",
         help="agents to build (echo: protocol tests)",
     )
-    p.add_argument("--max-workers", type=int, default=32, help="RPC worker threads (default 32)")
+    p.add_argument(
+        "--max-workers",
+        type=int,
+        default=None,
+        help="RPC worker threads, created as calls need them (default: 2 x --max-robots + 2: "
+        "a call and a ListenServer stream per robot, one for health checks, one for Reset)",
+    )
     p.add_argument(
         "--max-message-mb",
         type=float,

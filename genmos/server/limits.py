@@ -2,9 +2,12 @@
 
 - :class:`AdmissionInterceptor` admits GenMOS unary calls while they and the open ListenServer
   streams leave a worker thread free (a call may wait for a robot's lock or a plan slot,
-  holding its worker); one more is refused at once with RESOURCE_EXHAUSTED and a message
-  saying so. Health checks are never counted, so they always find a free worker; one more
+  holding its worker); one more is refused at once, in the protocol's own error form (an OK
+  RPC whose reply has ``status = FAILED`` and a "the server is full" message), never a bare
+  gRPC error. Health checks are never counted, so they always find a free worker; one more
   worker is kept for Reset, which stops a robot's plan and so must get through a busy server.
+  The server sizes its pool from ``--max-robots`` (:func:`default_workers`), so that robots
+  up to that bound, each making one call at a time, are never refused.
 - :class:`PlanSlots` lets at most ``max_running`` plans compute at once (default: the number
   of cores: more would only share them); others wait in a bounded queue, and give up when
   their call is cancelled or its deadline passes.
@@ -15,7 +18,8 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any
 
 import grpc
 
@@ -24,6 +28,12 @@ from genmos import interrupt
 
 class Busy(Exception):
     """The server has no room for this call now; the message says which bound and what to do."""
+
+
+def default_workers(max_sessions: int, max_listeners: int) -> int:
+    """RPC worker threads that hold one unary call per robot and every stream at once, plus
+    one for health checks and one for Reset (threads are created only when calls need them)."""
+    return max_sessions + max_listeners + 2
 
 
 def default_plan_slots() -> int:
@@ -83,7 +93,10 @@ class PlanSlots:
 
 class AdmissionInterceptor(grpc.ServerInterceptor):
     """Refuse a GenMOS unary call once ``max_in_flight`` less the ``streams()`` open are in
-    progress (RESOURCE_EXHAUSTED)."""
+    progress: the method's reply with ``status = FAILED`` ("the server is full").
+
+    ``replies``: method name (``PlanAction``) -> its reply message class; a method without one
+    is refused with RESOURCE_EXHAUSTED (no such method in ``genmos.v1``)."""
 
     def __init__(
         self,
@@ -91,39 +104,49 @@ class AdmissionInterceptor(grpc.ServerInterceptor):
         streams: Callable[[], int] = lambda: 0,
         service_prefix: str = "/genmos.v1.GenMOS/",
         priority: tuple[str, ...] = ("Reset",),
+        replies: Mapping[str, Callable[..., Any]] | None = None,
+        failed_status: int = 0,
     ):
         self.max_in_flight = max_in_flight
         self.priority = tuple(service_prefix + m for m in priority)
         self.streams = streams
         self.prefix = service_prefix
+        self.replies = dict(replies or {})
+        self.failed_status = failed_status
         self._lock = threading.Lock()
         self.in_flight = 0
+        self.refused = 0
 
     def intercept_service(self, continuation, handler_call_details):
         handler = continuation(handler_call_details)
-        if (
-            handler is None
-            or handler.unary_unary is None
-            or not handler_call_details.method.startswith(self.prefix)
-        ):
+        method = handler_call_details.method
+        if handler is None or handler.unary_unary is None or not method.startswith(self.prefix):
             return handler
         inner = handler.unary_unary
-        reserve = 0 if handler_call_details.method in self.priority else 1
+        reserve = 0 if method in self.priority else 1
+        reply_cls = self.replies.get(method.removeprefix(self.prefix))
 
         def admitted(request, context):
             limit = self.max_in_flight - reserve - self.streams()
             with self._lock:
                 full = self.in_flight >= limit
-                if not full:
+                if full:
+                    self.refused += 1
+                else:
                     self.in_flight += 1
             if full:
-                context.abort(
-                    grpc.StatusCode.RESOURCE_EXHAUSTED,
-                    f"the server is busy: {self.in_flight} calls in progress and "
-                    f"{self.max_in_flight - reserve - limit} streams open (the most it allows "
-                    "at once); "
-                    "retry later",
+                text = (
+                    f"the server is full: {self.in_flight} calls in progress and "
+                    f"{self.max_in_flight - reserve - limit} streams open, the most it allows at "
+                    "once (genmos serve --max-workers, --max-robots); retry later"
                 )
+                if reply_cls is None:
+                    context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED, text)
+                reply = reply_cls(status=self.failed_status, message=text)
+                robot_id = getattr(request, "robot_id", "")
+                if robot_id and hasattr(reply, "robot_id"):
+                    reply.robot_id = robot_id
+                return reply
             try:
                 return inner(request, context)
             finally:

@@ -36,7 +36,13 @@ from genmos.proto.convert import WireError
 from genmos.server import area
 from genmos.server.agents import BUILDERS, AgentBuilder, load_yaml_mapping, planner_from_dict
 from genmos.server.auth import TokenInterceptor, principal
-from genmos.server.limits import AdmissionInterceptor, Busy, PlanSlots, default_plan_slots
+from genmos.server.limits import (
+    AdmissionInterceptor,
+    Busy,
+    PlanSlots,
+    default_plan_slots,
+    default_workers,
+)
 from genmos.server.logs import RequestLogInterceptor
 from genmos.server.memory import DEFAULT_SESSION_MB, MIB, check_session_bytes, default_total_mb
 from genmos.server.sessions import ServerEvent, Session, SessionError, SessionRegistry
@@ -45,6 +51,14 @@ log = logging.getLogger("genmos.server")
 
 SERVICE_NAME = pb.DESCRIPTOR.services_by_name["GenMOS"].full_name
 DEFAULT_MAX_MESSAGE_BYTES = 64 << 20
+
+
+def _unary_replies() -> dict[str, type]:
+    """Unary method name -> its reply class (the admission's FAILED replies)."""
+    service = pb.DESCRIPTOR.services_by_name["GenMOS"]
+    return {
+        m.name: getattr(pb, m.output_type.name) for m in service.methods if not m.server_streaming
+    }
 
 
 def _rpc(reply_cls):
@@ -518,7 +532,7 @@ class GenMOSServer:
         port: int = 50051,
         *,
         agent: str | AgentBuilder = "genmos",
-        max_workers: int = 32,
+        max_workers: int | None = None,
         max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
         max_listeners: int | None = None,
         max_sessions: int = 256,
@@ -536,10 +550,17 @@ class GenMOSServer:
             if agent not in BUILDERS:
                 raise ValueError(f"agent: expected one of {sorted(BUILDERS)}, got {agent!r}")
             agent = BUILDERS[agent](data_dir=None if data_dir is None else Path(data_dir))
+        if max_sessions < 1:
+            raise ValueError(f"max_sessions: expected >= 1, got {max_sessions}")
+        # Each open ListenServer stream holds a worker thread (sync gRPC). By default the pool
+        # holds a stream and a unary call for every robot (--max-robots), so that robots up to
+        # that bound are never refused; a pool given explicitly keeps half of it for calls.
+        if max_listeners is None:
+            max_listeners = max_sessions if max_workers is None else max_workers // 2
+        if max_workers is None:
+            max_workers = default_workers(max_sessions, max_listeners)
         if max_workers < 4:
             raise ValueError(f"max_workers: expected >= 4, got {max_workers}")
-        # Each open ListenServer stream holds a worker thread (sync gRPC): keep half the pool free.
-        max_listeners = max_workers // 2 if max_listeners is None else max_listeners
         if not 0 <= max_listeners <= max_workers - 2:
             raise ValueError(
                 f"max_listeners: expected 0..{max_workers - 2} for {max_workers} workers"
@@ -557,7 +578,22 @@ class GenMOSServer:
         )
         # Unary calls admitted at once: the pool less the open streams, less one worker kept free
         # so that health checks are always answered.
-        self.admission = AdmissionInterceptor(max_workers - 1, lambda: self.registry.listeners)
+        self.admission = AdmissionInterceptor(
+            max_workers - 1,
+            lambda: self.registry.listeners,
+            replies=_unary_replies(),
+            failed_status=pb.FAILED,
+        )
+        if max_workers < default_workers(max_sessions, max_listeners):
+            log.warning(
+                "%d RPC workers for %d robots and %d streams: with more than %d calls at once "
+                "some are refused (FAILED: the server is full); leave --max-workers unset to "
+                "size the pool from --max-robots",
+                max_workers,
+                max_sessions,
+                max_listeners,
+                max_workers - 2 - max_listeners,
+            )
         max_plans = default_plan_slots() if max_plans is None else max_plans
         queue = self.admission.max_in_flight if max_plan_queue is None else max_plan_queue
         self.service = GenMOSService(
@@ -599,7 +635,9 @@ class GenMOSServer:
             ),
             options=options,
             interceptors=self.interceptors,
-            maximum_concurrent_rpcs=self.max_workers * 4,
+            # Calls beyond the pool wait for a worker; only a flood of several calls per robot
+            # at once reaches gRPC's own cap (RESOURCE_EXHAUSTED from the transport).
+            maximum_concurrent_rpcs=self.max_workers * 2,
         )
         pb_grpc.add_GenMOSServicer_to_server(self.service, server)
         health_pb2_grpc.add_HealthServicer_to_server(self.health, server)

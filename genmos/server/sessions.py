@@ -169,7 +169,8 @@ class SessionRegistry:
                 )
             if old is None and len(self._sessions) >= self.max_sessions:
                 raise SessionError(
-                    f"the server already serves {self.max_sessions} robots: Reset one or start another server"
+                    f"the server is full: it already serves {self.max_sessions} robots (genmos serve "
+                    "--max-robots): Reset one or start another server"
                 )
             if self.max_total_bytes is not None:
                 others = sum(s.memory_bytes for s in self._sessions.values() if s is not old)
