@@ -51,7 +51,8 @@ class ViewSet:
         node_of: node index of every view (the current view belongs to the nearest node).
         directions: unit view direction of every view (V, 3).
         visible: bool (V, n_voxels) over the flat voxels of ``level``.
-        rows: the same as bytes, one per view (fast scalar look-ups in planning).
+        rows: the same as bytes-like rows (read-only views of ``visible``), one per view (fast
+            scalar look-ups in planning).
         best_view: (K, n_voxels) index of the view at each node that best faces each voxel
             (one that sees it if any does, the most aligned otherwise).
     """
@@ -227,9 +228,11 @@ def build_views(
     )  # fmt: skip
     cone = np.vstack([cone, np.zeros((1, side**3), dtype=bool)])
     cone[-1] = find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0]
-    rows = [bytes(row) for row in table]
+    # Rows are read-only views of the tables (indexed like bytes), not copies: the copies were
+    # a third of a server session's memory.
+    rows = [memoryview(row).toreadonly() for row in table]
     find_visible = visible & cone
-    find_rows = [bytes(row) for row in find_visible.view(np.uint8)]
+    find_rows = [memoryview(row).toreadonly() for row in find_visible.view(np.uint8)]
     return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
 
 

@@ -10,6 +10,7 @@ Any level that provides :class:`~genmos.planning.protocols.Views` over a
 from __future__ import annotations
 
 import random
+from array import array
 
 import numpy as np
 
@@ -27,6 +28,13 @@ def _view_cost(graph: Graph, views: Views, motion: Motion, rows) -> np.ndarray:
     cos = np.clip(views.directions[rows] @ views.directions.T, -1.0, 1.0)
     travel = graph.path_length[views.node_of[rows]][..., views.node_of] / motion.speed
     return LOOK_COST + travel + np.arccos(cos) / motion.turn_speed
+
+
+def _rows(a: np.ndarray, code: str) -> list[array]:
+    """The rows of a 2D array as compact ``array.array`` rows: indexed like lists of Python
+    numbers (the search model's scalar look-ups), 8 (``d``) or 4 (``i``) bytes an entry, not a
+    boxed object each (lists of lists of floats were most of a server session's memory)."""
+    return [array(code, row.tobytes()) for row in np.ascontiguousarray(a)]
 
 
 class Tables:
@@ -59,13 +67,14 @@ class Tables:
         # what Find counts from each view (in view and near its axis)
         self.find_rows = list(views.rows if views.find_rows is None else views.find_rows)
         self.node_of = views.node_of.tolist()
-        self.best_view = [row.tolist() for row in views.best_view]
+        self.best_view = _rows(np.asarray(views.best_view, dtype=np.int32), "i")
         self.neighbors = graph.neighbors
         self.moves = [Move(j) for j in range(len(graph))]
-        self.view_cost = _view_cost(graph, views, motion, slice(None)).tolist()
+        cost = _view_cost(graph, views, motion, slice(None))
+        self.view_cost = _rows(cost, "d")
         # Distance from every node to every planning voxel (for "closer to a target").
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
-        self.node_dist = [row.tolist() for row in d]
+        self.node_dist = _rows(d, "d")
         self.belief_looks: list[int] | None = None  # see look_view
         # a view from which Find is not offered: the robot's, after a Find there found nothing
         # (the planning cone judges voxel centres, the real one the object: at the cone's edge
@@ -83,7 +92,7 @@ class Tables:
         self.seconds_per_step = seconds_per_step
         self.stay_steps = self.steps_for(stay_cost)
         # steps_for of every view_cost, looked up rather than computed in each simulation
-        self.view_steps = self._steps_rows(self.view_cost) if seconds_per_step else None
+        self.view_steps = self._steps_rows(cost) if seconds_per_step else None
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
@@ -91,10 +100,15 @@ class Tables:
             for i in range(len(graph))
         ]
 
-    def _steps_rows(self, costs: list) -> list:
-        """``steps_for`` of every cost, at once (np.rint rounds half to even, as round does)."""
-        steps = np.maximum(1, np.rint(np.asarray(costs) / self.seconds_per_step))
-        return steps.astype(int).tolist()
+    def _steps_rows(self, costs: np.ndarray) -> list:
+        """``steps_for`` of every cost, at once (np.rint rounds half to even, as round does):
+        rows of 4-byte ints (a 1D ``costs``: one such row)."""
+        steps = np.maximum(1, np.rint(np.asarray(costs, dtype=float) / self.seconds_per_step))
+        if not (np.isfinite(steps).all() and steps.max(initial=1) < 2**31):
+            return steps.astype(int).tolist()  # an unreachable view: Python ints, as before
+        steps = np.atleast_2d(steps.astype(np.int32))
+        rows = _rows(steps, "i")
+        return rows if np.ndim(costs) == 2 else rows[0]
 
     def steps_for(self, seconds: float) -> int:
         """How many steps an action of ``seconds`` counts for (1 without seconds_per_step)."""
@@ -117,9 +131,10 @@ class Tables:
         self.rows[v] = views.rows[v]
         self.find_rows[v] = (views.rows if views.find_rows is None else views.find_rows)[v]
         self.node_of[v] = int(views.node_of[v])
-        self.view_cost[v] = _view_cost(graph, views, motion, v).tolist()
+        cost = _view_cost(graph, views, motion, v)
+        self.view_cost[v] = array("d", np.ascontiguousarray(cost).tobytes())
         if self.view_steps is not None:
-            self.view_steps[v] = self._steps_rows(self.view_cost[v])
+            self.view_steps[v] = self._steps_rows(cost)
 
     def detected(
         self,

@@ -1,0 +1,88 @@
+"""What one robot's session holds: the planning tables as compact rows with the exact values
+of the float64 computation, the view rows as views of the visibility tables (not copies), and
+a local16 session (the `genmos bench server` agent) within its memory bound.
+
+Before, a session held the 401 x 401 view costs as Python lists of floats (5 MB), the view
+steps, node distances and best views as lists too, and a bytes copy of both visibility
+tables: 16.3 MB traced for this agent; now 7.5 MB.
+"""
+
+from __future__ import annotations
+
+import gc
+import tracemalloc
+from array import array
+
+import numpy as np
+import pytest
+
+pytest.importorskip("genmos.factory")
+
+from genmos.agent import MoveAction, Observation  # noqa: E402
+from genmos.factory import agent_spec, local_config  # noqa: E402
+from genmos.geometry import look_at  # noqa: E402
+from genmos.local3d.agent import LocalSearchAgent  # noqa: E402
+from genmos.planning.tables import _view_cost  # noqa: E402
+from genmos.server.bench import local16_floor, local16_mission  # noqa: E402
+
+POSE = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
+
+
+def _agent(seed: int, planner: dict | None = None) -> LocalSearchAgent:
+    mission = local16_mission(seed)
+    if planner is not None:
+        mission["search"]["planner"] = planner
+    return LocalSearchAgent(local_config(agent_spec(mission)), local16_floor(), POSE)
+
+
+def _drive(agent: LocalSearchAgent, steps: int) -> list:
+    pose, trace = POSE, []
+    for _ in range(steps):
+        action = agent.plan()
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        trace.append((type(action).__name__, action.action_id))
+        agent.update(Observation(pose, [], action_id=action.action_id))
+    return trace
+
+
+def test_tables_are_compact_rows_with_the_exact_float64_values():
+    agent = _agent(5, {"kind": "pouct", "num_sims": 50, "max_depth": 6, "seconds_per_step": 2.0})
+    _drive(agent, 3)  # the current view's row refreshed a few times
+    t, views, graph = agent._tables, agent._views, agent._graph
+    cost = _view_cost(graph, views, agent.config.motion, slice(None))
+    cost[-1] = _view_cost(graph, views, agent.config.motion, views.current)  # as refreshed
+    assert all(isinstance(r, array) and r.typecode == "d" for r in t.view_cost)
+    # bit for bit; the column of the current view keeps its costs of the build (only the
+    # current view's own row is refreshed as the camera moves)
+    held = np.array(t.view_cost)
+    assert np.array_equal(held[:, :-1], cost[:, :-1]) and np.array_equal(held[-1], cost[-1])
+    steps = np.maximum(1, np.rint(cost / 2.0)).astype(int)
+    assert all(isinstance(r, array) and r.typecode == "i" for r in t.view_steps)
+    held = np.array(t.view_steps)
+    assert np.array_equal(held[:, :-1], steps[:, :-1]) and np.array_equal(held[-1], steps[-1])
+    assert np.array_equal(np.array(t.best_view), views.best_view)
+    assert isinstance(t.node_dist[0][0], float) and isinstance(t.best_view[0][0], int)
+    # the node views' rows read the visibility tables themselves
+    v = 0
+    assert isinstance(views.rows[v], memoryview) and views.rows[v].readonly
+    assert bytes(views.rows[v]) == bytes(views.visible[v].astype(np.uint8))
+    assert bytes(views.find_rows[v]) == bytes(views.find_visible[v].astype(np.uint8))
+    assert views.rows[v][int(np.argmax(views.visible[v]))] == 1
+
+
+def test_a_local16_session_holds_under_8_mb():
+    _drive(_agent(0), 3)  # imports, kernels and caches outside the measure
+    gc.collect()
+    tracemalloc.start()
+    try:
+        before = tracemalloc.take_snapshot()
+        agent = _agent(1)
+        _drive(agent, 10)
+        gc.collect()
+        after = tracemalloc.take_snapshot()
+    finally:
+        tracemalloc.stop()
+    held = sum(d.size_diff for d in after.compare_to(before, "filename"))
+    assert held < 8 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
+    assert agent is not None
