@@ -104,6 +104,7 @@ def _bench(args) -> int:
 
         argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
         argv += ["--robots", *map(str, args.robots)] if args.robots else []
+        argv += ["--server-workers", *map(str, args.server_workers)] if args.server_workers else []
         return grpc_bench.main_server(argv)
     raise AssertionError(args.which)
 
@@ -167,6 +168,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help="server: robots at once, one run each (default 1 4 16 64)",
+    )
+    bench.add_argument(
+        "--server-workers",
+        nargs="+",
+        type=int,
+        metavar="N",
+        help="server: genmos serve --workers, each in turn (1 2: in-process, then 2 processes)",
     )
     bench.add_argument(
         "--placement",

@@ -100,6 +100,10 @@ def test_max_robots_concurrent_robots_with_streams_are_all_served_then_full():
                 assert f"the server is full: it already serves {n} robots" in exc.message
             for s in streams:
                 s.cancel()
+            end = time.monotonic() + 10
+            while server.service.streams and time.monotonic() < end:
+                time.sleep(0.02)  # every stream ends (and logs) before the server stops
+            assert server.service.streams == 0
 
 
 def test_calls_beyond_an_explicit_pool_are_failed_server_full_not_resource_exhausted():

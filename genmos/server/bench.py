@@ -362,16 +362,19 @@ def run_server(
     clients: int = 2,
     agent: str = "genmos",
     server_args: Sequence[str] = (),
+    workers: Sequence[int | None] = (None,),
 ) -> list[dict]:
-    """One row per robot count: throughput, latency, RSS per robot, server cores, failures."""
+    """One row per robot count and server ``--workers`` (None: its default), the modes of a
+    count back to back: throughput, latency, RSS per robot, server cores, failures."""
     import multiprocessing as mp
 
     from genmos.client import GenMOSClient
 
     ctx = mp.get_context("spawn")  # never fork a process that may hold gRPC threads
     rows = []
-    for n in robot_counts:
+    for n, w in [(n, w) for n in robot_counts for w in workers]:
         args = ["--agent", agent, "--log-level", "warning", *server_args]
+        args += [] if w is None else ["--workers", str(w)]
         if n + 1 > 256 and "--max-robots" not in server_args:
             args += ["--max-robots", str(n + 1)]
         with ServerProcess(args) as server:
@@ -415,6 +418,7 @@ def run_server(
         rows.append(
             {
                 "robots": n,
+                "workers": w,
                 "steps": len(times),
                 "steps_per_s": len(times) / wall if wall > 0 else float("nan"),
                 "p50_ms": 1e3 * _percentile(times, 50),
@@ -433,13 +437,13 @@ MIB_BYTES = 1 << 20
 
 def print_server_table(rows: list[dict]) -> None:
     print(
-        f"{'robots':>6} {'steps/s':>8} {'p50 ms':>8} {'p99 ms':>8} {'MB/robot':>9} "
+        f"{'robots':>6} {'workers':>7} {'steps/s':>8} {'p50 ms':>8} {'p99 ms':>8} {'MB/robot':>9} "
         f"{'RSS MB':>7} {'cores':>6}  failed"
     )
     for r in rows:
         failed = ", ".join(f"{k} {v}" for k, v in sorted(r["failed"].items())) or "-"
         print(
-            f"{r['robots']:>6} {r['steps_per_s']:>8.1f} {r['p50_ms']:>8.2f} {r['p99_ms']:>8.2f} "
+            f"{r['robots']:>6} {r['workers'] or 'default':>7} {r['steps_per_s']:>8.1f} {r['p50_ms']:>8.2f} {r['p99_ms']:>8.2f} "
             f"{r['rss_mb_per_robot']:>9.2f} {r['rss_mb']:>7.1f} {r['server_cores']:>6.2f}  {failed}"
         )
 
@@ -464,11 +468,20 @@ def main_server(argv: list[str] | None = None) -> int:
         metavar="ARG",
         help="passed to genmos serve (repeat it: --server-arg=--max-workers --server-arg=64)",
     )
+    p.add_argument(
+        "--server-workers",
+        type=int,
+        nargs="+",
+        default=[None],
+        metavar="N",
+        help="genmos serve --workers, each in turn for every robot count (e.g. 1 2: in-process, "
+        "then two worker processes, back to back; default: the server's default)",
+    )
     p.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
     args = p.parse_args(argv)
-    bad = [n for n in args.robots if n < 1]
+    bad = [n for n in args.robots + [w for w in args.server_workers if w is not None] if n < 1]
     if bad or args.steps < 1 or args.warm < 0 or args.clients < 1:
-        p.error("--robots, --steps and --clients: expected >= 1 (--warm >= 0)")
+        p.error("--robots, --server-workers, --steps, --clients: expected >= 1 (--warm >= 0)")
     rows = run_server(
         args.robots,
         steps=args.steps,
@@ -477,6 +490,7 @@ def main_server(argv: list[str] | None = None) -> int:
         clients=args.clients,
         agent=args.agent,
         server_args=args.server_arg,
+        workers=args.server_workers,
     )
     print_server_table(rows)
     if args.json:

@@ -45,6 +45,13 @@ def register(subparsers) -> None:
         help="agents to build (echo: protocol tests)",
     )
     p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes that hold the robots' agents, a robot always on the same one (default: "
+        "the number of cores; 1: agents in the server's own process)",
+    )
+    p.add_argument(
         "--max-workers",
         type=int,
         default=None,
@@ -127,6 +134,8 @@ def _security(args: argparse.Namespace):
         raise ValueError("--tls-client-ca: needs --tls-cert and --tls-key (mutual TLS is TLS)")
     if args.data_dir is not None and not Path(args.data_dir).is_dir():
         raise ValueError(f"--data-dir {args.data_dir}: not a folder")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers: expected >= 1, got {args.workers}")
     if args.max_plans is not None and args.max_plans < 1:
         raise ValueError(f"--max-plans: expected >= 1, got {args.max_plans}")
     tls = (
@@ -136,6 +145,14 @@ def _security(args: argparse.Namespace):
     )
     tokens = None if args.token_file is None else load_tokens(args.token_file)
     return tls, tokens
+
+
+def _workers(n: int | None) -> int:
+    if n is None:
+        from genmos.server.workers import default_workers
+
+        return default_workers()
+    return n
 
 
 def main(args: argparse.Namespace) -> int:
@@ -179,6 +196,7 @@ def main(args: argparse.Namespace) -> int:
             args.port,
             agent=args.agent,
             max_workers=args.max_workers,
+            workers=_workers(args.workers),
             max_message_bytes=int(args.max_message_mb * (1 << 20)),
             max_sessions=args.max_robots,
             max_plans=args.max_plans,
@@ -197,6 +215,7 @@ def main(args: argparse.Namespace) -> int:
     extras = "".join(
         f", {w}" for w, on in (("TLS", tls is not None), ("tokens", bool(tokens))) if on
     )
+    extras += f", {server.workers} worker processes" if server.workers > 1 else ", in-process"
     print(
         f"genmos serve: listening on {server.address} (agent: {args.agent}{extras}); Ctrl-C to stop",
         flush=True,

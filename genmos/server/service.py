@@ -545,11 +545,21 @@ class GenMOSServer:
         max_session_mb: float = DEFAULT_SESSION_MB,
         max_total_mb: float | None = None,
         request_log: bool = True,
+        workers: int = 1,
     ):
+        if not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"workers: expected >= 1 (1: agents in this process), got {workers}")
+        if workers > 1 and not isinstance(agent, str):
+            raise ValueError(
+                "workers: agents in worker processes need a builder named in BUILDERS "
+                f"({sorted(BUILDERS)}), not a builder object"
+            )
+        self.agent_name = agent if isinstance(agent, str) else None
         if isinstance(agent, str):
             if agent not in BUILDERS:
                 raise ValueError(f"agent: expected one of {sorted(BUILDERS)}, got {agent!r}")
             agent = BUILDERS[agent](data_dir=None if data_dir is None else Path(data_dir))
+        self.workers, self.data_dir, self.pool = workers, data_dir, None
         if max_sessions < 1:
             raise ValueError(f"max_sessions: expected >= 1, got {max_sessions}")
         # Each open ListenServer stream holds a worker thread (sync gRPC). By default the pool
@@ -594,7 +604,8 @@ class GenMOSServer:
                 max_listeners,
                 max_workers - 2 - max_listeners,
             )
-        max_plans = default_plan_slots() if max_plans is None else max_plans
+        if max_plans is None:  # a worker computes one call at a time: the workers bound plans
+            max_plans = default_plan_slots() if workers == 1 else max(max_sessions, workers)
         queue = self.admission.max_in_flight if max_plan_queue is None else max_plan_queue
         self.service = GenMOSService(
             agent,
@@ -657,6 +668,11 @@ class GenMOSServer:
                 f"cannot listen on {self.host}:{self.port} (in use, or not an address of this machine)"
             )
         self.port = port
+        if self.workers > 1 and self.pool is None:
+            from genmos.server.workers import PooledBuilder, WorkerPool
+
+            self.pool = WorkerPool(self.workers, self.agent_name, self.data_dir)
+            self.service.builder = PooledBuilder(self.service.builder, self.pool)
         server.start()
         self.health.set("", health_pb2.HealthCheckResponse.SERVING)
         self.health.set(SERVICE_NAME, health_pb2.HealthCheckResponse.SERVING)
@@ -673,6 +689,10 @@ class GenMOSServer:
         self.registry.close_all()
         self._server.stop(grace).wait()
         self._server = None
+        if self.pool is not None:
+            self.pool.close()
+            self.service.builder = self.service.builder.inner
+            self.pool = None
 
     def wait_for_termination(self, timeout: float | None = None) -> bool:
         return self._server.wait_for_termination(timeout) if self._server else True

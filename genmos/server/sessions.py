@@ -224,6 +224,9 @@ class SessionRegistry:
         session.closed = True
         if got:
             session._lock.release()
+        release = getattr(session.agent, "release", None)  # an agent in a worker process
+        if release is not None:
+            release()
         session.publish(ServerEvent("reset", why))
         with session._subs_lock:
             subs, session._subs = session._subs, []
