@@ -19,8 +19,9 @@ seed, plan then observe, as fast as the server answers. After a warm-up every ro
 one barrier, then takes ``--steps`` timed steps: throughput is the steps of all robots over the
 wall time from the barrier to the last robot's end, latency the per-step time (PlanAction +
 ProcessObservation) of every robot. RSS per robot is the server's resident memory (its
-process and any children) with the robots built and warm, less that before them (with one
-warm robot that has compiled the kernels), over the robot count. Calls that failed are counted
+process and its worker processes) with the robots built and warm, less that before them (with
+one warm robot per worker process, which has compiled the kernels there), over the robot
+count. Calls that failed are counted
 by gRPC code or reply status, never hidden.
 """
 
@@ -375,18 +376,24 @@ def run_server(
     for n, w in [(n, w) for n in robot_counts for w in workers]:
         args = ["--agent", agent, "--log-level", "warning", *server_args]
         args += [] if w is None else ["--workers", str(w)]
-        if n + 1 > 256 and "--max-robots" not in server_args:
-            args += ["--max-robots", str(n + 1)]
+        if n + 8 > 256 and "--max-robots" not in server_args:
+            args += ["--max-robots", str(n + 8)]
         with ServerProcess(args) as server:
-            with GenMOSClient(server.address, timeout_s=300) as c:  # compiles the kernels
+            # one warm robot per worker process (each takes the least loaded): the kernels
+            # compiled and the caches filled everywhere before the memory is read
+            from genmos.server.workers import default_workers
+
+            with GenMOSClient(server.address, timeout_s=300) as c:
                 pose = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
-                if agent == "echo":
-                    c.create_agent("bench-warm", {"targets": ["cup"], "seed": seed + 1_000_000})
-                    c.update_search_region("bench-warm", None, pose)
-                else:
-                    c.create_agent("bench-warm", local16_mission(seed + 1_000_000))
-                    c.update_search_region("bench-warm", local16_floor(), pose)
-                _robot_steps(c, "bench-warm", warm, pose, Counter())
+                for j in range(default_workers() if w is None else w):
+                    rid = f"bench-warm-{j}"
+                    if agent == "echo":
+                        c.create_agent(rid, {"targets": ["cup"], "seed": seed + 1_000_000 + j})
+                        c.update_search_region(rid, None, pose)
+                    else:
+                        c.create_agent(rid, local16_mission(seed + 1_000_000 + j))
+                        c.update_search_region(rid, local16_floor(), pose)
+                    _robot_steps(c, rid, warm, pose, Counter())
             rss0 = tree_rss_bytes(server.pid)
             k = max(1, min(clients, n))
             ready, go, results = ctx.Barrier(n + 1), ctx.Barrier(n + 1), ctx.Queue()
