@@ -64,6 +64,7 @@ def test_serve_starts_answers_and_stops_on_sigterm():
         (["--port", "70000"], "--port"),
         (["--max-message-mb", "0"], "--max-message-mb"),
         (["--max-workers", "2"], "max_workers"),
+        (["--workers", "0"], "--workers: expected >= 1"),
     ],
 )
 def test_serve_rejects_bad_arguments(args, words, capsys):

@@ -84,9 +84,13 @@ def test_same_seeds_same_actions_in_process_and_in_worker_processes():
         if i == 2:  # a seeded POUCT too (a fixed number of simulations, no time limit)
             m["search"]["planner"] = {"kind": "pouct", "num_sims": 60, "max_depth": 6}
         missions[f"r{i}"] = m
-    with GenMOSServer(port=0, agent="genmos", max_sessions=8) as server:
+    from genmos.local3d import warmup
+
+    warmup.warm_up()  # as genmos serve does: no kernel compiles inside the first plans
+    kw = {"max_sessions": 8, "max_plans": 8, "lock_timeout_s": 300}
+    with GenMOSServer(port=0, agent="genmos", **kw) as server:
         in_process = _drive_all(server.address, missions, 6)
-    with GenMOSServer(port=0, agent="genmos", max_sessions=8, workers=2) as server:
+    with GenMOSServer(port=0, agent="genmos", workers=2, **kw) as server:
         in_workers = _drive_all(server.address, missions, 6)
         assert sorted(w.agents for w in server.pool.workers) == [0, 0]
     assert in_workers == in_process

@@ -206,8 +206,8 @@ def main(args: argparse.Namespace) -> int:
             max_session_mb=args.max_session_mb,
             max_total_mb=args.max_total_mb,
         )
-        if args.agent != "echo":  # compiled before the first robot's first plan
-            warmup.warm_up()
+        if args.agent != "echo" and server.workers == 1:  # compiled before the first plan
+            warmup.warm_up()  # (worker processes warm up their own)
         server.start()
     except (ValueError, RuntimeError) as exc:
         print(f"genmos serve: {exc}", file=sys.stderr)

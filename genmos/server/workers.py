@@ -58,6 +58,10 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process stops us (Ctrl-C hits both)
     builder = BUILDERS[builder_name](data_dir=None if data_dir is None else Path(data_dir))
+    if builder_name != "echo":  # the kernels compiled (or loaded) before the first robot
+        from genmos.local3d import warmup
+
+        warmup.warm_up()
     agents: dict[int, Any] = {}
     tokens: dict[int, interrupt.CancelToken] = {}
     work: queue.SimpleQueue = queue.SimpleQueue()
