@@ -71,7 +71,8 @@ def register(subparsers) -> None:
         "--max-plans",
         type=int,
         default=None,
-        help="plans computed at once; more wait in a bounded queue (default: number of cores)",
+        help="plans computed at once; more wait in a bounded queue (default: the number of "
+        "cores with --workers 1, else --max-robots: each worker computes one call at a time)",
     )
     p.add_argument(
         "--max-session-mb",
