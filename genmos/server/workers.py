@@ -62,6 +62,7 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
         from genmos.local3d import warmup
 
         warmup.warm_up()
+    conn.send(("ready", None))  # imports done, kernels compiled: the pool may serve
     agents: dict[int, Any] = {}
     tokens: dict[int, interrupt.CancelToken] = {}
     work: queue.SimpleQueue = queue.SimpleQueue()
@@ -157,6 +158,7 @@ class Worker:
         self._pending: dict[int, _Reply] = {}
         self._lock = threading.Lock()
         self.dead_reason = ""
+        self.ready = threading.Event()  # set by the worker once it can build agents
         self.on_death: Callable[[Worker], None] = lambda w: None
         threading.Thread(
             target=self._read, name=f"genmos-worker-{index}-replies", daemon=True
@@ -172,6 +174,9 @@ class Worker:
                 msg = self._conn.recv()
             except (EOFError, OSError):
                 break
+            if msg[0] == "ready":
+                self.ready.set()
+                continue
             with self._lock:
                 reply = self._pending.pop(msg[1], None)
             if reply is not None:
@@ -309,7 +314,13 @@ def default_workers() -> int:
 class WorkerPool:
     """``n`` worker processes for agents of one builder (by its name in ``BUILDERS``)."""
 
-    def __init__(self, n: int, builder_name: str, data_dir: str | Path | None = None):
+    def __init__(
+        self,
+        n: int,
+        builder_name: str,
+        data_dir: str | Path | None = None,
+        start_timeout_s: float = 120.0,
+    ):
         if n < 1:
             raise ValueError(f"workers: expected >= 1, got {n}")
         self._ctx = mp.get_context("spawn")
@@ -320,6 +331,10 @@ class WorkerPool:
         self._stopping = False
         self.restarts = 0
         self.workers = [self._start(i) for i in range(n)]
+        end = time.monotonic() + start_timeout_s
+        for w in self.workers:  # serve once they can build (a slow one: calls queue on it)
+            while not w.ready.wait(0.1) and w.alive and time.monotonic() < end:
+                pass
 
     def _start(self, index: int) -> Worker:
         worker = Worker(index, self.builder_name, self.data_dir, self._ctx)
