@@ -43,7 +43,8 @@ measure speed and search success (belief engine, the paper's Table I, ...)
 Run one of the benchmarks whose figures the README reports: core (belief updates, sampling and
 inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded trials per prior, resolution and
 planner), hier (the hierarchical search in the lobby), global (one global plan in tiled lobbies of
-25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.
+25 to 1,600 m^2), grpc (the per-call cost of remote mode), server (throughput, latency and
+memory of genmos serve with many robots). paper and hier take tens of minutes.
 
 examples:
   genmos bench core --json core.json
@@ -104,6 +105,13 @@ def _bench(args) -> int:
 
         argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
         return grpc_bench.main(argv)
+    if args.which == "server":
+        from genmos.server import bench as grpc_bench
+
+        argv = ["--seed", str(args.seed)] + (["--json", args.json] if args.json else [])
+        argv += ["--robots", *map(str, args.robots)] if args.robots else []
+        argv += ["--server-workers", *map(str, args.server_workers)] if args.server_workers else []
+        return grpc_bench.main_server(argv)
     raise AssertionError(args.which)
 
 
@@ -122,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     bench = add_command(sub, "bench", _bench, BENCH_HELP)
-    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc"])
+    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc", "server"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument(
         "--repeats",
@@ -149,6 +157,20 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help="global: lobby rooms per side (default 1 2 4 8: 25, 100, 400, 1,600 m^2)",
+    )
+    bench.add_argument(
+        "--robots",
+        nargs="+",
+        type=int,
+        metavar="N",
+        help="server: robots at once, one run each (default 1 4 16 64)",
+    )
+    bench.add_argument(
+        "--server-workers",
+        nargs="+",
+        type=int,
+        metavar="N",
+        help="server: genmos serve --workers, each in turn (1 2: in-process, then 2 processes)",
     )
     bench.add_argument(
         "--placement",

@@ -169,7 +169,8 @@ class SessionRegistry:
                 )
             if old is None and len(self._sessions) >= self.max_sessions:
                 raise SessionError(
-                    f"the server already serves {self.max_sessions} robots: Reset one or start another server"
+                    f"the server is full: it already serves {self.max_sessions} robots (genmos serve "
+                    "--max-robots): Reset one or start another server"
                 )
             if self.max_total_bytes is not None:
                 others = sum(s.memory_bytes for s in self._sessions.values() if s is not old)
@@ -223,6 +224,9 @@ class SessionRegistry:
         session.closed = True
         if got:
             session._lock.release()
+        release = getattr(session.agent, "release", None)  # an agent in a worker process
+        if release is not None:
+            release()
         session.publish(ServerEvent("reset", why))
         with session._subs_lock:
             subs, session._subs = session._subs, []
