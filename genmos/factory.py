@@ -116,7 +116,8 @@ def agent_for(
     registry: Any = None,
 ) -> SearchAgent:
     """The in-process agent for validated agent sections and their :func:`local_config` (which
-    the caller may have adjusted): LocalSearchAgent or HierarchicalSearch. The targets' priors
+    the caller may have adjusted): LocalSearchAgent, HierarchicalSearch, or FrontierSearch
+    (hierarchical with ``planner.kind: frontier``). The targets' priors
     are looked up in ``registry`` (default: the installed plugins)."""
     if spec.search.mode == "hierarchical":
         try:
@@ -128,6 +129,10 @@ def agent_for(
                 ]
             ) from None
         h = hierarchical_config(spec, config, point_cloud)
+        if h.planner.kind == "frontier":
+            from genmos.global2d.frontier import FrontierSearch
+
+            return FrontierSearch(h, point_cloud, camera_pose, registry=registry)
         return hierarchy.HierarchicalSearch(h, point_cloud, camera_pose, registry=registry)
     from genmos.local3d.agent import LocalSearchAgent
 

@@ -213,6 +213,12 @@ class Search(Section):
 
     @model_validator(mode="after")
     def _mode(self):
+        if self.planner.kind == "frontier":
+            raise FieldProblem(
+                ("planner", "kind"),
+                "frontier is a global planner: use mode: hierarchical and set "
+                "search.hierarchical.planner.kind: frontier",
+            )
         if self.mode == "hierarchical":
             # a key set to its default ignores nothing (e.g. a dumped and re-read mission)
             local_only = sorted(

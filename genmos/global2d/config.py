@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import field
 
 import pydantic
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, field_validator
 
 from genmos.local3d.config import Box, LocalSearchConfig, PlannerConfig, TargetSpec
 from genmos.sections import IntRange2, Range2, Section, VoxelSide
@@ -37,6 +37,33 @@ class GraphConfig2D(Section):
     score_radius: float = Field(
         1.5, gt=0, description="radius around a position that scores it (m)"
     )
+
+
+class FrontierConfig(Section):
+    """Frontier exploration (``planner.kind: frontier`` at the global level): the look-around.
+
+    ``look_pitches_deg``: at each frontier the robot turns in place through headings one
+    horizontal field of view apart, taking a frame at each of these pitches (degrees down).
+    ``visited_radius``: frontier cells this close to a place the robot already looked around
+    from are dropped, so a frontier no look can clear (a cell seen only past a corner) is not
+    visited again and again."""
+
+    look_pitches_deg: tuple[float, ...] = Field(
+        (20.0, 50.0),
+        min_length=1,
+        max_length=8,
+        description="pitches (deg down) of the frames of each look-around",
+    )
+    visited_radius: float = Field(
+        0.5, ge=0, description="drop frontier cells this close to a past look-around (m)"
+    )
+
+    @field_validator("look_pitches_deg")
+    @classmethod
+    def _pitches(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if any(not -90.0 <= p <= 90.0 for p in v):
+            raise ValueError(f"expected pitches from -90 to 90 degrees, got {list(v)}")
+        return v
 
 
 def _global_planner() -> PlannerConfig:
@@ -77,6 +104,8 @@ class HierarchicalConfig:
         stay_cost: the planner's estimate (s) of what a local search costs.
         local_success: the planner's estimate of the chance a local search finds a target
             that is in its region.
+        planner: the global planner; ``kind: frontier`` is frontier exploration instead of the
+            2D POMDP (:class:`~genmos.global2d.frontier.FrontierSearch`, with ``frontier``).
         seconds_per_step: the global planner discounts by time: an action counts as its
             duration over this many seconds steps (a Stay, ``stay_cost`` seconds, many of them),
             and ``planner.max_depth`` counts these steps. None: every action is one step.
@@ -90,6 +119,10 @@ class HierarchicalConfig:
     )
     graph: GraphConfig2D = Field(
         default_factory=GraphConfig2D, description="the global graph of 2D view positions"
+    )
+    frontier: FrontierConfig = Field(
+        default_factory=FrontierConfig,
+        description="frontier exploration's look-around (with planner.kind: frontier)",
     )
     floor_band: Range2 = Field(
         (-0.1, 0.08), description="[low, high] heights of points that show floor (m)"

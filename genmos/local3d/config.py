@@ -83,7 +83,8 @@ class ViewGraphConfig(Section):
 
 
 class PlannerConfig(Section):
-    """``kind``: pouct | random | greedy. POUCT parameters as in pomdp-py.
+    """``kind``: pouct | random | greedy, or frontier (global level only: frontier exploration,
+    :mod:`genmos.global2d.frontier`). POUCT parameters as in pomdp-py.
 
     Checked strictly: a setting typed wrong (``num_sims: true``, ``turn_in_place: "yes"``) is
     refused, not coerced, in mission files and CreatePlanner alike.
@@ -91,8 +92,8 @@ class PlannerConfig(Section):
 
     model_config = ConfigDict(strict=True)
 
-    kind: Literal["pouct", "random", "greedy"] = Field(
-        "pouct", description="pouct | random | greedy"
+    kind: Literal["pouct", "random", "greedy", "frontier"] = Field(
+        "pouct", description="pouct | random | greedy | frontier (hierarchical.planner only)"
     )
     num_sims: int = Field(200, ge=1, le=MAX_NUM_SIMS, description="POUCT simulations per step")
     max_depth: int = Field(8, ge=1, le=MAX_DEPTH, description="POUCT search depth")

@@ -1,0 +1,443 @@
+"""``genmos bench floor``: search a multi-room floor for one cat, POUCT against frontier
+exploration.
+
+For each floor area and planner, ``trials`` seeded trials, each on its own floor
+(:func:`floor_for_trial`) with one cat (a 0.1 m cube) at a spot drawn by the trial's seed and
+the robot in a room drawn by it. ``pouct`` is the hierarchical search with ``bench hier``'s
+configuration (2D POUCT over a topological graph, 3D local searches); ``frontier`` is frontier
+exploration (:class:`~genmos.global2d.frontier.FrontierSearch`) with the same camera, detector
+and motion. Both get the prior map (the floor's point cloud, ``--map prior``); ``--map explore``
+(nothing known beyond what the robot has seen) is refused for now.
+
+The world is simulated here, without pybullet: the detector is ``bench hier``'s (truthful: the
+cat's centre in the frustum and in line of sight on a 0.05 m map of the floor around it; it
+misses 5% of the time); a move takes its path along the floor (shortest path on the floor's
+0.05 m free raster, at 1.0 m/s) plus its rotation (0.87 rad/s), so a planner gains nothing from
+straight lines through walls; the length and the area covered (cells of 0.3 m in the camera's
+2D field of view) are measured by the world, the same for both planners. The budget is total
+system time (planning + belief updates + simulated motion), 600 s at 100 m^2 and 1,200 s at
+400 m^2 (600 s x sqrt(area / 100) in general).
+
+Until the seeded floor generator lands, a floor is a tiled lobby (``bench global``): n x n
+copies of the lobby room with a door in every inner wall, n = sqrt(area / 25) rounded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from statistics import mean
+
+import numpy as np
+
+from genmos.agent import MoveAction, Observation, RegionRequest
+from genmos.geometry import Box3D, Pose, yaw_pitch_pose
+from genmos.global2d.fov2d import fan_visible
+from genmos.global2d.frontier import heading
+from genmos.global2d.graph2d import floor_distances
+from genmos.global2d.region2d import SearchRegion2D
+from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.observation import Detection
+from genmos.local3d.occupancy import OccupancyOctree
+
+AREAS = (100.0, 400.0)
+PLANNERS = ("pouct", "frontier")
+MAPS = ("prior", "explore")
+MAX_STEPS = 2000
+SIDE = 0.1  # the cat's side (m)
+MISS = 0.05  # the detector misses a visible cat this often
+SPEED, TURN_SPEED = 1.0, 0.87
+# the issue's targets (prior map): success at 100 / 400 m^2
+TARGET_SUCCESS = {100.0: 0.9, 400.0: 0.8}
+
+
+def budget_s(area_m2: float) -> float:
+    """Total system time allowed (s): 600 at 100 m^2, 1,200 at 400 m^2."""
+    return 600.0 * math.sqrt(area_m2 / 100.0)
+
+
+@dataclass
+class Floor:
+    """A floor to search: its point cloud (the prior map), area box, the cat's possible spots
+    (name, bottom centre) and the robot's start pose."""
+
+    points: np.ndarray
+    area: tuple
+    spots: list[tuple[str, np.ndarray]]
+    start: Pose
+    area_m2: float
+
+
+def floor_for_trial(area_m2: float, seed: int) -> Floor:
+    """The floor of one trial: about ``area_m2`` m^2, the robot's start room drawn by ``seed``.
+
+    A tiled lobby (``genmos.bench.globalplan``) of n x n rooms, n = sqrt(area / 25) rounded
+    (at least 1); the spots are the ``bench hier`` lobby's in every room."""
+    from genmos.bench import globalplan, hier
+
+    if not math.isfinite(area_m2) or area_m2 <= 0:
+        raise ValueError(f"--area: expected a positive area in m^2 (e.g. 100 400), got {area_m2}")
+    n = max(1, round(math.sqrt(area_m2) / globalplan.ROOM))
+    points, area = globalplan.tiled_lobby(n, 0.03)
+    room = globalplan.ROOM
+    spots = [
+        (f"room {i},{j}: {name}", pos + [i * room, j * room, 0.0])
+        for i in range(n)
+        for j in range(n)
+        for name, pos in hier.spots()
+    ]
+    rng = np.random.default_rng([seed, 7])
+    i, j = (int(v) for v in rng.integers(n, size=2))
+    start = yaw_pitch_pose([i * room + 2.8, j * room + 0.45, 1.0], np.radians(90), np.radians(20))
+    return Floor(points, area, spots, start, float((n * room) ** 2))
+
+
+@dataclass
+class FloorWorld:
+    """The simulated floor: the cat, the detector, motion along the floor, and what was seen."""
+
+    floor: Floor
+    target: np.ndarray
+    spot: str
+    rng: np.random.Generator
+    cell_size: float = 0.3
+    camera: object = None
+    _dist: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        from genmos.bench import hier
+
+        self.camera = self.camera or hier.CAMERA
+        pts = self.floor.points
+        # the detector's map: 0.05 m voxels in a 6.4 m cube around the cat (the camera sees
+        # 1.5 m at most, so every view that could see it lies inside)
+        lo = self.target - [3.2, 3.2, self.target[2] + 0.1]
+        self.grid = VoxelGrid(tuple(lo), 0.05, 128)
+        near = np.all((pts >= lo) & (pts < lo + 6.4), axis=1)
+        self.occupancy = OccupancyOctree(self.grid)
+        self.occupancy.add_points(pts[near])
+        lo2, hi2 = self.floor.area
+        self.region = SearchRegion2D.from_point_cloud(
+            pts, self.floor.start.position[:2], self.cell_size, (lo2, hi2)
+        )
+        self.seen = np.zeros(self.region.shape, bool)
+        self.length_m = 0.0
+        self.look(self.floor.start)
+
+    def detect(self, pose: Pose) -> list[Detection]:
+        if (
+            self.camera.sees(pose, self.grid, self.occupancy, self.target[None])[0]
+            and self.rng.random() >= MISS
+        ):
+            return [Detection("cat", Box3D(self.target, [SIDE] * 3))]
+        return []
+
+    def look(self, pose: Pose) -> None:
+        """Count the cells in the camera's 2D field of view from ``pose`` as covered."""
+        hfov = float(np.degrees(2 * np.arctan(self.camera.tan_h)))
+        self.seen |= fan_visible(
+            self.region, pose.position[:2], heading(pose), hfov, self.camera.far, self.camera.near
+        )
+
+    @property
+    def covered_m2(self) -> float:
+        return float((self.seen & ~self.region.occluders).sum() * self.cell_size**2)
+
+    def floor_path(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Path length (m) from ``a`` to ``b`` (x, y) along the floor; the straight line when
+        it is short (within a cell or two) or when either end is off the free floor."""
+        straight = float(np.linalg.norm(b[:2] - a[:2]))
+        if straight <= 2 * self.cell_size:
+            return straight
+        cells, inside = self.region.cell_of(np.array([a[:2], b[:2]]))
+        if not inside.all() or not self.region.reachable[tuple(cells.T)].all():
+            return straight
+        key = tuple(cells[0])
+        if key not in self._dist:
+            if len(self._dist) > 256:
+                self._dist.clear()
+            self._dist[key] = floor_distances(self.region, cells[:1])[0].reshape(self.region.shape)
+        d = float(self._dist[key][tuple(cells[1])])
+        return max(straight, d) if math.isfinite(d) else straight
+
+    def move(self, a: Pose, b: Pose) -> float:
+        """Robot time (s) from camera pose ``a`` to ``b``: along the floor, then the turn."""
+        dist = self.floor_path(a.position, b.position)
+        dot = abs(float(np.dot(a.quaternion, b.quaternion)))
+        self.length_m += dist
+        return dist / SPEED + 2 * np.arccos(min(dot, 1.0)) / TURN_SPEED
+
+
+def make_agent(planner: str, floor: Floor, seed: int):
+    """The search agent of ``planner`` (pouct | frontier) for ``floor``, on the prior map."""
+    from genmos.bench import hier
+    from genmos.local3d.config import PlannerConfig
+
+    cfg = replace(hier.config(seed), area_box=floor.area)
+    if planner == "pouct":
+        from genmos.global2d.hierarchy import HierarchicalSearch
+
+        return HierarchicalSearch(cfg, floor.points, floor.start)
+    if planner == "frontier":
+        from genmos.global2d.frontier import FrontierSearch
+
+        cfg = replace(cfg, planner=PlannerConfig(kind="frontier"))
+        return FrontierSearch(cfg, floor.points, floor.start)
+    raise ValueError(f"--planner: unknown planner {planner!r}; choose from {list(PLANNERS)}")
+
+
+def check_map(map_mode: str) -> None:
+    if map_mode == "explore":
+        raise ValueError(
+            "--map explore: not yet supported (the search region does not grow as the robot "
+            "observes yet); use --map prior"
+        )
+    if map_mode != "prior":
+        raise ValueError(f"--map: expected one of {list(MAPS)}, got {map_mode!r}")
+
+
+def run_trial(
+    area_m2: float, planner: str, map_mode: str, seed: int, max_steps: int = MAX_STEPS
+) -> dict:
+    """One seeded floor search (the floor, the cat's spot and the start drawn by ``seed``);
+    its figures (success, times, length, area covered)."""
+    import time
+
+    check_map(map_mode)
+    t0 = time.perf_counter()
+    floor = floor_for_trial(area_m2, seed)
+    rng = np.random.default_rng([seed, 11])
+    name, bottom = floor.spots[int(rng.integers(len(floor.spots)))]
+    world = FloorWorld(
+        floor, bottom + [0.0, 0.0, SIDE / 2 + 1e-3], name, np.random.default_rng([seed, 13])
+    )
+    result = search(world, make_agent(planner, floor, seed), budget_s(floor.area_m2), max_steps)
+    return {
+        "area_m2": floor.area_m2,
+        "planner": planner,
+        "map": map_mode,
+        "seed": seed,
+        **result,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def search(
+    world: FloorWorld, agent, budget: float, max_steps: int = MAX_STEPS, *, poses: bool = False
+) -> dict:
+    """Drive ``agent`` in ``world`` until the cat is declared, the budget (s of total system
+    time) or ``max_steps`` is spent, or (frontier) nothing is left to explore; ``poses``: the
+    result lists the camera poses moved to, too."""
+    floor, pose = world.floor, world.floor.start
+    agent.update(Observation(pose, world.detect(pose)))
+    steps, outcome = 0, "budget"
+    path = []
+    while True:
+        if agent.done:
+            outcome = "found"
+            break
+        if agent.elapsed_s >= budget:
+            break
+        if steps >= max_steps:
+            outcome = "steps"
+            break
+        if getattr(agent, "exhausted", False):
+            outcome = "explored"
+            break
+        try:
+            action = agent.plan()
+        except RuntimeError:
+            if getattr(agent, "exhausted", False):
+                outcome = "explored"
+                break
+            raise
+        if isinstance(action, RegionRequest):
+            pts = floor.points
+            inside = np.all((pts >= action.box.min) & (pts <= action.box.max), axis=1)
+            agent.update(Observation(pose, point_cloud=pts[inside], action_id=action.action_id))
+            continue
+        elapsed = 0.0
+        if isinstance(action, MoveAction):
+            elapsed = world.move(pose, action.viewpoint)
+            pose = action.viewpoint
+            path.append(pose.as_list())
+        world.look(pose)
+        dets = world.detect(pose)
+        agent.update(Observation(pose, dets, action_id=action.action_id, elapsed_s=elapsed))
+        steps += 1
+    found = agent.found().get("cat")
+    ok = found is not None and np.linalg.norm(np.asarray(found.position) - world.target) <= 0.2
+    out = {
+        "success": bool(ok and agent.elapsed_s <= budget),
+        "outcome": outcome if ok or outcome != "found" else "wrong find",
+        "spot": world.spot,
+        "total_s": float(agent.elapsed_s),
+        "length_m": world.length_m,
+        "planning_s": float(agent.planning_s),
+        "area_covered_m2": world.covered_m2,
+        "steps": steps,
+    }
+    return {**out, "poses": path} if poses else out
+
+
+def summarise(results: list[dict]) -> list[dict]:
+    """One row per (area, planner, map), in the order first met: means over its trials."""
+    keys = []
+    for r in results:
+        k = (r["area_m2"], r["planner"], r["map"])
+        if k not in keys:
+            keys.append(k)
+    rows = []
+    for area, planner, map_mode in keys:
+        rs = [
+            r
+            for r in results
+            if (r["area_m2"], r["planner"], r["map"]) == (area, planner, map_mode)
+        ]
+        rows.append(
+            {
+                "area_m2": area,
+                "planner": planner,
+                "map": map_mode,
+                "trials": len(rs),
+                "success_rate": mean(bool(r["success"]) for r in rs),
+                **{
+                    k: mean(r[k] for r in rs)
+                    for k in ("total_s", "length_m", "planning_s", "area_covered_m2", "wall_s")
+                },
+            }
+        )
+    return rows
+
+
+def run(
+    areas=AREAS,
+    planners=PLANNERS,
+    map_mode: str = "prior",
+    trials: int = 20,
+    seed: int = 0,
+    *,
+    workers: int = 1,
+    address: str | None = None,
+    max_steps: int = MAX_STEPS,
+    progress: bool = False,
+) -> dict:
+    """Every (area, planner) with ``trials`` seeded trials (trial i: seed + i, the same floors
+    and cats for every planner) through the executor: the rows, every trial and the run's
+    execution facts."""
+    from genmos.bench.executor import run_trials
+
+    check_map(map_mode)
+    for p in planners:
+        if p not in PLANNERS:
+            raise ValueError(f"--planner: unknown planner {p!r}; choose from {list(PLANNERS)}")
+    for a in areas:
+        if not math.isfinite(a) or a <= 0:
+            raise ValueError(f"--area: expected positive areas in m^2 (e.g. 100 400), got {a}")
+    jobs = [
+        (float(a), p, map_mode, seed + i, max_steps)
+        for a in areas
+        for p in planners
+        for i in range(trials)
+    ]
+    ran = run_trials(
+        run_trial, jobs, workers=workers, address=address, progress=progress and "floor trials"
+    )
+    results = [o.value for o in ran.finished if o.ok]
+    return {
+        "rows": summarise(results),
+        "per_trial": [
+            {
+                "area_m2": o.args[0],
+                "planner": o.args[1],
+                "map": o.args[2],
+                "seed": o.args[3],
+                **(o.value or {}),
+                "error": o.error,
+                "meta": o.meta,
+            }
+            for o in ran.finished
+        ],
+        "execution": ran.execution(),
+    }
+
+
+def speed_ratios(rows: list[dict]) -> dict[float, float]:
+    """Per area: mean total time of frontier over POUCT (> 1: POUCT is faster)."""
+    out = {}
+    for r in rows:
+        if r["planner"] != "pouct":
+            continue
+        other = [
+            f
+            for f in rows
+            if f["planner"] == "frontier" and (f["area_m2"], f["map"]) == (r["area_m2"], r["map"])
+        ]
+        if other and r["total_s"] > 0:
+            out[r["area_m2"]] = other[0]["total_s"] / r["total_s"]
+    return out
+
+
+def main(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from genmos.bench.executor import print_execution
+
+    console = Console()
+    areas = args.area or list(AREAS)
+    planners = args.planner or list(PLANNERS)
+    try:
+        result = run(
+            areas,
+            planners,
+            args.map,
+            args.trials,
+            args.seed,
+            workers=args.workers,
+            address=args.ray,
+            progress=True,
+        )
+    except ValueError as exc:
+        console.print(f"genmos bench floor: {exc}")
+        return 2
+    t = Table(title=f"genmos bench floor: one cat, map {args.map}, budget 600 s x sqrt(area/100)")
+    for col in (
+        "area m^2",
+        "planner",
+        "trials",
+        "success",
+        "target",
+        "total s",
+        "length m",
+        "planning s",
+        "covered m^2",
+        "wall s",
+    ):
+        t.add_column(col, justify="left" if col == "planner" else "right")
+    ratios = speed_ratios(result["rows"])
+    for r in result["rows"]:
+        goal = TARGET_SUCCESS.get(r["area_m2"]) if r["planner"] == "pouct" else None
+        target = f">= {goal:.0%}" if goal is not None and r["map"] == "prior" else ""
+        if r["planner"] == "pouct" and r["area_m2"] in ratios:
+            target += f"; {ratios[r['area_m2']]:.2f}x faster than frontier (> 1)"
+        t.add_row(
+            f"{r['area_m2']:.0f}",
+            r["planner"],
+            str(r["trials"]),
+            f"{r['success_rate']:.0%}",
+            target,
+            f"{r['total_s']:.1f}",
+            f"{r['length_m']:.1f}",
+            f"{r['planning_s']:.1f}",
+            f"{r['area_covered_m2']:.1f}",
+            f"{r['wall_s']:.1f}",
+        )
+    console.print(t)
+    bad = print_execution(result["execution"], console)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+        console.print(f"wrote {args.json}")
+    return 1 if bad else 0

@@ -1,0 +1,189 @@
+"""Frontier exploration (planner.kind: frontier): the frontier cells, a closed room explored
+completely, a cat found in a two-room world, determinism, and its selection from a mission."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from genmos.agent import FindAction, MoveAction, Observation
+from genmos.bench import floor as bench_floor
+from genmos.bench import hier
+from genmos.geometry import yaw_pitch_pose
+from genmos.global2d.frontier import FrontierSearch, frontier_mask, nearest_frontier
+from genmos.global2d.graph2d import floor_distances
+from genmos.local3d.config import PlannerConfig
+from genmos.scene import boxes_points
+
+H, T = 1.2, 0.1  # wall height and thickness
+
+
+def room_boxes(width: float, depth: float, door_x: float | None = None) -> list:
+    """A closed room [0, width] x [0, depth] with a table; with ``door_x``, a wall across at
+    x = door_x with a 1 m door in its middle (two rooms)."""
+    boxes = [
+        ((-T, -T, -0.05), (width + T, depth + T, 0.0)),
+        ((-T, -T, 0), (width + T, 0, H)),
+        ((-T, depth, 0), (width + T, depth + T, H)),
+        ((-T, 0, 0), (0, depth, H)),
+        ((width, 0, 0), (width + T, depth, H)),
+        ((1.0, 2.2, 0.0), (1.8, 3.0, 0.7)),  # a table
+    ]
+    if door_x is not None:
+        mid = depth / 2
+        boxes += [
+            ((door_x - T / 2, 0, 0), (door_x + T / 2, mid - 0.5, H)),
+            ((door_x - T / 2, mid + 0.5, 0), (door_x + T / 2, depth, H)),
+        ]
+    return boxes
+
+
+def make_floor(width, depth, door_x=None) -> bench_floor.Floor:
+    pts = boxes_points(room_boxes(width, depth, door_x), 0.03)
+    start = yaw_pitch_pose([0.8, 0.8, 1.0], 0.0, np.radians(20))
+    area = ((0.0, 0.0, 0.0), (width, depth, 1.5))
+    return bench_floor.Floor(pts, area, [], start, width * depth)
+
+
+def frontier_agent(floor: bench_floor.Floor, seed: int = 0) -> FrontierSearch:
+    cfg = replace(hier.config(seed), area_box=floor.area, planner=PlannerConfig(kind="frontier"))
+    return FrontierSearch(cfg, floor.points, floor.start)
+
+
+def test_frontier_mask_matches_a_cell_by_cell_reference():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        shape = tuple(rng.integers(1, 12, size=2))
+        seen, reach, unknown = (rng.random(shape) < p for p in (0.5, 0.7, 0.8))
+        want = np.zeros(shape, bool)
+        for i in range(shape[0]):
+            for j in range(shape[1]):
+                if not (seen[i, j] and reach[i, j]):
+                    continue
+                for di in (-1, 0, 1):
+                    for dj in (-1, 0, 1):
+                        a, b = i + di, j + dj
+                        if 0 <= a < shape[0] and 0 <= b < shape[1]:
+                            want[i, j] |= unknown[a, b] and not seen[a, b]
+        np.testing.assert_array_equal(frontier_mask(seen, reach, unknown), want)
+
+
+def test_nearest_frontier_is_nearest_along_the_floor_not_in_a_straight_line():
+    # two rooms: the cell just behind the wall is near in a straight line, far through the door
+    floor = make_floor(8.0, 4.0, door_x=4.0)
+    agent = frontier_agent(floor)
+    region = agent.region
+    robot = region.cell_of(np.array([[3.5, 0.6]]))[0][0]
+    behind = region.cell_of(np.array([[4.5, 0.6]]))[0][0]
+    far_same_room = region.cell_of(np.array([[1.5, 0.6]]))[0][0]
+    cand = np.zeros(region.shape, bool)
+    cand[tuple(behind)] = cand[tuple(far_same_room)] = True
+    cell, dist = nearest_frontier(region, robot, cand)
+    np.testing.assert_array_equal(cell, far_same_room)
+    full = floor_distances(region, robot[None])[0].reshape(region.shape)
+    assert dist == pytest.approx(full[tuple(far_same_room)])
+    assert full[tuple(behind)] > dist  # the door is farther than the room's far corner
+    assert nearest_frontier(region, robot, np.zeros(region.shape, bool)) is None
+
+
+def drive(agent: FrontierSearch, world=None, max_steps: int = 3000) -> list:
+    """Run the agent (no detections without a world) until it is done or exhausted."""
+    actions = []
+    pose = agent.camera_pose
+    for _ in range(max_steps):
+        if agent.done or agent.exhausted:
+            break
+        try:
+            action = agent.plan()
+        except RuntimeError:
+            assert agent.exhausted
+            break
+        actions.append(action)
+        if isinstance(action, MoveAction):
+            pose = action.viewpoint
+        dets = world.detect(pose) if world is not None else []
+        agent.update(Observation(pose, dets, action_id=action.action_id, elapsed_s=1.0))
+    return actions
+
+
+def test_frontier_explores_a_closed_room_completely_and_terminates():
+    floor = make_floor(4.0, 4.0)
+    agent = frontier_agent(floor)
+    actions = drive(agent)
+    assert agent.exhausted and not agent.done
+    assert agent.region.reachable.sum() > 50
+    unseen = agent.region.reachable & ~agent.seen
+    assert not unseen.any(), f"reachable cells never seen: {np.argwhere(unseen)[:5]}"
+    # it moved around, and every move stays on reachable floor
+    assert agent.frontiers_visited >= 2 and len(actions) < 3000
+    cells, inside = agent.region.cell_of(np.array([a.viewpoint.position for a in actions]))
+    assert inside.all() and agent.region.reachable[tuple(cells.T)].all()
+    # a plan once exhausted says why, and changes nothing
+    with pytest.raises(RuntimeError, match="frontier exploration is complete"):
+        agent.plan()
+    assert agent.found() == {}
+
+
+def test_a_turn_in_place_covers_every_heading():
+    floor = make_floor(4.0, 4.0)
+    agent = frontier_agent(floor)
+    first = agent.plan()
+    looks = [first.viewpoint, *agent._queue]
+    xy = {tuple(np.round(p.position, 6)) for p in looks}
+    assert len(xy) == 1  # all from one place
+    n = int(np.ceil(360 / agent.hfov_deg))
+    assert len(looks) == n * len(agent.pitches)
+    yaws = np.sort([np.arctan2(p.rotation[1, 2], p.rotation[0, 2]) % (2 * np.pi) for p in looks])
+    gaps = np.diff(np.concatenate([yaws, yaws[:1] + 2 * np.pi]))
+    assert gaps.max() <= np.radians(agent.hfov_deg) + 1e-6
+
+
+def two_room_world(seed: int):
+    floor = make_floor(8.0, 4.0, door_x=4.0)
+    target = np.array([6.5, 3.0, 0.051])  # on the floor of the far room
+    return bench_floor.FloorWorld(floor, target, "far room", np.random.default_rng(seed))
+
+
+def test_frontier_finds_a_cat_in_the_other_room():
+    world = two_room_world(0)
+    agent = frontier_agent(world.floor)
+    result = bench_floor.search(world, agent, budget=600.0)
+    assert result["success"], result
+    assert result["outcome"] == "found"
+    found = agent.found()["cat"]
+    assert np.linalg.norm(np.asarray(found.position) - world.target) < 0.2
+    # it went through the door: the path is longer than the straight line from the start
+    assert result["length_m"] >= np.linalg.norm(world.target[:2] - [0.8, 0.8]) - 1.5
+    # the time is the robot's plus planning and updates
+    assert agent.elapsed_s == pytest.approx(agent.robot_s + agent.planning_s + agent.update_s)
+    assert agent.robot_s > 0 and agent.planning_s > 0
+
+
+def test_frontier_declares_a_detection_with_find():
+    world = two_room_world(0)
+    agent = frontier_agent(world.floor)
+    actions = drive(agent, world)
+    assert isinstance(actions[-1], FindAction) and agent.done
+    assert not any(isinstance(a, FindAction) for a in actions[:-1])
+
+
+def test_frontier_search_is_deterministic_per_seed():
+    runs = []
+    for _ in range(2):
+        world = two_room_world(5)
+        result = bench_floor.search(world, frontier_agent(world.floor, 5), 600.0, poses=True)
+        runs.append(result)
+    a, b = runs
+    assert a["poses"] == b["poses"] and a["length_m"] == b["length_m"]
+    assert a["steps"] == b["steps"] and a["area_covered_m2"] == b["area_covered_m2"]
+
+
+def test_world_moves_take_the_path_along_the_floor():
+    world = two_room_world(0)
+    a = yaw_pitch_pose([3.5, 0.6, 1.0], 0.0, 0.3)
+    b = yaw_pitch_pose([4.5, 0.6, 1.0], 0.0, 0.3)
+    # through the door at y = 1.5..2.5: at least up to the door and back down
+    assert world.floor_path(a.position, b.position) > 2 * (1.5 - 0.6)
+    assert world.move(a, b) == pytest.approx(world.length_m / bench_floor.SPEED)
