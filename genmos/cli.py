@@ -74,6 +74,19 @@ def _seeds(text: str) -> tuple[int, int | None]:
     return a, None if b is None else b - a + 1
 
 
+def _area(text: str) -> float:
+    """``--area``: a positive floor area in m^2."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(
+            f"expected a positive area in m^2 (100, 400), got {text!r}"
+        )
+    return value
+
+
 def _bench(args) -> int:
     args.seed, count = args.seed
     if count is not None:  # a range of seeds: one trial per seed
@@ -94,6 +107,10 @@ def _bench(args) -> int:
         from genmos.bench import globalplan
 
         return globalplan.main(args)
+    if args.which == "floor":
+        from genmos.bench import floor
+
+        return floor.main(args)
     if args.which == "grpc":
         from genmos.server import bench as grpc_bench
 
@@ -122,12 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one of the benchmarks whose figures the README reports: core (belief "
         "updates, sampling and inserts at 32^3-128^3), paper (the paper's Table I: 20 seeded "
         "trials per prior, resolution and planner), hier (the hierarchical search in the lobby), "
-        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
+        "global (one global plan in tiled lobbies of 25 to 1,600 m^2), floor (POUCT against frontier exploration on multi-room floors), grpc (the per-call cost of remote mode). paper and hier take tens of minutes.",
         epilog="examples:\n  genmos bench core --json core.json\n"
-        "  genmos bench paper --only occupancy-32-pouct --trials 5",
+        "  genmos bench paper --only occupancy-32-pouct --trials 5\n"
+        "  genmos bench floor --area 100 --trials 2 --planner pouct frontier",
         formatter_class=HelpFormatter,
     )
-    bench.add_argument("which", choices=["core", "paper", "hier", "global", "grpc"])
+    bench.add_argument("which", choices=["core", "paper", "hier", "global", "floor", "grpc"])
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument(
         "--repeats",
@@ -140,7 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="core: also 256^3 (an update after 100 updates, view-graph resamples); minutes",
     )
-    bench.add_argument("--trials", type=int, default=20, help="trials per setting (paper, hier)")
+    bench.add_argument(
+        "--trials", type=int, default=20, help="trials per setting (paper, hier, floor)"
+    )
     bench.add_argument(
         "--seed",
         type=_seeds,
@@ -154,6 +174,25 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help="global: lobby rooms per side (default 1 2 4 8: 25, 100, 400, 1,600 m^2)",
+    )
+    bench.add_argument(
+        "--area",
+        nargs="+",
+        type=_area,
+        metavar="M2",
+        help="floor: floor areas in m^2 (default 100 400)",
+    )
+    bench.add_argument(
+        "--planner",
+        nargs="+",
+        choices=["pouct", "frontier"],
+        help="floor: the planners to compare (default pouct frontier)",
+    )
+    bench.add_argument(
+        "--map",
+        choices=["prior", "explore"],
+        default="prior",
+        help="floor: the building known beforehand (prior, default) or only as seen (explore)",
     )
     bench.add_argument(
         "--placement",

@@ -187,3 +187,100 @@ def test_world_moves_take_the_path_along_the_floor():
     # through the door at y = 1.5..2.5: at least up to the door and back down
     assert world.floor_path(a.position, b.position) > 2 * (1.5 - 0.6)
     assert world.move(a, b) == pytest.approx(world.length_m / bench_floor.SPEED)
+
+
+def test_a_mission_selects_frontier_as_its_global_planner():
+    from genmos import factory
+    from genmos.spec import MissionError
+
+    floor = make_floor(4.0, 4.0)
+    sections = {
+        "targets": [{"id": "cat", "size": [0.1, 0.1, 0.1]}],
+        "area": {"bounds": {"min": [0, 0, 0], "max": [4, 4, 1.5]}},
+        "search": {
+            "mode": "hierarchical",
+            "hierarchical": {
+                "planner": {"kind": "frontier"},
+                "frontier": {"look_pitches_deg": [30.0]},
+            },
+        },
+    }
+    spec = factory.agent_spec(sections)
+    agent = factory.agent_for(spec, factory.local_config(spec), floor.points, floor.start)
+    assert isinstance(agent, FrontierSearch)
+    assert agent.pitches == [pytest.approx(np.radians(30.0))]
+    action = agent.plan()
+    assert isinstance(action, MoveAction)
+    # the default global planner is still the 2D POMDP
+    del sections["search"]["hierarchical"]
+    spec = factory.agent_spec(sections)
+    other = factory.agent_for(spec, factory.local_config(spec), floor.points, floor.start)
+    assert not isinstance(other, FrontierSearch)
+    # frontier is no 3D planner, and a bad pitch names its field
+    for search, where in (
+        ({"planner": {"kind": "frontier"}}, "search.planner.kind: frontier is a global planner"),
+        (
+            {"mode": "hierarchical", "hierarchical": {"frontier": {"look_pitches_deg": [95]}}},
+            "search.hierarchical.frontier.look_pitches_deg: expected pitches from -90 to 90",
+        ),
+    ):
+        with pytest.raises(MissionError) as err:
+            factory.agent_spec({**sections, "search": search})
+        assert where in str(err.value), str(err.value)
+
+
+def test_bench_floor_rows_and_its_errors(tmp_path):
+    from genmos.cli import main
+
+    out = tmp_path / "floor.json"
+    rc = main(
+        [
+            "bench",
+            "floor",
+            "--area",
+            "25",
+            "--trials",
+            "1",
+            "--planner",
+            "frontier",
+            "--json",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    import json
+
+    result = json.loads(out.read_text())
+    (row,) = result["rows"]
+    assert set(row) == {
+        "area_m2",
+        "planner",
+        "map",
+        "trials",
+        "success_rate",
+        "total_s",
+        "length_m",
+        "planning_s",
+        "area_covered_m2",
+        "wall_s",
+    }
+    assert (row["area_m2"], row["planner"], row["map"], row["trials"]) == (
+        25.0,
+        "frontier",
+        "prior",
+        1,
+    )
+    (trial,) = result["per_trial"]
+    assert trial["error"] is None and trial["total_s"] == pytest.approx(row["total_s"])
+    assert 0 < trial["area_covered_m2"] <= 25.0
+    assert main(["bench", "floor", "--map", "explore", "--trials", "1"]) == 2
+    with pytest.raises(ValueError, match="--area: expected a positive area"):
+        bench_floor.floor_for_trial(-1.0, 0)
+
+
+def test_floor_for_trial_is_seeded():
+    a, b = bench_floor.floor_for_trial(100, 3), bench_floor.floor_for_trial(100, 3)
+    assert a.area_m2 == 100.0 and len(a.spots) == 4 * len(hier.spots())
+    np.testing.assert_array_equal(a.start.position, b.start.position)
+    starts = {tuple(bench_floor.floor_for_trial(100, s).start.position) for s in range(12)}
+    assert len(starts) > 1  # the start room varies with the seed

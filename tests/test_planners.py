@@ -240,8 +240,12 @@ def test_make_planner_by_name():
         ValueError, match=r"planner.kind: unknown planner 'astar'.*greedy.*pouct.*random"
     ):
         make_planner(PlannerConfig.model_construct(kind="astar"))  # past the section's check
-    with pytest.raises(ValueError, match=r"kind\n  Input should be 'pouct', 'random' or 'greedy'"):
+    with pytest.raises(
+        ValueError, match=r"kind\n  Input should be 'pouct', 'random', 'greedy' or 'frontier'"
+    ):
         PlannerConfig(kind="astar")
+    with pytest.raises(ValueError, match=r"planner.kind: frontier is a global planner"):
+        make_planner(PlannerConfig(kind="frontier"))
 
 
 def test_find_is_a_singleton_value():

@@ -403,31 +403,18 @@ def main(args) -> int:
         console.print(f"genmos bench floor: {exc}")
         return 2
     t = Table(title=f"genmos bench floor: one cat, map {args.map}, budget 600 s x sqrt(area/100)")
-    for col in (
-        "area m^2",
-        "planner",
-        "trials",
-        "success",
-        "target",
-        "total s",
-        "length m",
-        "planning s",
-        "covered m^2",
-        "wall s",
-    ):
+    for col in ("m^2", "planner", "n", "success", "target", "total s", "length m", "plan s"):
         t.add_column(col, justify="left" if col == "planner" else "right")
-    ratios = speed_ratios(result["rows"])
+    t.add_column("seen m^2", justify="right")
+    t.add_column("wall s", justify="right")
     for r in result["rows"]:
         goal = TARGET_SUCCESS.get(r["area_m2"]) if r["planner"] == "pouct" else None
-        target = f">= {goal:.0%}" if goal is not None and r["map"] == "prior" else ""
-        if r["planner"] == "pouct" and r["area_m2"] in ratios:
-            target += f"; {ratios[r['area_m2']]:.2f}x faster than frontier (> 1)"
         t.add_row(
             f"{r['area_m2']:.0f}",
             r["planner"],
             str(r["trials"]),
             f"{r['success_rate']:.0%}",
-            target,
+            f">= {goal:.0%}" if goal is not None and r["map"] == "prior" else "",
             f"{r['total_s']:.1f}",
             f"{r['length_m']:.1f}",
             f"{r['planning_s']:.1f}",
@@ -435,6 +422,11 @@ def main(args) -> int:
             f"{r['wall_s']:.1f}",
         )
     console.print(t)
+    for area, ratio in speed_ratios(result["rows"]).items():
+        verdict = "POUCT faster" if ratio > 1 else "POUCT NOT faster"
+        console.print(
+            f"{area:.0f} m^2: frontier / POUCT mean total time = {ratio:.2f} ({verdict}; target > 1)"
+        )
     bad = print_execution(result["execution"], console)
     if args.json:
         with open(args.json, "w") as f:

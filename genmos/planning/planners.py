@@ -204,6 +204,12 @@ PLANNERS = {"pouct": POUCTPlanner, "random": RandomPlanner, "greedy": GreedyPlan
 
 
 def make_planner(config: PlannerSettings):
+    if config.kind == "frontier":
+        raise ValueError(
+            "planner.kind: frontier is a global planner (search.hierarchical.planner, built as "
+            "genmos.global2d.frontier.FrontierSearch); here choose one of "
+            f"{sorted(PLANNERS)}"
+        )
     try:
         cls = PLANNERS[config.kind]
     except KeyError:
