@@ -1,4 +1,5 @@
-"""``genmos world check FILE`` and ``genmos world show FILE -o PNG``: a world file for people."""
+"""``genmos world check FILE``, ``genmos world show FILE -o PNG`` and ``genmos world generate
+--area M2 --seed S -o FILE``: world files for people."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ EXAMPLES = """\
 examples:
   genmos world check my_office.yaml           schema errors and geometric problems, with lines
   genmos world show lobby -o lobby.png        the floor plan of a shipped scene
-  genmos world show my_office.yaml -o plan.png"""
+  genmos world show my_office.yaml -o plan.png
+  genmos world generate --area 100 --seed 3 -o floor.yaml   a seeded office/home floor"""
 
 
 def register(subparsers) -> None:
@@ -17,19 +19,30 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser(
         "world",
-        help="check a simulation world file or draw its floor plan",
+        help="check a simulation world file, draw its floor plan, or generate a floor",
         description="A world file describes a simulated building in YAML: the floor, walls with "
         "doorways, furniture, the spots where targets can be, and where the robot starts "
         "(docs/simulation.md). 'check' reports every schema error and geometric problem (furniture "
         "or spots outside the floor, a start that is not free floor) with its line, and exits 1 "
-        "if there is any; 'show' draws the floor plan as a PNG. FILE is a world file or the name "
-        "of a shipped scene (lobby, tables, kitchen).",
+        "if there is any, then what the robot cannot reach and which spots no viewpoint it can reach "
+        "sees (for the sim robot's defaults); 'show' draws the floor plan as a PNG; 'generate' "
+        "writes a seeded office or home floor of --area m^2 (rooms off corridors, doorways, "
+        "furniture, spots the robot can see), the same file for the same seed. FILE is a world "
+        "file or the name of a shipped scene (lobby, tables, kitchen).",
         epilog=EXAMPLES,
         formatter_class=HelpFormatter,
     )
-    p.add_argument("action", choices=["check", "show"], help="check the file, or draw it")
-    p.add_argument("file", metavar="FILE", help="a world file, or lobby / tables / kitchen")
-    p.add_argument("-o", "--output", metavar="PNG", help="show: the picture to write")
+    p.add_argument(
+        "action", choices=["check", "show", "generate"], help="check or draw FILE, or generate"
+    )
+    p.add_argument(
+        "file", metavar="FILE", nargs="?", help="a world file, or lobby / tables / kitchen"
+    )
+    p.add_argument(
+        "-o", "--output", metavar="PATH", help="show: the PNG to write; generate: the world file"
+    )
+    p.add_argument("--area", type=float, metavar="M2", help="generate: the floor's area (m^2)")
+    p.add_argument("--seed", type=int, default=0, help="generate: the seed (default 0)")
     p.set_defaults(func=run)
 
 
@@ -43,12 +56,55 @@ def _path(name: str) -> str:
     return name
 
 
+def _generate(args: argparse.Namespace) -> int:
+    from genmos.fileio import atomic_write_text
+    from genmos.sim.floorgen import AREA_RANGE, FloorGenError, generate_floor
+
+    if args.file is not None:
+        print(
+            f"genmos world generate: takes no FILE (got {args.file!r}); write it with -o FILE",
+            file=sys.stderr,
+        )
+        return 2
+    if args.area is None or not args.output:
+        lo, hi = AREA_RANGE
+        print(
+            f"genmos world generate: give --area M2 ({lo:g} to {hi:g}) and -o FILE",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        floor = generate_floor(args.area, args.seed)
+    except FloorGenError as exc:
+        print(f"genmos world generate: {exc}", file=sys.stderr)
+        return 2
+    try:
+        atomic_write_text(args.output, floor.yaml())
+    except OSError as exc:
+        print(
+            f"genmos world generate: cannot write {args.output}: {exc.strerror or exc}",
+            file=sys.stderr,
+        )
+        return 1
+    w = floor.world
+    print(
+        f"wrote {args.output}: {w['description']}; {len(w['furniture'])} pieces, "
+        f"{len(w['spots'])} spots ({len(floor.dropped_spots)} dropped: not visible)"
+    )
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from genmos.sim.worldfile import WorldError, check_file, read_world
 
+    if args.action == "generate":
+        return _generate(args)
+    if args.file is None:
+        print(f"genmos world {args.action}: give the world FILE", file=sys.stderr)
+        return 2
     path = _path(args.file)
     if args.action == "check":
-        problems = check_file(path)
+        problems = check_file(path, reach=True)
         for line in problems:
             print(line, file=sys.stderr)
         if problems:

@@ -15,6 +15,66 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 
+def grid_shape(area: tuple[float, float, float, float], resolution: float) -> tuple[int, int]:
+    """Cells of the floor grid along x and y (at least one each)."""
+    x0, y0, x1, y1 = area
+    return (
+        max(int(round((x1 - x0) / resolution)), 1),
+        max(int(round((y1 - y0) / resolution)), 1),
+    )
+
+
+def box_cells(
+    area: tuple[float, float, float, float],
+    lo: np.ndarray,
+    hi: np.ndarray,
+    resolution: float,
+    shape: tuple[int, int] | None = None,
+) -> np.ndarray:
+    """(nx, ny) bool: the cells any of the boxes' xy rectangles touch (a box thinner than a cell
+    still marks the cell it passes through). Vectorised: the rectangles' corners go into a
+    difference array, whose two cumulative sums count the boxes over each cell."""
+    shape = grid_shape(area, resolution) if shape is None else shape
+    lo, hi = np.atleast_2d(np.asarray(lo, float)), np.atleast_2d(np.asarray(hi, float))
+    if not lo.size:
+        return np.zeros(shape, dtype=bool)
+    x0, y0 = area[0], area[1]
+
+    def index(v, origin, n):
+        return np.clip(((v - origin) / resolution).astype(int), 0, n - 1)
+
+    i0, i1 = index(lo[:, 0], x0, shape[0]), index(hi[:, 0], x0, shape[0]) + 1
+    j0, j1 = index(lo[:, 1], y0, shape[1]), index(hi[:, 1], y0, shape[1]) + 1
+    diff = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int32)
+    np.add.at(diff, (i0, j0), 1)
+    np.add.at(diff, (i1, j0), -1)
+    np.add.at(diff, (i0, j1), -1)
+    np.add.at(diff, (i1, j1), 1)
+    return diff.cumsum(0).cumsum(1)[: shape[0], : shape[1]] > 0
+
+
+def free_floor(
+    area: tuple[float, float, float, float],
+    obstacles_lo: np.ndarray,
+    obstacles_hi: np.ndarray,
+    base_radius: float = 0.25,
+    base_height: float = 0.7,
+    resolution: float = 0.05,
+) -> np.ndarray:
+    """(nx, ny) bool: the cells where the base (a disc of ``base_radius``) fits, clear of the
+    walls around the area and of every box whose bottom is below ``base_height``."""
+    shape = grid_shape(area, resolution)
+    lo = np.asarray(obstacles_lo, float).reshape(-1, 3)
+    hi = np.asarray(obstacles_hi, float).reshape(-1, 3)
+    low = lo[:, 2] < base_height
+    blocked = box_cells(area, lo[low], hi[low], resolution, shape)
+    # the walls are a ring of blocked cells around the grid
+    padded = np.pad(blocked, 1, constant_values=True)
+    clearance = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1] * resolution
+    # a free cell's centre is at least base_radius from the nearest blocked cell's edge
+    return clearance - resolution / 2 >= base_radius
+
+
 class FloorMap:
     """Free floor cells of a room with box obstacles, and walking distances between them."""
 
@@ -32,32 +92,10 @@ class FloorMap:
         self.area = tuple(float(v) for v in area)
         self.resolution = float(resolution)
         self.base_radius = float(base_radius)
-        x0, y0, x1, y1 = self.area
-        self.shape = (
-            max(int(round((x1 - x0) / resolution)), 1),
-            max(int(round((y1 - y0) / resolution)), 1),
+        self.shape = grid_shape(self.area, self.resolution)
+        self.free = free_floor(
+            self.area, obstacles_lo, obstacles_hi, base_radius, base_height, resolution
         )
-        cx, cy = self.cell_centres_axes()
-        blocked = np.zeros(self.shape, dtype=bool)
-        lo = np.asarray(obstacles_lo, float).reshape(-1, 3)
-        hi = np.asarray(obstacles_hi, float).reshape(-1, 3)
-        for b_lo, b_hi in zip(lo[lo[:, 2] < base_height], hi[lo[:, 2] < base_height]):
-            in_x = (cx >= b_lo[0]) & (cx <= b_hi[0])
-            in_y = (cy >= b_lo[1]) & (cy <= b_hi[1])
-            blocked |= in_x[:, None] & in_y[None, :]
-            # a box thinner than a cell still blocks the cell it passes through
-            i = np.clip(
-                ((np.array([b_lo[0], b_hi[0]]) - x0) / resolution).astype(int), 0, self.shape[0] - 1
-            )
-            j = np.clip(
-                ((np.array([b_lo[1], b_hi[1]]) - y0) / resolution).astype(int), 0, self.shape[1] - 1
-            )
-            blocked[i[0] : i[1] + 1, j[0] : j[1] + 1] = True
-        # the walls are a ring of blocked cells around the grid
-        padded = np.pad(blocked, 1, constant_values=True)
-        clearance = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1] * resolution
-        # a free cell's centre is at least base_radius from the nearest blocked cell's edge
-        self.free = clearance - resolution / 2 >= self.base_radius
         self._graph = self._build_graph()
 
     def cell_centres_axes(self) -> tuple[np.ndarray, np.ndarray]:

@@ -346,31 +346,56 @@ class FurnitureSpec(_Section):
 # --- spots, surfaces, start ----------------------------------------------------------------------
 
 
+SPOT_KINDS = ("position", "on_top_of", "under", "behind", "inside")
+BEHIND_REACH = 1.0  # a spot behind a piece is on the floor within this distance of it (m)
+
+
 class SpotSpec(_Section):
-    """Where a target can be: an explicit ``position``, or ``on_top_of`` / ``under`` a piece
-    (not ``on:``, which YAML reads as the boolean true)."""
+    """Where a target can be: an explicit ``position``, or ``on_top_of`` / ``under`` /
+    ``behind`` / ``inside`` a piece (not ``on:``, which YAML reads as the boolean true)."""
 
     name: str = Field(min_length=1, description="the spot's name (placements use it)")
     position: Vec3 | None = Field(None, description="bottom centre of the object [x, y, z] (m)")
     on_top_of: str | None = Field(None, description="on the top of this piece of furniture")
     under: str | None = Field(None, description="on the floor under this piece of furniture")
+    behind: str | None = Field(
+        None, description=f"on the floor at 'at', beside this piece (within {BEHIND_REACH:g} m)"
+    )
+    inside: str | None = Field(
+        None, description="on a board of this piece that another of its boxes covers"
+    )
     at: XY | None = Field(None, description="[x, y] on/under the piece; default: its centre")
     level: int | None = Field(
         None,
         ge=0,
-        description="with on_top_of: which surface from the bottom (0); default: the top",
+        description="with on_top_of / inside: which surface from the bottom (0); default: the "
+        "top (on_top_of) or the bottom (inside)",
     )
 
     @model_validator(mode="after")
     def _one_way(self):
-        given = [k for k in ("position", "on_top_of", "under") if getattr(self, k) is not None]
+        given = [k for k in SPOT_KINDS if getattr(self, k) is not None]
         if len(given) != 1:
-            raise FieldProblem((), "give exactly one of position, on_top_of, under")
+            raise FieldProblem(
+                (given[1],) if len(given) > 1 else (),
+                f"give exactly one of {', '.join(SPOT_KINDS)}"
+                + (f"; got {', '.join(given)}" if given else ""),
+            )
         if self.position is not None and (self.at is not None or self.level is not None):
             raise FieldProblem(
-                ("at" if self.at is not None else "level",), "only with on_top_of or under"
+                ("at" if self.at is not None else "level",),
+                "only with on_top_of, under, behind or inside",
             )
+        if self.behind is not None and self.at is None:
+            raise FieldProblem(("at",), "a spot behind a piece needs at: [x, y] on the floor")
+        if self.level is not None and self.on_top_of is None and self.inside is None:
+            raise FieldProblem(("level",), "only with on_top_of or inside")
         return self
+
+    @property
+    def piece(self) -> str | None:
+        """The piece of furniture the spot refers to, if any."""
+        return self.on_top_of or self.under or self.behind or self.inside
 
 
 class SurfaceSpec(_Rect):
@@ -441,7 +466,7 @@ class World(_Section):
             if s.name in spots:
                 raise FieldProblem(("spots", i, "name"), f"duplicate name {s.name!r}")
             spots[s.name] = i
-            for key in ("on_top_of", "under"):
+            for key in SPOT_KINDS[1:]:
                 _known(getattr(s, key), pieces, ("spots", i, key), "piece of furniture")
         for i, s in enumerate(self.surfaces):
             _known(s.on_top_of, pieces, ("surfaces", i, "on_top_of"), "piece of furniture")
@@ -487,6 +512,27 @@ def _centre(piece: sc.Furniture) -> tuple[float, float]:
     return (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
 
 
+def _check_behind(piece: sc.Furniture, at: tuple[float, float], loc: tuple) -> None:
+    """A spot behind ``piece`` is on the floor beside it: not under any of its boxes, and
+    within :data:`BEHIND_REACH` of its footprint."""
+    x, y = at
+    gaps = []
+    for lo, hi in piece.boxes:
+        dx = max(lo[0] - x, 0.0, x - hi[0])
+        dy = max(lo[1] - y, 0.0, y - hi[1])
+        gaps.append(math.hypot(dx, dy))
+    if min(gaps) <= 0.0:
+        raise FieldProblem(
+            loc, f"[{x:g}, {y:g}] is under {piece.name!r}, not behind it (use under:)"
+        )
+    if min(gaps) > BEHIND_REACH:
+        raise FieldProblem(
+            loc,
+            f"[{x:g}, {y:g}] is {min(gaps):.2f} m from {piece.name!r}; a spot behind a piece is "
+            f"within {BEHIND_REACH:g} m of it (or give position:)",
+        )
+
+
 def build_scenario(world: World, name: str) -> sc.Scenario:
     """The :class:`Scenario` a validated world describes; raises :class:`FieldProblem` (with
     the path from the top) for a spot or surface that is not over its piece."""
@@ -497,17 +543,29 @@ def build_scenario(world: World, name: str) -> sc.Scenario:
         if s.position is not None:
             spots.append(sc.Spot(s.name, s.position))
             continue
-        piece = by_name[s.on_top_of or s.under]
+        piece = by_name[s.piece]
         at = s.at if s.at is not None else _centre(piece)
-        z = _top(piece, at, s.level)
+        if s.behind is not None:
+            spots.append(sc.Spot(s.name, (at[0], at[1], 0.0)))
+            _check_behind(piece, at, ("spots", i, "at"))
+            continue
+        level = 0 if s.inside is not None and s.level is None else s.level
+        z = _top(piece, at, level)
         if z is None:
-            key = "level" if s.level is not None and _top(piece, at, None) is not None else "at"
+            key = "level" if level is not None and _top(piece, at, None) is not None else "at"
             raise FieldProblem(
                 ("spots", i, key),
-                f"no {'surface ' + str(s.level) + ' of ' if key == 'level' else 'box of '}"
+                f"no {'surface ' + str(level) + ' of ' if key == 'level' else 'box of '}"
                 f"{piece.name!r} above [{at[0]:g}, {at[1]:g}]",
             )
-        spots.append(sc.Spot(s.name, (at[0], at[1], z if s.on_top_of else 0.0)))
+        if s.inside is not None and _top(piece, at, None) <= z:
+            raise FieldProblem(
+                ("spots", i, "level" if s.level is not None else "inside"),
+                f"surface {level} of {piece.name!r} at [{at[0]:g}, {at[1]:g}] is its top: "
+                "nothing of it is above, so the spot is on it, not inside (use on_top_of, or "
+                "a lower level)",
+            )
+        spots.append(sc.Spot(s.name, (at[0], at[1], 0.0 if s.under else z)))
     surfaces = []
     for i, s in enumerate(world.surfaces):
         z = s.z
@@ -667,12 +725,19 @@ def sanity_problems(
     return out
 
 
-def check_file(path: str | Path) -> list[str]:
-    """Every problem of a world file (schema, then geometry), one ``file:line: ...`` line each;
-    empty when the world is fine."""
+def check_file(path: str | Path, reach: bool = False) -> list[str]:
+    """Every problem of a world file (schema, then geometry; with ``reach``, also the floor
+    the robot cannot reach and the spots no reachable viewpoint sees, for the sim robot's
+    defaults: :mod:`genmos.sim.reach`), one ``file:line: ...`` line each; empty when the world
+    is fine."""
     try:
         scenario, node = read_world(path)
     except WorldError as exc:
         return exc.errors
     name = Path(path).name
-    return [_located(loc, msg, node, name) for loc, msg in sanity_problems(scenario)]
+    found = sanity_problems(scenario)
+    if reach and not found:
+        from genmos.sim import reach as reach_check
+
+        found = reach_check.problems(scenario, reach_check.check(scenario))
+    return [_located(loc, msg, node, name) for loc, msg in found]
