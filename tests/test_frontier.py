@@ -12,6 +12,7 @@ from genmos.agent import FindAction, MoveAction, Observation
 from genmos.bench import floor as bench_floor
 from genmos.bench import hier
 from genmos.geometry import yaw_pitch_pose
+from genmos.global2d.fov2d import fan_visible
 from genmos.global2d.frontier import FrontierSearch, frontier_mask, nearest_frontier
 from genmos.global2d.graph2d import floor_distances
 from genmos.local3d.config import PlannerConfig
@@ -126,18 +127,31 @@ def test_frontier_explores_a_closed_room_completely_and_terminates():
     assert agent.found() == {}
 
 
-def test_a_turn_in_place_covers_every_heading():
+def test_a_turn_in_place_covers_every_heading_that_sees_something_new():
     floor = make_floor(4.0, 4.0)
     agent = frontier_agent(floor)
-    first = agent.plan()
-    looks = [first.viewpoint, *agent._queue]
-    xy = {tuple(np.round(p.position, 6)) for p in looks}
-    assert len(xy) == 1  # all from one place
+    xy = np.array([2.0, 1.0])
+    agent.seen[:] = False  # nothing seen: every heading is kept
+    looks = agent._look_around(xy)
+    assert {tuple(np.round(p.position, 6)) for p in looks} == {(2.0, 1.0, 1.0)}
     n = int(np.ceil(360 / agent.hfov_deg))
     assert len(looks) == n * len(agent.pitches)
     yaws = np.sort([np.arctan2(p.rotation[1, 2], p.rotation[0, 2]) % (2 * np.pi) for p in looks])
     gaps = np.diff(np.concatenate([yaws, yaws[:1] + 2 * np.pi]))
     assert gaps.max() <= np.radians(agent.hfov_deg) + 1e-6
+    # with the room's west half seen, only headings that see some of the east half are kept
+    agent.seen[:] = agent.region.centers().reshape(*agent.region.shape, 2)[..., 0] < 2.0
+    kept = agent._look_around(xy)
+    assert 0 < len(kept) < len(looks)
+    for p in kept:
+        yaw = np.arctan2(p.rotation[1, 2], p.rotation[0, 2])
+        fan = fan_visible(
+            agent.region, xy, yaw, agent.hfov_deg, agent.camera.far, agent.camera.near
+        )
+        assert (fan & agent.unknown & ~agent.seen).any()
+    # with everything seen, none
+    agent.seen[:] = True
+    assert agent._look_around(xy) == []
 
 
 def two_room_world(seed: int):
@@ -238,7 +252,7 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
             "bench",
             "floor",
             "--area",
-            "25",
+            "50",
             "--trials",
             "1",
             "--planner",
@@ -265,22 +279,33 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
         "wall_s",
     }
     assert (row["area_m2"], row["planner"], row["map"], row["trials"]) == (
-        25.0,
+        50.0,
         "frontier",
         "prior",
         1,
     )
     (trial,) = result["per_trial"]
     assert trial["error"] is None and trial["total_s"] == pytest.approx(row["total_s"])
-    assert 0 < trial["area_covered_m2"] <= 25.0
+    assert trial["floor_m2"] == pytest.approx(50.0, rel=0.05)
+    assert 0 < trial["area_covered_m2"] <= trial["floor_m2"]
     assert main(["bench", "floor", "--map", "explore", "--trials", "1"]) == 2
-    with pytest.raises(ValueError, match="--area: expected a positive area"):
-        bench_floor.floor_for_trial(-1.0, 0)
+    assert main(["bench", "floor", "--area", "20", "--trials", "1"]) == 2  # below the generator's
+    with pytest.raises(ValueError, match="--area: the generator makes floors of"):
+        bench_floor.floor_for_trial(5000.0, 0)
 
 
-def test_floor_for_trial_is_seeded():
+def test_floor_for_trial_is_the_seeded_generated_floor():
     a, b = bench_floor.floor_for_trial(100, 3), bench_floor.floor_for_trial(100, 3)
-    assert a.area_m2 == 100.0 and len(a.spots) == 4 * len(hier.spots())
+    assert a.area_m2 == pytest.approx(100.0, rel=0.05) and len(a.spots) >= 3
+    np.testing.assert_array_equal(a.points, b.points)
     np.testing.assert_array_equal(a.start.position, b.start.position)
-    starts = {tuple(bench_floor.floor_for_trial(100, s).start.position) for s in range(12)}
-    assert len(starts) > 1  # the start room varies with the seed
+    c = bench_floor.floor_for_trial(100, 4)
+    assert len(c.points) != len(a.points) or not np.array_equal(c.points, a.points)
+    # every spot lies inside the area, and the robot starts on reachable floor
+    lo, hi = np.asarray(a.area[0]), np.asarray(a.area[1])
+    assert all(np.all((p >= lo - 1e-9) & (p <= hi)) for _, p in a.spots)
+    world = bench_floor.FloorWorld(
+        a, a.spots[0][1] + [0, 0, 0.051], a.spots[0][0], np.random.default_rng(0)
+    )
+    cell, inside = world.region.cell_of(a.start.position[None])
+    assert inside[0] and world.region.reachable[tuple(cell[0])]

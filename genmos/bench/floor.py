@@ -1,9 +1,9 @@
 """``genmos bench floor``: search a multi-room floor for one cat, POUCT against frontier
 exploration.
 
-For each floor area and planner, ``trials`` seeded trials, each on its own floor
-(:func:`floor_for_trial`) with one cat (a 0.1 m cube) at a spot drawn by the trial's seed and
-the robot in a room drawn by it. ``pouct`` is the hierarchical search with ``bench hier``'s
+For each floor area and planner, ``trials`` seeded trials, each on its own generated floor
+(:func:`floor_for_trial`) with one cat (a 0.1 m cube) at one of its spots drawn by the trial's
+seed, the robot at the floor's start. ``pouct`` is the hierarchical search with ``bench hier``'s
 configuration (2D POUCT over a topological graph, 3D local searches); ``frontier`` is frontier
 exploration (:class:`~genmos.global2d.frontier.FrontierSearch`) with the same camera, detector
 and motion. Both get the prior map (the floor's point cloud, ``--map prior``); ``--map explore``
@@ -18,8 +18,9 @@ straight lines through walls; the length and the area covered (cells of 0.3 m in
 system time (planning + belief updates + simulated motion), 600 s at 100 m^2 and 1,200 s at
 400 m^2 (600 s x sqrt(area / 100) in general).
 
-Until the seeded floor generator lands, a floor is a tiled lobby (``bench global``): n x n
-copies of the lobby room with a door in every inner wall, n = sqrt(area / 25) rounded.
+The floors are :mod:`genmos.sim.floorgen`'s (rooms off corridors, doorways 0.9-1.2 m,
+furniture from a catalogue, every spot reachable and seen from a reachable viewpoint): trial i
+searches the floor of seed ``seed + i``, the same floor and cat for every planner.
 """
 
 from __future__ import annotations
@@ -52,6 +53,14 @@ SPEED, TURN_SPEED = 1.0, 0.87
 TARGET_SUCCESS = {100.0: 0.9, 400.0: 0.8}
 
 
+def check_area(area_m2: float) -> float:
+    """``area_m2`` if the floor generator makes floors that large, else a ValueError naming
+    ``--area`` and the range."""
+    from genmos.sim.floorgen import check_area as generator_range
+
+    return generator_range(area_m2)
+
+
 def budget_s(area_m2: float) -> float:
     """Total system time allowed (s): 600 at 100 m^2, 1,200 at 400 m^2."""
     return 600.0 * math.sqrt(area_m2 / 100.0)
@@ -70,27 +79,49 @@ class Floor:
 
 
 def floor_for_trial(area_m2: float, seed: int) -> Floor:
-    """The floor of one trial: about ``area_m2`` m^2, the robot's start room drawn by ``seed``.
+    """The floor of one trial: a generated office or home floor of about ``area_m2`` m^2
+    (:func:`genmos.sim.floorgen.generate_floor`, seeded by ``seed``), as a point cloud of its
+    boxes (floor, walls, furniture), its spots and the robot's start."""
+    from genmos.sim.floorgen import generate_floor
+    from genmos.sim.worldfile import parse_world
 
-    A tiled lobby (``genmos.bench.globalplan``) of n x n rooms, n = sqrt(area / 25) rounded
-    (at least 1); the spots are the ``bench hier`` lobby's in every room."""
-    from genmos.bench import globalplan, hier
+    check_area(area_m2)
+    scenario = parse_world(generate_floor(area_m2, seed).world, f"floor-{area_m2:g}-{seed}")
+    return scenario_floor(scenario)
 
-    if not math.isfinite(area_m2) or area_m2 <= 0:
-        raise ValueError(f"--area: expected a positive area in m^2 (e.g. 100 400), got {area_m2}")
-    n = max(1, round(math.sqrt(area_m2) / globalplan.ROOM))
-    points, area = globalplan.tiled_lobby(n, 0.03)
-    room = globalplan.ROOM
-    spots = [
-        (f"room {i},{j}: {name}", pos + [i * room, j * room, 0.0])
-        for i in range(n)
-        for j in range(n)
-        for name, pos in hier.spots()
+
+def scenario_boxes(scenario, top: float) -> list:
+    """The boxes of a scenario (floor slab, walls around its area and inside it, furniture),
+    cut at height ``top`` (nothing above it matters to a camera at 1 m that sees 1.5 m)."""
+    x0, y0, x1, y1 = scenario.area
+    t, h = scenario.wall_thickness, min(scenario.wall_height, top)
+    boxes = [((x0 - t, y0 - t, -0.05), (x1 + t, y1 + t, 0.0))]
+    boxes += [
+        ((x0 - t, y0 - t, 0.0), (x1 + t, y0, h)),
+        ((x0 - t, y1, 0.0), (x1 + t, y1 + t, h)),
+        ((x0 - t, y0, 0.0), (x0, y1, h)),
+        ((x1, y0, 0.0), (x1 + t, y1, h)),
     ]
-    rng = np.random.default_rng([seed, 7])
-    i, j = (int(v) for v in rng.integers(n, size=2))
-    start = yaw_pitch_pose([i * room + 2.8, j * room + 0.45, 1.0], np.radians(90), np.radians(20))
-    return Floor(points, area, spots, start, float((n * room) ** 2))
+    boxes += list(scenario.walls) + [b for f in scenario.furniture for b in f.boxes]
+    out = []
+    for lo, hi in boxes:
+        if lo[2] < top:
+            out.append((tuple(lo), (hi[0], hi[1], min(hi[2], top))))
+    return out
+
+
+def scenario_floor(scenario, spacing: float = 0.03) -> Floor:
+    """A :class:`Floor` of a simulation scenario (a world file's): its boxes' points every
+    ``spacing`` m, its search region, its spots and its robot start."""
+    from genmos.scene import boxes_points
+
+    lo, hi = scenario.search_region
+    points = boxes_points(scenario_boxes(scenario, hi[2] + 0.1), spacing)
+    r = scenario.robot_start
+    start = yaw_pitch_pose([r.x, r.y, r.height], np.radians(r.yaw_deg), np.radians(r.pitch_deg))
+    x0, y0, x1, y1 = scenario.area
+    spots = [(s.name, np.asarray(s.position, float)) for s in scenario.spots]
+    return Floor(points, (tuple(lo), tuple(hi)), spots, start, float((x1 - x0) * (y1 - y0)))
 
 
 @dataclass
@@ -212,9 +243,10 @@ def run_trial(
     world = FloorWorld(
         floor, bottom + [0.0, 0.0, SIDE / 2 + 1e-3], name, np.random.default_rng([seed, 13])
     )
-    result = search(world, make_agent(planner, floor, seed), budget_s(floor.area_m2), max_steps)
+    result = search(world, make_agent(planner, floor, seed), budget_s(area_m2), max_steps)
     return {
-        "area_m2": floor.area_m2,
+        "area_m2": float(area_m2),  # as asked (the row's); the floor's own area beside it
+        "floor_m2": floor.area_m2,
         "planner": planner,
         "map": map_mode,
         "seed": seed,
@@ -333,8 +365,7 @@ def run(
         if p not in PLANNERS:
             raise ValueError(f"--planner: unknown planner {p!r}; choose from {list(PLANNERS)}")
     for a in areas:
-        if not math.isfinite(a) or a <= 0:
-            raise ValueError(f"--area: expected positive areas in m^2 (e.g. 100 400), got {a}")
+        check_area(a)
     jobs = [
         (float(a), p, map_mode, seed + i, max_steps)
         for a in areas

@@ -231,7 +231,7 @@ class FrontierSearch(SearchAgent):
         return action
 
     def _next_move(self) -> MoveAction:
-        if not self._queue:
+        while not self._queue:
             goal = self._choose_frontier()
             if goal is None:
                 self.exhausted = True
@@ -239,6 +239,8 @@ class FrontierSearch(SearchAgent):
                     "frontier exploration is complete: no reachable frontier is left (every "
                     "reachable part of the area was seen); check exhausted before plan()"
                 )
+            # a frontier from which no heading sees anything new is dropped (it is marked
+            # visited), and the next one tried
             self._queue = self._look_around(goal)
             self.frontiers_visited += 1
         pose = self._queue.pop(0)
@@ -266,21 +268,30 @@ class FrontierSearch(SearchAgent):
 
     def _look_around(self, xy: np.ndarray) -> list[Pose]:
         """The turn in place at ``xy``: headings one horizontal field of view apart, starting
-        along the way there, a frame at each pitch (the pitches snake, so each heading changes
-        the pitch once at most)."""
+        along the way there, each kept only if its 2D field of view holds a cell not seen yet
+        (a frame at each pitch; the pitches snake, so each heading changes the pitch once at
+        most). Empty when no heading would see anything new."""
         here = self.camera_pose.position[:2]
+        away = np.asarray(xy, float) - here
         start = (
-            float(np.arctan2(*(xy - here)[::-1]))
-            if np.linalg.norm(xy - here) > 1e-6
-            else (heading(self.camera_pose))
+            float(np.arctan2(away[1], away[0]))
+            if np.linalg.norm(away) > 1e-6
+            else heading(self.camera_pose)
         )
         n = max(int(np.ceil(360.0 / self.hfov_deg - 1e-9)), 1)
         eye = [float(xy[0]), float(xy[1]), self.config.camera_height]
-        poses = []
+        unseen = self.unknown & ~self.seen
+        poses, turn = [], 0
         for k in range(n):
-            pitches = self.pitches if k % 2 == 0 else self.pitches[::-1]
             yaw = start + 2 * np.pi * k / n
+            fan = fan_visible(
+                self.region, xy, yaw, self.hfov_deg, self.camera.far, self.camera.near
+            )
+            if not (fan & unseen).any():
+                continue
+            pitches = self.pitches if turn % 2 == 0 else self.pitches[::-1]
             poses += [yaw_pitch_pose(eye, yaw, p) for p in pitches]
+            turn += 1
         self._looked.append(np.asarray(xy, float))
         self._visited |= near_cells(
             self.region, np.asarray(xy)[None], max(self.config.frontier.visited_radius, 1e-6)
