@@ -309,3 +309,60 @@ def test_floor_for_trial_is_the_seeded_generated_floor():
     )
     cell, inside = world.region.cell_of(a.start.position[None])
     assert inside[0] and world.region.reachable[tuple(cell[0])]
+
+
+def explore_agent(floor: bench_floor.Floor, seed: int = 0) -> FrontierSearch:
+    cfg = replace(hier.config(seed), area_box=floor.area, planner=PlannerConfig(kind="frontier"))
+    return FrontierSearch(cfg, None, floor.start, explore=True)
+
+
+def test_explore_knows_only_what_it_saw_and_explores_a_closed_room_completely():
+    floor = make_floor(4.0, 4.0)
+    world = bench_floor.FloorWorld(
+        floor, np.array([9.0, 9.0, 0.05]), "nowhere", np.random.default_rng(0)
+    )
+    agent = explore_agent(floor)
+    assert agent.known_m2 < 1.0  # the robot's footprint: nothing else is known
+    known = []
+    pose = floor.start
+    agent.update(Observation(pose, [], world.frame_points(pose)))
+    for _ in range(3000):
+        if agent.exhausted:
+            break
+        try:
+            action = agent.plan()
+        except RuntimeError:
+            break
+        pose = action.viewpoint
+        agent.update(Observation(pose, [], world.frame_points(pose), action_id=action.action_id))
+        known.append(agent.known_m2)
+    assert agent.exhausted
+    # the known floor grew as the robot observed, to at least about the real reachable floor
+    # (a little more: wall parts no frame showed do not keep the robot away), inside the room
+    real = world.region.reachable.sum() * 0.09
+    assert known[0] < 0.5 * known[-1] and 0.9 * real <= known[-1] <= 16.0
+    # every cell the robot can really reach was seen, and every move went to real free floor
+    unseen = world.region.reachable & ~agent.seen
+    assert not unseen.any(), f"reachable cells never seen: {np.argwhere(unseen)[:5]}"
+    cells, inside = world.region.cell_of(np.array([a[:3] for a in agent.view_graph_positions()]))
+    assert inside.all() and world.region.reachable[tuple(cells.T)].all()
+
+
+def test_explore_finds_a_cat_in_the_other_room_and_is_deterministic():
+    runs = []
+    for _ in range(2):
+        world = two_room_world(2)
+        agent = explore_agent(world.floor, 2)
+        runs.append(bench_floor.search(world, agent, budget=600.0, poses=True))
+    a, b = runs
+    assert a["success"], a
+    assert a["poses"] == b["poses"] and a["length_m"] == b["length_m"]
+
+
+def test_bench_floor_explore_runs_frontier_only():
+    result = bench_floor.run([50.0], ["frontier"], "explore", trials=1, seed=0, max_steps=20)
+    (row,) = result["rows"]
+    assert (row["map"], row["planner"]) == ("explore", "frontier")
+    assert result["per_trial"][0]["error"] is None
+    with pytest.raises(ValueError, match="--map explore: not yet supported with --planner pouct"):
+        bench_floor.run([50.0], ["pouct", "frontier"], "explore", trials=1)

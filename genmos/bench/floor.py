@@ -6,8 +6,9 @@ For each floor area and planner, ``trials`` seeded trials, each on its own gener
 seed, the robot at the floor's start. ``pouct`` is the hierarchical search with ``bench hier``'s
 configuration (2D POUCT over a topological graph, 3D local searches); ``frontier`` is frontier
 exploration (:class:`~genmos.global2d.frontier.FrontierSearch`) with the same camera, detector
-and motion. Both get the prior map (the floor's point cloud, ``--map prior``); ``--map explore``
-(nothing known beyond what the robot has seen) is refused for now.
+and motion. ``--map prior``: both get the floor's point cloud (a map from an earlier mapping
+run); ``--map explore``: nothing is known beyond what the robot has seen (each frame brings
+the points its depth camera shows), for frontier exploration only so far.
 
 The world is simulated here, without pybullet: the detector is ``bench hier``'s (truthful: the
 cat's centre in the frustum and in line of sight on a 0.05 m map of the floor around it; it
@@ -171,6 +172,22 @@ class FloorWorld:
             self.region, pose.position[:2], heading(pose), hfov, self.camera.far, self.camera.near
         )
 
+    def frame_points(self, pose: Pose) -> np.ndarray:
+        """The floor's points a depth camera at ``pose`` shows (explore): those in the cells of
+        its 2D field of view (occluded by the true walls) within its range."""
+        if not hasattr(self, "_point_cell"):
+            cells, inside = self.region.cell_of(self.floor.points)
+            flat = np.ravel_multi_index(tuple(cells.T), self.region.shape)
+            self._point_cell = np.where(inside, flat, -1)
+        hfov = float(np.degrees(2 * np.arctan(self.camera.tan_h)))
+        fan = fan_visible(
+            self.region, pose.position[:2], heading(pose), hfov, self.camera.far, self.camera.near
+        ).ravel()
+        cell = self._point_cell
+        keep = (cell >= 0) & fan[np.maximum(cell, 0)]
+        pts = self.floor.points[keep]
+        return pts[np.linalg.norm(pts[:, :2] - pose.position[:2], axis=1) <= self.camera.far]
+
     @property
     def covered_m2(self) -> float:
         return float((self.seen & ~self.region.occluders).sum() * self.cell_size**2)
@@ -200,8 +217,10 @@ class FloorWorld:
         return dist / SPEED + 2 * np.arccos(min(dot, 1.0)) / TURN_SPEED
 
 
-def make_agent(planner: str, floor: Floor, seed: int):
-    """The search agent of ``planner`` (pouct | frontier) for ``floor``, on the prior map."""
+def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
+    """The search agent of ``planner`` (pouct | frontier) for ``floor``: given the floor's
+    point cloud (``map_mode`` prior), or only what it observes (explore: frontier only)."""
+    check_map(map_mode, [planner])
     from genmos.bench import hier
     from genmos.local3d.config import PlannerConfig
 
@@ -214,18 +233,22 @@ def make_agent(planner: str, floor: Floor, seed: int):
         from genmos.global2d.frontier import FrontierSearch
 
         cfg = replace(cfg, planner=PlannerConfig(kind="frontier"))
+        if map_mode == "explore":
+            return FrontierSearch(cfg, None, floor.start, explore=True)
         return FrontierSearch(cfg, floor.points, floor.start)
     raise ValueError(f"--planner: unknown planner {planner!r}; choose from {list(PLANNERS)}")
 
 
-def check_map(map_mode: str) -> None:
-    if map_mode == "explore":
-        raise ValueError(
-            "--map explore: not yet supported (the search region does not grow as the robot "
-            "observes yet); use --map prior"
-        )
-    if map_mode != "prior":
+def check_map(map_mode: str, planners=PLANNERS) -> None:
+    """A ValueError naming ``--map`` unless ``map_mode`` is prior, or explore with frontier
+    exploration only (the hierarchical POUCT search builds its region from the prior map)."""
+    if map_mode not in MAPS:
         raise ValueError(f"--map: expected one of {list(MAPS)}, got {map_mode!r}")
+    if map_mode == "explore" and "pouct" in planners:
+        raise ValueError(
+            "--map explore: not yet supported with --planner pouct (the hierarchical search "
+            "builds its region from the prior map); use --planner frontier, or --map prior"
+        )
 
 
 def run_trial(
@@ -235,7 +258,7 @@ def run_trial(
     its figures (success, times, length, area covered)."""
     import time
 
-    check_map(map_mode)
+    check_map(map_mode, [planner])
     t0 = time.perf_counter()
     floor = floor_for_trial(area_m2, seed)
     rng = np.random.default_rng([seed, 11])
@@ -243,7 +266,8 @@ def run_trial(
     world = FloorWorld(
         floor, bottom + [0.0, 0.0, SIDE / 2 + 1e-3], name, np.random.default_rng([seed, 13])
     )
-    result = search(world, make_agent(planner, floor, seed), budget_s(area_m2), max_steps)
+    agent = make_agent(planner, floor, seed, map_mode)
+    result = search(world, agent, budget_s(area_m2), max_steps)
     return {
         "area_m2": float(area_m2),  # as asked (the row's); the floor's own area beside it
         "floor_m2": floor.area_m2,
@@ -262,7 +286,12 @@ def search(
     time) or ``max_steps`` is spent, or (frontier) nothing is left to explore; ``poses``: the
     result lists the camera poses moved to, too."""
     floor, pose = world.floor, world.floor.start
-    agent.update(Observation(pose, world.detect(pose)))
+    explore = getattr(agent, "explore", False)
+
+    def cloud(at: Pose) -> np.ndarray | None:
+        return world.frame_points(at) if explore else None
+
+    agent.update(Observation(pose, world.detect(pose), point_cloud=cloud(pose)))
     steps, outcome = 0, "budget"
     path = []
     while True:
@@ -296,7 +325,9 @@ def search(
             path.append(pose.as_list())
         world.look(pose)
         dets = world.detect(pose)
-        agent.update(Observation(pose, dets, action_id=action.action_id, elapsed_s=elapsed))
+        agent.update(
+            Observation(pose, dets, cloud(pose), action_id=action.action_id, elapsed_s=elapsed)
+        )
         steps += 1
     found = agent.found().get("cat")
     ok = found is not None and np.linalg.norm(np.asarray(found.position) - world.target) <= 0.2
@@ -360,10 +391,10 @@ def run(
     execution facts."""
     from genmos.bench.executor import run_trials
 
-    check_map(map_mode)
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"--planner: unknown planner {p!r}; choose from {list(PLANNERS)}")
+    check_map(map_mode, planners)
     for a in areas:
         check_area(a)
     jobs = [

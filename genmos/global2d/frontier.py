@@ -14,6 +14,11 @@ planning and update wall time). Seen cells are the 2D field of view of
 by the occlusion band), the map the robot keeps in 2D as exploration does. The "belief" it
 shows is uniform over the cells it has not seen yet (exploration's implicit one).
 
+With ``explore=True`` nothing is known beforehand (no prior map): the obstacles and occluders
+are those of the point clouds the observations bring, the base may go only over floor it has
+seen (or stood on) clear of them, and the known region grows as the robot observes; frontier
+cells are then known floor next to cells not seen yet.
+
 Chosen with ``planner.kind: frontier`` in the hierarchical section (``genmos.factory``).
 """
 
@@ -22,7 +27,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.ndimage import binary_dilation
+from scipy.ndimage import binary_dilation, label
 
 from genmos.agent import (
     BeliefSummary,
@@ -92,10 +97,18 @@ class FrontierSearch(SearchAgent):
         point_cloud: (N, 3) world points of the whole area (the prior map).
         camera_pose: the camera pose now.
         registry: unused (frontier exploration keeps no prior); accepted like the others.
+        explore: know nothing beyond what the observations show (``point_cloud`` is then what
+            is known at the start, if anything; the area box is required).
     """
 
     def __init__(
-        self, config: HierarchicalConfig, point_cloud, camera_pose: Pose, *, registry=None
+        self,
+        config: HierarchicalConfig,
+        point_cloud,
+        camera_pose: Pose,
+        *,
+        registry=None,
+        explore: bool = False,
     ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
@@ -111,6 +124,7 @@ class FrontierSearch(SearchAgent):
         else:
             raise ValueError("area_box: needed when no point cloud of the area is given")
         self.area = (lo, hi)
+        self.explore = bool(explore)
         self.region = SearchRegion2D.from_point_cloud(
             points,
             camera_pose.position[:2],
@@ -140,7 +154,21 @@ class FrontierSearch(SearchAgent):
         self.frontiers_visited = 0
         self.last_stats: dict = {}
         self.exhausted = False
-        self._mark_seen(camera_pose)
+        self._dirty = False
+        if self.explore:
+            # nothing is known but what the robot observes: the obstacles and occluders its
+            # point clouds show, the cells it has seen, and the floor it stood on
+            shape = self.region.shape
+            self._known_points = np.zeros((0, 3))
+            self._occluders = np.zeros(shape, bool)
+            self._stood = np.zeros(shape, bool)
+            self._add_points(points)
+            self._stand(camera_pose)
+            self._rebuild()
+            # it starts by looking around where it stands (all headings: nothing is seen yet)
+            self._queue = self._look_around(camera_pose.position[:2].copy())
+        else:
+            self._mark_seen(camera_pose)
 
     # ----------------------------------------------------------------------------- facade
     @property
@@ -231,6 +259,8 @@ class FrontierSearch(SearchAgent):
         return action
 
     def _next_move(self) -> MoveAction:
+        if self.explore and self._dirty:
+            self._rebuild()
         while not self._queue:
             goal = self._choose_frontier()
             if goal is None:
@@ -253,12 +283,15 @@ class FrontierSearch(SearchAgent):
         return MoveAction(f"f{self._step}-move", pose)
 
     def _frontier_candidates(self) -> np.ndarray:
-        return frontier_mask(self.seen, self.region.reachable, self.unknown) & ~self._visited
+        known = self.seen | self._stood if self.explore else self.seen
+        return frontier_mask(known, self.region.reachable, self.unknown) & ~self._visited
 
     def _choose_frontier(self) -> np.ndarray | None:
         """World (x, y) of the nearest reachable frontier cell, or None."""
         cell, _ = self.region.cell_of(self.camera_pose.position[None])
         robot = cell[0]
+        if not self.region.reachable.any():
+            return None
         if not self.region.reachable[tuple(robot)]:  # e.g. pushed into an inflated margin
             reach = np.argwhere(self.region.reachable)
             xy = self.camera_pose.position[:2]
@@ -309,6 +342,82 @@ class FrontierSearch(SearchAgent):
             self.camera.near,
         )
 
+    # ----------------------------------------------------------------------------- explore
+    def _cells_of(self, points: np.ndarray) -> np.ndarray:
+        """Bool mask of the cells holding ``points`` (N, 3); points up to a cell outside the
+        area (a wall's far face) fall in its edge cells."""
+        out = np.zeros(self.region.shape, bool)
+        if len(points):
+            idx = np.floor((points[:, :2] - self.region.origin) / self.region.cell_size)
+            idx = idx.astype(np.int64)
+            n = np.array(self.region.shape)
+            ok = np.all((idx >= -1) & (idx <= n), axis=1)
+            idx = np.clip(idx[ok], 0, n - 1)
+            out[tuple(idx.T)] = True
+        return out
+
+    def _add_points(self, points: np.ndarray) -> None:
+        """Fold an observed point cloud into the known map (explore): its points in the
+        obstacle and occlusion bands, kept once per 0.05 m voxel."""
+        points = np.asarray(points, float).reshape(-1, 3)
+        lo = min(self.config.obstacle_band[0], self.config.occlusion_band[0])
+        hi = max(self.config.obstacle_band[1], self.config.occlusion_band[1])
+        points = points[(points[:, 2] >= lo) & (points[:, 2] <= hi)]
+        if not len(points):
+            return
+        merged = np.concatenate([self._known_points, np.round(points / 0.05) * 0.05])
+        self._known_points = np.unique(merged, axis=0)
+        occl = self.config.occlusion_band
+        self._occluders |= self._cells_of(
+            points[(points[:, 2] >= occl[0]) & (points[:, 2] <= occl[1])]
+        )
+        self.region.occluders = self._occluders.copy()
+        self._dirty = True
+
+    def _stand(self, pose: Pose) -> None:
+        """The robot's footprint is free floor (explore): the cells within one and a half cells
+        of where it stands."""
+        foot = near_cells(self.region, pose.position[None, :2], 1.5 * self.config.cell_size)
+        if (foot & ~self._stood).any():
+            self._stood |= foot
+            self._dirty = True
+
+    def _rebuild(self) -> None:
+        """The known region (explore): reachability from the points seen so far (obstacles
+        inflated by the robot's radius, as with a prior map), kept to the floor the robot has
+        seen or stood on and connected to it; what it has not seen to be a wall may hold the
+        target."""
+        c = self.config
+        region = SearchRegion2D.from_point_cloud(
+            self._known_points,
+            self.camera_pose.position[:2],
+            c.cell_size,
+            self.area,
+            c.floor_band,
+            c.obstacle_band,
+            c.occlusion_band,
+            c.robot_radius,
+        )
+        known = (self.seen | self._stood) & region.reachable
+        labels, _ = label(known, structure=_EIGHT)
+        cell, inside = region.cell_of(self.camera_pose.position[None])
+        at = labels[tuple(cell[0])] if inside[0] else 0
+        if at == 0 and known.any():  # standing just off the known floor: its nearest piece
+            cells = np.argwhere(known)
+            xy = self.camera_pose.position[:2]
+            near = cells[np.argmin(np.linalg.norm(region.centers(cells) - xy, axis=1))]
+            at = labels[tuple(near)]
+        region.reachable = labels == at if at else known
+        region.occluders = region.occluders | self._occluders
+        self.region = region
+        self.unknown = ~region.occluders
+        self._dirty = False
+
+    @property
+    def known_m2(self) -> float:
+        """Area (m^2) of the free floor known (explore; in prior mode all reachable floor)."""
+        return float(self.region.reachable.sum() * self.region.cell_size**2)
+
     def update(self, observation: Observation) -> UpdateReport:
         pending = self._pending
         check_action_id(pending, observation)
@@ -318,7 +427,15 @@ class FrontierSearch(SearchAgent):
             pose = observation.camera_pose
             self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
             self.camera_pose = pose
-            self._mark_seen(pose)
+            if self.explore:
+                if observation.point_cloud is not None:
+                    self._add_points(load_points(observation.point_cloud))
+                self._stand(pose)
+                before = int(self.seen.sum())
+                self._mark_seen(pose)
+                self._dirty |= int(self.seen.sum()) != before
+            else:
+                self._mark_seen(pose)
             ids = {t.object_id for t in self.targets}
             now = {
                 d.object_id: d
