@@ -259,9 +259,9 @@ class FrontierSearch(SearchAgent):
         return action
 
     def _next_move(self) -> MoveAction:
-        if self.explore and self._dirty:
-            self._rebuild()
         while not self._queue:
+            if self.explore and self._dirty:  # the known region, once per frontier chosen
+                self._rebuild()
             goal = self._choose_frontier()
             if goal is None:
                 self.exhausted = True
