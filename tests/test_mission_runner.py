@@ -272,3 +272,29 @@ def test_real_ctrl_c_while_the_robot_moves(registry):
         timer.cancel()
     assert result.interrupted and "interrupted (Ctrl-C)" in result.message
     assert driver.closed == 1 and driver.released.is_set()
+
+
+def test_a_frontier_mission_runs_on_the_robot_and_ends_cleanly(registry, tmp_path):
+    # search.hierarchical.planner.kind: frontier, built by the real factory: it explores the
+    # scripted robot's area until the step budget, and the report is written
+    m = mission(
+        budget={"steps": 6},
+        search={"mode": "hierarchical", "hierarchical": {"planner": {"kind": "frontier"}}},
+    )
+    result = run_mission(m, registry=registry, poll_s=0.01)
+    [driver] = ScriptedDriver.instances
+    assert driver.closed == 1
+    assert result.status == "failed" and "step budget of 6 steps" in result.message
+    assert result.stats.steps == 6, result.message
+    assert [c for c in driver.calls if c.startswith("move")] == ["move ok"] * 6
+    write_report(result, tmp_path)
+    assert json.loads((tmp_path / "report.json").read_text())["status"] == result.status
+    # with steps to spare it explores the whole area and ends saying so, the robot released
+    ScriptedDriver.instances.clear()
+    m = mission(
+        budget={"steps": 300, "time_s": 10000},
+        search={"mode": "hierarchical", "hierarchical": {"planner": {"kind": "frontier"}}},
+    )
+    result = run_mission(m, registry=registry, poll_s=0.01)
+    assert result.status == "failed" and "frontier exploration is complete" in result.message
+    assert 6 < result.stats.steps < 300 and ScriptedDriver.instances[0].closed == 1
