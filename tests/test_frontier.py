@@ -277,6 +277,7 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
         "planning_s",
         "area_covered_m2",
         "wall_s",
+        "total_s_failed_at_budget",
     }
     assert (row["area_m2"], row["planner"], row["map"], row["trials"]) == (
         50.0,
@@ -286,6 +287,8 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
     )
     (trial,) = result["per_trial"]
     assert trial["error"] is None and trial["total_s"] == pytest.approx(row["total_s"])
+    at_budget = trial["total_s"] if trial["success"] else bench_floor.budget_s(50.0)
+    assert row["total_s_failed_at_budget"] == pytest.approx(at_budget)
     assert trial["floor_m2"] == pytest.approx(50.0, rel=0.05)
     assert 0 < trial["area_covered_m2"] <= trial["floor_m2"]
     assert main(["bench", "floor", "--map", "explore", "--trials", "1"]) == 2
@@ -366,3 +369,29 @@ def test_bench_floor_explore_runs_frontier_only():
     assert result["per_trial"][0]["error"] is None
     with pytest.raises(ValueError, match="--map explore: not yet supported with --planner pouct"):
         bench_floor.run([50.0], ["pouct", "frontier"], "explore", trials=1)
+
+
+def test_speed_ratio_counts_a_miss_as_the_budget():
+    rows = bench_floor.summarise(
+        [
+            {
+                "area_m2": 100.0,
+                "planner": p,
+                "map": "prior",
+                "success": ok,
+                "total_s": t,
+                "length_m": 0.0,
+                "planning_s": 0.0,
+                "area_covered_m2": 0.0,
+                "wall_s": 0.0,
+            }
+            for p, ok, t in (
+                ("pouct", True, 100.0),
+                ("pouct", True, 200.0),
+                ("frontier", True, 100.0),
+                ("frontier", False, 50.0),  # gave up early: counts as 600 s
+            )
+        ]
+    )
+    assert [r["success_rate"] for r in rows] == [1.0, 0.5]
+    assert bench_floor.speed_ratios(rows) == {100.0: pytest.approx((100 + 600) / 2 / 150)}

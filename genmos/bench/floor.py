@@ -369,6 +369,11 @@ def summarise(results: list[dict]) -> list[dict]:
                     k: mean(r[k] for r in rs)
                     for k in ("total_s", "length_m", "planning_s", "area_covered_m2", "wall_s")
                 },
+                # a trial that did not find the cat counts as the whole budget: a planner that
+                # gives up early (frontier, everything explored) is not faster for it
+                "total_s_failed_at_budget": mean(
+                    r["total_s"] if r["success"] else budget_s(area) for r in rs
+                ),
             }
         )
     return rows
@@ -426,7 +431,8 @@ def run(
 
 
 def speed_ratios(rows: list[dict]) -> dict[float, float]:
-    """Per area: mean total time of frontier over POUCT (> 1: POUCT is faster)."""
+    """Per area: mean total time of frontier over POUCT (> 1: POUCT is faster), failed trials
+    counted at the whole budget."""
     out = {}
     for r in rows:
         if r["planner"] != "pouct":
@@ -436,8 +442,9 @@ def speed_ratios(rows: list[dict]) -> dict[float, float]:
             for f in rows
             if f["planner"] == "frontier" and (f["area_m2"], f["map"]) == (r["area_m2"], r["map"])
         ]
-        if other and r["total_s"] > 0:
-            out[r["area_m2"]] = other[0]["total_s"] / r["total_s"]
+        key = "total_s_failed_at_budget"
+        if other and r[key] > 0:
+            out[r["area_m2"]] = other[0][key] / r[key]
     return out
 
 
@@ -487,7 +494,8 @@ def main(args) -> int:
     for area, ratio in speed_ratios(result["rows"]).items():
         verdict = "POUCT faster" if ratio > 1 else "POUCT NOT faster"
         console.print(
-            f"{area:.0f} m^2: frontier / POUCT mean total time = {ratio:.2f} ({verdict}; target > 1)"
+            f"{area:.0f} m^2: frontier / POUCT mean total time (a miss counts as the budget) = "
+            f"{ratio:.2f} ({verdict}; target > 1)"
         )
     bad = print_execution(result["execution"], console)
     if args.json:
