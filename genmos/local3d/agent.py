@@ -50,7 +50,7 @@ from genmos.local3d.views import (
     planning_level,
 )
 from genmos.planning.planners import PlanningContext, make_planner
-from genmos.planning.pomdp import FIND, Find
+from genmos.planning.pomdp import FIND, Find, Move
 from genmos.planning.tables import Tables
 from genmos.types import BeliefGrid
 
@@ -154,6 +154,7 @@ class LocalSearchAgent(SearchAgent):
         self._refused: list[np.ndarray] = []  # viewpoints the robot failed to reach
         self._blocked_nodes: set[int] = set()  # their nodes in the current graph
         self._pending_node = -1
+        self._last_move: Move | None = None  # the planned Move that last arrived (tree reuse)
         self._find_failed = False  # the last Find found nothing: not again before a move
         self._step = 0
         self.planning_s = 0.0
@@ -207,6 +208,7 @@ class LocalSearchAgent(SearchAgent):
                     f"beliefs[{oid!r}]: an octree of {belief.size}, this search's is {self.grid.size}"
                 )
             self.octree_beliefs[oid] = belief
+        self._last_move = None  # the camera moved while paused: no plan continues
         for oid, f in (found or {}).items():
             if oid in self.octree_beliefs and oid not in self._found:
                 self.mark_found(f)
@@ -308,6 +310,10 @@ class LocalSearchAgent(SearchAgent):
             self._find_failed = len(self._found) == before
         elif isinstance(self._pending, MoveAction) and observation.action_finished:
             self._find_failed = False
+        if observation.action_finished and observation.action_id is not None:
+            self._last_move = (
+                Move(self._pending_node) if isinstance(self._pending, MoveAction) else None
+            )
         if (
             isinstance(self._pending, MoveAction)
             and observation.action_finished
@@ -317,6 +323,7 @@ class LocalSearchAgent(SearchAgent):
             # The robot could not get there: never plan that viewpoint again.
             self._refused.append(self._pending.viewpoint.position.copy())
             self._blocked_nodes.add(self._pending_node)
+            self._last_move = None
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         return report
@@ -381,6 +388,7 @@ class LocalSearchAgent(SearchAgent):
             self._views.current,
             self.rng,
             look_views=looks,
+            last_move=self._last_move,
         )
 
     def _sample_graph(self, unfound) -> ViewGraph:

@@ -114,6 +114,17 @@ class PlannerConfig(Section):
     turn_in_place: bool = Field(
         True, description="offer a Move to the robot's own node: turn in place to another view"
     )
+    rollout: Literal["state", "observed"] = Field(
+        "state",
+        description="POUCT's rollout: state (heads for the sampled state's targets, the paper's) "
+        "or observed (Finds from the simulated observations, heads for an independent belief "
+        "sample)",
+    )
+    reuse_tree: bool = Field(
+        False,
+        description="POUCT keeps its tree between steps: the next plan starts from the branch of "
+        "the Move taken and the observation got (its simulations count toward num_sims)",
+    )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
     # weighs what it costs; a short turn in place stays one step. The 3D planner's; the global

@@ -1,10 +1,20 @@
 """MosModel and MosPolicy: the search POMDP's blackbox model and its rollout, on the tables.
 
 :class:`MosModel` (a pomdp-py BlackboxModel) does transition, observation and reward in a single
-call; :class:`MosPolicy` gives the actions available in a state and the paper's heuristic
-rollout: Find when a target is in view, Stay when the level has local searches and one covers a
-target, else a uniform choice among the Moves that bring the camera closer to some unfound
-target. Both draw from the ``random.Random`` they are given.
+call; :class:`MosPolicy` gives the actions available in a state and a heuristic rollout in one
+of two kinds:
+
+- ``state`` (the paper's): Find when a target of the sampled state is in view, Stay when the
+  level has local searches and one covers a target, else a uniform choice among the Moves that
+  bring the camera closer to some unfound target of the state. It knows where the targets are,
+  so a rollout walks straight to them.
+- ``observed``: the rollout knows only what a robot would: Find when the simulated history's
+  last observation (``MosState.seen``) holds an unfound target within the Find cone (a detection
+  says where its target is); the Moves head for a *goal*, a joint sample of the belief drawn
+  independently of the state (one per simulated world, from :attr:`Tables.rollout_goals`), so
+  a rollout is a belief-guided search that finds the target only where its views pass it.
+
+Both draw from the ``random.Random`` they are given.
 """
 
 from __future__ import annotations
@@ -66,7 +76,7 @@ class MosModel(pomdp_py.BlackboxModel):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:
                     bits &= ~(1 << k)
         return (
-            MosState(view, state.found, state.targets, bits if t.fractional else 0),
+            MosState(view, state.found, state.targets, bits),
             observation(bits),
             -t.view_cost[state.view][view],
             1 if t.view_steps is None else t.view_steps[state.view][view],
@@ -76,9 +86,12 @@ class MosModel(pomdp_py.BlackboxModel):
 class MosPolicy(pomdp_py.RolloutPolicy):
     """Actions available in a state, and the heuristic rollout of the paper."""
 
-    def __init__(self, tables: Tables, rng: random.Random | None = None):
+    def __init__(self, tables: Tables, rng: random.Random | None = None, kind: str = "state"):
+        if kind not in ("state", "observed"):
+            raise ValueError(f"planner.rollout: expected 'state' or 'observed', got {kind!r}")
         self.t = tables
         self.rng = rng or random.Random(0)
+        self.kind = kind
 
     def get_all_actions(self, state=None, history=None):
         t = self.t
@@ -88,6 +101,8 @@ class MosPolicy(pomdp_py.RolloutPolicy):
         return actions
 
     def rollout(self, state: MosState, history=None):
+        if self.kind == "observed":
+            return self._observed_rollout(state)
         t = self.t
         unfound = [tg for k, tg in enumerate(state.targets) if not state.found >> k & 1]
         if state.view == t.no_find_view:
@@ -106,6 +121,32 @@ class MosPolicy(pomdp_py.RolloutPolicy):
             for tg in unfound:
                 if local[tg]:
                     return STAY
+        return self._closer(node, unfound)
+
+    def _observed_rollout(self, state: MosState):
+        """The ``observed`` rollout: Find from the last observation, else head for the goal."""
+        t = self.t
+        pending = state.seen & ~state.found
+        if pending and state.view != t.no_find_view:
+            if t.fractional:
+                return FIND
+            row = t.find_rows[state.view]
+            for k, tg in enumerate(state.targets):
+                if pending >> k & 1 and row[tg]:
+                    return FIND
+        goal = t.rollout_goal(state.targets)
+        unfound = [g for k, g in enumerate(goal) if not state.found >> k & 1]
+        node = t.node_of[state.view]
+        if t.local_rows is not None:
+            local = t.local_rows[node]
+            for g in unfound:
+                if local[g]:
+                    return STAY
+        return self._closer(node, unfound)
+
+    def _closer(self, node: int, unfound: list[int]):
+        """A uniform choice among the Moves from ``node`` closer to some of ``unfound``."""
+        t = self.t
         key = (node, *unfound)
         closer = t.closer_moves.get(key)
         if closer is None:

@@ -7,7 +7,7 @@ by name. All randomness comes from the generators they are given: never from Pyt
 from the ``random`` module it imported; that name is bound to :class:`ThreadRandom`, which hands
 each planning thread the generator its plan set.
 
-- POUCT with the heuristic rollout of :mod:`genmos.planning.pomdp`.
+- POUCT with a heuristic rollout of :mod:`genmos.planning.model` (``rollout``: state or observed).
 - Random: Find upon detection, else Move to a uniformly chosen view-graph node, looking toward
   a target sampled from the belief.
 - Greedy: Find upon detection, else Move to the node closest to the highest-belief location of
@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pomdp_py
 from pomdp_py.algorithms import po_uct
+from pomdp_py.algorithms.po_uct import RootVNode
 
 from genmos.bounded_pouct import bounded_plan
 from genmos.planning.model import MosModel, MosPolicy
-from genmos.planning.pomdp import FIND, Find, JointBelief, Move
+from genmos.planning.pomdp import FIND, Find, JointBelief, Move, observation
 from genmos.planning.protocols import CellBelief, Graph, PlannerSettings, Views
 from genmos.planning.tables import Tables
 
@@ -73,34 +74,71 @@ class PlanningContext:
     rng: np.random.Generator
     stats: dict = field(default_factory=dict)
     look_views: list[int] | None = None  # per node, the view the robot would take there
+    # the Move the robot took since the last plan (arrived where it was sent), else None: a
+    # planner that keeps its tree continues from that Move's branch
+    last_move: Move | None = None
 
 
 class POUCTPlanner:
-    """POUCT from pomdp-py with the paper's heuristic rollout."""
+    """POUCT from pomdp-py with the paper's heuristic rollout.
+
+    With ``reuse_tree`` set in the settings, the tree of one plan is kept, and the next plan
+    starts from its branch of the Move the robot took and the observation it really got
+    (pomdp-py's ``update``), when the tables are still the same ones; the branch's simulations
+    count toward ``num_sims``, but a plan adds at least :attr:`MIN_NEW_SHARE` of them afresh, so
+    the updated belief always has its say. Anything else (a Find, a refused move, an
+    observation no simulation met, new tables) plans from a fresh tree.
+    """
+
+    MIN_NEW_SHARE = 0.25
 
     def __init__(self, config: PlannerSettings, num_samples: int = 2048):
         self.config = config
         self.num_samples = num_samples
+        self._kept: tuple | None = None  # (tables, action, tree) of the last plan
+
+    def _reused_tree(self, ctx: PlanningContext):
+        """The kept tree's branch for ``ctx.last_move`` and the real observation, as a root."""
+        kept, self._kept = self._kept, None
+        if kept is None or ctx.last_move is None:
+            return None
+        tables, action, tree = kept
+        if tables is not ctx.tables or action != ctx.last_move or tree is None:
+            return None
+        qnode = tree.children.get(action)
+        vnode = None if qnode is None else qnode.children.get(observation(ctx.detected))
+        if vnode is None or vnode.num_visits <= 1 or not vnode.children:
+            return None
+        return RootVNode.from_vnode(vnode, ())
 
     def plan(self, ctx: PlanningContext) -> Move | Find:
         targets = np.stack(
             [ctx.views.flat_index(b.sample(ctx.rng, self.num_samples)) for b in ctx.beliefs], axis=1
         )
+        kind = getattr(self.config, "rollout", "state")
+        if kind == "observed":
+            # goals drawn apart from the states' targets: the rollout must not know them
+            goals = np.stack(
+                [ctx.views.flat_index(b.sample(ctx.rng, self.num_samples)) for b in ctx.beliefs],
+                axis=1,
+            )
+            ctx.tables.set_rollout_goals([tuple(row) for row in goals.tolist()])
         seed = int(ctx.rng.integers(2**31))
         py_rng = random.Random(seed)
         ctx.tables.closer_moves.clear()  # the rollout's memo serves one plan's samples
-        policy = MosPolicy(ctx.tables, py_rng)
+        policy = MosPolicy(ctx.tables, py_rng, kind=kind)
         agent = pomdp_py.Agent(
-            JointBelief(
-                ctx.current_view,
-                ctx.found,
-                targets,
-                seen=ctx.detected if ctx.tables.fractional else 0,
-            ),
+            JointBelief(ctx.current_view, ctx.found, targets, seen=ctx.detected),
             policy,
             blackbox_model=MosModel(ctx.tables, rng=py_rng),
         )
         cfg = self.config
+        reuse = bool(getattr(cfg, "reuse_tree", False))
+        tree = self._reused_tree(ctx) if reuse else None
+        num_sims, reused = cfg.num_sims, 0 if tree is None else int(tree.num_visits)
+        if tree is not None:
+            agent.add_attr("tree", tree)
+            num_sims = max(cfg.num_sims - reused, int(self.MIN_NEW_SHARE * cfg.num_sims), 1)
         make_pouct = functools.partial(
             pomdp_py.POUCT,
             max_depth=cfg.max_depth,
@@ -121,13 +159,14 @@ class POUCTPlanner:
         try:
             # one simulation at a time: planning_time is a hard cap, a deadline or cancel stops it
             with thread_generator(random.Random(seed)):
-                action, sims, seconds = bounded_plan(
-                    make_pouct, agent, cfg.num_sims, cfg.planning_time
-                )
+                action, sims, seconds = bounded_plan(make_pouct, agent, num_sims, cfg.planning_time)
         finally:
             ctx.tables.belief_looks = None
+        if reuse:
+            self._kept = (ctx.tables, action, getattr(agent, "tree", None))
         ctx.stats["num_sims"] = sims
         ctx.stats["planning_time"] = seconds
+        ctx.stats["reused_visits"] = reused
         return action
 
 

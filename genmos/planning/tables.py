@@ -75,6 +75,9 @@ class Tables:
         # the rollout's Moves toward the unfound targets, by (node, *targets): the rollout
         # asked for the same few thousand sampled states over and over
         self.closer_moves: dict[tuple, list] = {}
+        # the observed rollout's goals: joint belief samples, handed to simulated worlds in turn
+        self.rollout_goals: list[tuple[int, ...]] = []
+        self._goal_of: dict[tuple[int, ...], tuple[int, ...]] = {}
         self.local_rows = local_rows
         self.stay_cost, self.local_success = stay_cost, local_success
         # With seconds_per_step, an action counts as (its duration / seconds_per_step) steps for
@@ -90,6 +93,24 @@ class Tables:
             tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
             for i in range(len(graph))
         ]
+
+    def set_rollout_goals(self, samples: list[tuple[int, ...]]) -> None:
+        """The belief samples the ``observed`` rollout heads for (one plan's), forgetting the
+        goals handed out before."""
+        self.rollout_goals = list(samples)
+        self._goal_of = {}
+
+    def rollout_goal(self, targets: tuple[int, ...]) -> tuple[int, ...]:
+        """The goal of the simulated world whose targets are ``targets``: the next unused
+        sample the first time it is asked, the same one after (a rollout keeps its goal).
+        Without goals, the targets themselves."""
+        goal = self._goal_of.get(targets)
+        if goal is None:
+            if not self.rollout_goals:
+                return targets
+            goal = self.rollout_goals[len(self._goal_of) % len(self.rollout_goals)]
+            self._goal_of[targets] = goal
+        return goal
 
     def _steps_rows(self, costs: list) -> list:
         """``steps_for`` of every cost, at once (np.rint rounds half to even, as round does)."""
