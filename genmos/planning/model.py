@@ -84,7 +84,7 @@ class MosModel(pomdp_py.BlackboxModel):
 
 
 class MosPolicy(pomdp_py.RolloutPolicy):
-    """Actions available in a state, and the heuristic rollout of the paper."""
+    """Actions available in a state, and a heuristic rollout (``kind``: state or observed)."""
 
     def __init__(self, tables: Tables, rng: random.Random | None = None, kind: str = "state"):
         if kind not in ("state", "observed"):

@@ -80,7 +80,7 @@ class PlanningContext:
 
 
 class POUCTPlanner:
-    """POUCT from pomdp-py with the paper's heuristic rollout.
+    """POUCT from pomdp-py with a heuristic rollout (``rollout`` in the settings).
 
     With ``reuse_tree`` set in the settings, the tree of one plan is kept, and the next plan
     starts from its branch of the Move the robot took and the observation it really got
