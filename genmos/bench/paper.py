@@ -35,9 +35,6 @@ class Setting:
     paper: tuple[float, float, float, float] | None = None  # length m, planning s, total s, success
     num_sims: int = 2000
     max_depth: int = 12
-    # POUCT's rollout: "observed" Finds from the simulated observation and heads for a belief
-    # sample, not for the sampled state's targets (genmos.planning.model)
-    rollout: str = "observed"
 
 
 SETTINGS = [
@@ -77,7 +74,6 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
             num_sims=setting.num_sims,
             max_depth=setting.max_depth,
             exploration_const=1000.0,
-            rollout=setting.rollout,
         ),
         seed=seed,
     )
