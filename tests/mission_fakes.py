@@ -114,17 +114,19 @@ class ScriptedDriver(RobotDriver):
 
 
 class NearDetector(Detector):
-    """Sees the cup when the camera is within 0.5 m of the last view."""
+    """Sees the cup when the camera is within 0.5 m of the last view (at ``params["at"]``, a
+    false detection, if given)."""
 
     def __init__(self, params: dict):
         self.setups = 0
+        self.at = np.asarray((params or {}).get("at", CUP), dtype=float)
 
     def setup(self):
         self.setups += 1
 
     def detect(self, frame: CameraFrame) -> list[Detection]:
         if np.linalg.norm(frame.pose.position - VIEWS[-1]) < 0.5:
-            return [Detection("cup", Box3D(CUP, (0.1, 0.1, 0.1)))]
+            return [Detection("cup", Box3D(self.at, (0.1, 0.1, 0.1)))]
         return []
 
 

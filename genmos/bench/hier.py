@@ -23,6 +23,7 @@ from genmos.bench.room import motion_time
 from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.hierarchy import HierarchicalSearch
+from genmos.judging import judge_find
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
@@ -141,7 +142,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
         seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
         steps += 1
     found = agent.found().get("cat")
-    ok = found is not None and np.linalg.norm(np.asarray(found.position) - world.target) <= 0.2
+    ok = found is not None and judge_find(found.position, world.target) == "found"
     return {
         "success": bool(ok and agent.elapsed_s <= BUDGET_S),
         "spot": world.spot,

@@ -2,16 +2,19 @@
 
 ``report.json``::
 
-    {"status": "success" | "partial" | "failed", "message": "...",
-     "found": [{"id": .., "position": [x, y, z], "time_s": .., "error_m": ..}],
+    {"status": "success" | "partial" | "failed" | "false find", "message": "...",
+     "found": [{"id": .., "position": [x, y, z], "time_s": .., "error_m": .., "verdict": ..}],
      "path_length_m": .., "planning_s": .., "total_s": .., "steps": ..,
      "targets": [{"id": .., "found": bool, "position": [..] | null, "time_s": .. | null,
-                  "error_m": .., "truth": [..], "belief_peak": {"position": [..], "prob": ..}}],
+                  "error_m": .., "verdict": .., "truth": [..],
+                  "belief_peak": {"position": [..], "prob": ..}}],
      "failed_moves": [{"step": .., "action_id": .., "status": .., "reason": .., "elapsed_s": ..}],
      "mission": {"name": .., "file": path | null, "sha256": hex | null, "seed": ..},
      "versions": {"genmos": .., "robot": {plugin, distribution, version}, "detector": {..}}}
 
-``error_m`` is there when the driver knows the ground truth (``driver.ground_truth()``);
+``error_m`` and ``verdict`` (``found``, or ``false find`` when the Find is more than 0.2 m from
+the truth: :mod:`genmos.judging`; the status is then ``false find``, never ``success``) are there
+when the driver knows the ground truth (``driver.ground_truth()``);
 ``time_s`` is the search time (the budget's clock) when the target was declared found;
 ``total_s`` is planning + belief updates + observing + robot moves, as the paper counts it.
 
@@ -35,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from genmos.fileio import atomic_write_text
+from genmos.judging import find_error, judge_find
 from genmos.mission.runner import MissionResult
 
 
@@ -49,9 +53,8 @@ def report_dict(result: MissionResult) -> dict[str, Any]:
             "time_s": round(float(result.stats.found_at.get(oid, f.time_s)), 4),
         }
         if result.ground_truth and oid in result.ground_truth:
-            entry["error_m"] = round(
-                float(np.linalg.norm(np.asarray(f.position) - result.ground_truth[oid])), 4
-            )
+            entry["error_m"] = round(find_error(f.position, result.ground_truth[oid]), 4)
+            entry["verdict"] = judge_find(f.position, result.ground_truth[oid])
         found.append(entry)
     s = result.stats
     return {
@@ -83,6 +86,7 @@ def target_results(result: MissionResult, found: list[dict]) -> list[dict[str, A
         }
         if "error_m" in f:
             entry["error_m"] = f["error_m"]
+            entry["verdict"] = f["verdict"]
         if result.ground_truth and t.id in result.ground_truth:
             entry["truth"] = [round(float(v), 4) for v in result.ground_truth[t.id]]
         b = result.stats.beliefs.get(t.id)

@@ -3,7 +3,8 @@
 :func:`run_mission` is what ``genmos run`` calls. It never raises for a robot, detector or agent
 failure, nor for Ctrl-C: the outcome is a :class:`MissionResult` with a status (``success``: all
 targets found, ``partial``: some found when the budget ran out, ``failed``: none found, or the
-mission could not go on) and a message; the caller writes the report from it. With a
+mission could not go on, ``false find``: the driver knows the truth and a target was declared
+found more than 0.2 m from it, :mod:`genmos.judging`) and a message; the caller writes the report from it. With a
 :class:`~genmos.mission.stopping.StopRequest` (``genmos run`` installs one), SIGINT, SIGTERM and
 SIGHUP end the run the same way, between two ticks, with the driver closed.
 """
@@ -22,6 +23,7 @@ import py_trees
 from py_trees.common import Status
 
 from genmos.agent import FoundObject
+from genmos.judging import FIND_TOLERANCE_M, false_finds, find_error
 from genmos.local3d import warmup
 from genmos.mission import behaviours, build
 from genmos.mission.behaviours import KEYS, RunStats, describe_exception
@@ -41,7 +43,7 @@ class MissionResult:
     """The outcome of a run (what the report is written from)."""
 
     mission: Mission
-    status: str  # "success" | "partial" | "failed"
+    status: str  # "success" | "partial" | "failed" | "false find"
     message: str
     stats: RunStats
     found: dict[str, FoundObject] = field(default_factory=dict)
@@ -226,6 +228,16 @@ def run_mission(
         message = f"{stats.finish_reason} with {n_found} of {n_all} targets found"
     else:
         status, message = "failed", f"the mission tree ended with {root.status.value} and no reason"
+    wrong = false_finds(found, ground_truth)
+    if wrong and status in ("success", "partial"):
+        far = ", ".join(
+            f"{oid} {find_error(found[oid].position, ground_truth[oid]):.2f} m" for oid in wrong
+        )
+        status = "false find"
+        message = (
+            f"false find: declared found more than {FIND_TOLERANCE_M} m from the truth ({far}); "
+            + message
+        )
     stats.events.extend(trace.notes)
     if notes:
         message += "; " + "; ".join(notes)

@@ -15,7 +15,13 @@ each step ends, so a killed run keeps the steps it made. Its fields::
     action {kind: move|find|region, id, viewpoint {position, quaternion} | box {center, size}},
     moves [{status, reason, elapsed_s}] (one per attempt), camera {position, quaternion},
     detections [{object, score, box {center, size} | null}],
-    beliefs {id: {peak_position, peak_prob, found}}, found [ids], planning_s, update_s
+    beliefs {id: {peak_position, peak_prob, found}}, found [ids], planning_s, update_s,
+    verdicts {id: {position, error_m, verdict: found | false find}}
+
+``verdicts`` judges the targets declared found at that step against the truth
+(:mod:`genmos.judging`); the truth is known only when the run ends (``driver.ground_truth()``,
+simulators), so the log is rewritten then, atomically, with them filled in (``{}`` until then,
+and for ever without a truth).
 """
 
 from __future__ import annotations
@@ -29,10 +35,12 @@ from typing import IO, Any, Protocol
 import numpy as np
 
 from genmos.agent import FindAction, MoveAction, RegionRequest
+from genmos.fileio import atomic_write_text
+from genmos.judging import find_error, judge_find
 
 STEP_FIELDS = (
     "step", "level", "time_s", "complete", "action", "moves", "camera", "detections", "beliefs",
-    "found", "planning_s", "update_s",
+    "found", "planning_s", "update_s", "verdicts",
 )  # fmt: skip
 
 
@@ -46,6 +54,7 @@ class StepData:
     detections: list = field(default_factory=list)
     region_cloud: np.ndarray | None = None
     agent: Any = None
+    found: dict = field(default_factory=dict)  # id -> FoundObject after the step
 
 
 class StepObserver(Protocol):
@@ -150,6 +159,7 @@ class StepTrace:
             "step": int(step), "level": level, "time_s": _r(time_s), "complete": True,
             "action": action_dict(action), "moves": [], "camera": None, "detections": [],
             "beliefs": {}, "found": [], "planning_s": _r(planning_s, 6), "update_s": 0.0,
+            "verdicts": {},
         }  # fmt: skip
         self._raw = StepData(self._open, action=action, agent=self._agent)
 
@@ -191,6 +201,7 @@ class StepTrace:
             found=sorted(found),
             time_s=_r(time_s),
         )
+        self._raw.found = dict(found) if isinstance(found, dict) else {}
         self._emit(complete=True)
 
     def close(self, time_s: float | None = None, ground_truth: dict | None = None) -> None:
@@ -238,6 +249,8 @@ class StepLog:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
+        self._lines = 0
+        self._declared: dict[str, tuple[int, tuple]] = {}  # id -> (line, position) when found
 
     def start(self, mission, agent, point_cloud, camera) -> None:
         pass
@@ -245,8 +258,31 @@ class StepLog:
     def step(self, data: StepData) -> None:
         if self._file is None:
             return
+        for oid, f in data.found.items():
+            if oid not in self._declared and hasattr(f, "position"):
+                self._declared[oid] = (self._lines, tuple(f.position))
         self._file.write(json.dumps(data.record, separators=(",", ":")) + "\n")
         self._file.flush()
+        self._lines += 1
+
+    def end(self, ground_truth) -> None:
+        """Judge every Find against the truth and rewrite the log with the verdicts."""
+        if not ground_truth or not self._declared or self._file is None:
+            return
+        self._file.close()
+        self._file = None
+        lines = self.path.read_text(encoding="utf-8").splitlines()
+        for oid, (line, position) in self._declared.items():
+            if oid not in ground_truth or line >= len(lines):
+                continue
+            record = json.loads(lines[line])
+            record.setdefault("verdicts", {})[oid] = {
+                "position": _vec(position),
+                "error_m": _r(find_error(position, ground_truth[oid])),
+                "verdict": judge_find(position, ground_truth[oid]),
+            }
+            lines[line] = json.dumps(record, separators=(",", ":"))
+        atomic_write_text(self.path, "".join(line + "\n" for line in lines))
 
     def close(self) -> None:
         if self._file is not None:
