@@ -162,8 +162,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="paper: targets rest on surfaces (default) or float anywhere in free space",
     )
     from genmos.bench.executor import add_arguments
+    from genmos.bench.paper import add_noise_arguments
 
     add_arguments(bench)
+    add_noise_arguments(bench)
     bench.set_defaults(func=_bench)
 
     for register in _extra_commands():

@@ -4,26 +4,48 @@ Every setting runs the same seeded trials (trial i uses world seed ``seed + i`` 
 setting, so settings are compared on the same target placements and start poses). A trial ends
 when both targets are found, after 100 steps, or when its 180 s budget of total system time is
 spent: measured planning and belief-update wall time plus simulated robot motion time.
+
+A setting with detector noise (:class:`~genmos.sim.noise.DetectorNoise`: the row
+``occupancy-32-pouct-noisy``, or any row with ``--false-positive-rate``, ``--miss-rate``,
+``--box-jitter`` or ``--pose-noise``) sees through a detector that also sees targets where
+there are none (a false detection on a random surface in view, with a random target's label),
+misses ``miss_rate`` of the visible targets (the truthful one misses 5%), puts its boxes off by
+the jitter, and lifts them with the camera pose the robot reports (the true one moved by the
+pose noise, once per view); its agent's detector model is derived from that detector's
+precision and recall (:class:`~genmos.local3d.observation.DetectorModel`). Its generators are
+the trial's (seeded by the trial's seed). A trial is a success only if every target is found
+within 0.2 m of the truth (:mod:`genmos.judging`); a Find farther off counts as a false find.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from statistics import mean, median
 
 import numpy as np
 
 from genmos.agent import MoveAction, Observation
-from genmos.bench.room import REGION, TARGET_SIDE, make_room, motion_time, start_pose
+from genmos.bench.room import REGION, TARGET_SIDE, Room, make_room, motion_time, start_pose
+from genmos.geometry import Box3D, Pose
+from genmos.judging import false_finds, judge_find
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
 from genmos.local3d.observation import DetectorModel
+from genmos.sim.noise import DetectorNoise, NoiseSampler
+from genmos.types import Detection
 
 BUDGET_S = 180.0
 MAX_STEPS = 100
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
+TRUTHFUL = DetectorNoise(miss_rate=0.05)  # the room's detector of the clean rows
+# the noisy row (#18): 2% false positives a frame, 15% misses, 3 cm box jitter, 2 cm / 2 deg
+NOISY = DetectorNoise(
+    false_positive_rate=0.02, miss_rate=0.15, box_jitter_m=0.03, pose_noise=(0.02, 2.0)
+)
+FALSE_CANDIDATES = 32  # surface points tried for a false detection's place
 
 
 @dataclass(frozen=True)
@@ -35,6 +57,7 @@ class Setting:
     paper: tuple[float, float, float, float] | None = None  # length m, planning s, total s, success
     num_sims: int = 2000
     max_depth: int = 12
+    noise: DetectorNoise | None = None  # None: the truthful detector (TRUTHFUL)
 
 
 SETTINGS = [
@@ -45,11 +68,25 @@ SETTINGS = [
     Setting("groundtruth-32-pouct", "groundtruth", 32, "pouct", (0.44, 1.97, 17.82, 1.00)),
     Setting("occupancy-32-random", "occupancy", 32, "random", (12.18, 0.19, 167.20, 0.55)),
     Setting("occupancy-32-greedy", "occupancy", 32, "greedy", (3.48, 0.12, 81.80, 0.85)),
+    Setting("occupancy-32-pouct-noisy", "occupancy", 32, "pouct", None, noise=NOISY),
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
 
 
-def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) -> LocalSearchConfig:
+def detector_model(noise: DetectorNoise | None) -> DetectorModel:
+    """The paper's alpha and beta for the truthful detector; else derived from the noisy
+    detector's precision (on frames that show one target) and recall."""
+    if noise is None or noise == TRUTHFUL:
+        return DetectorModel(alpha=1e8, beta=0.1)
+    return DetectorModel(precision=noise.precision(), recall=noise.recall)
+
+
+def agent_config(
+    setting: Setting,
+    targets: dict[str, np.ndarray],
+    seed: int,
+    noise: DetectorNoise | None = None,
+) -> LocalSearchConfig:
     specs = []
     for oid, center in targets.items():
         params = {"position": center.tolist()} if setting.prior == "groundtruth" else {}
@@ -61,7 +98,7 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
         origin=(REGION[0][0], REGION[0][1], 0.0),
         region_box=REGION,
         camera=CAMERA,
-        detector=DetectorModel(alpha=1e8, beta=0.1),
+        detector=detector_model(noise),
         view_graph=ViewGraphConfig(
             num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6
         ),
@@ -79,17 +116,75 @@ def agent_config(setting: Setting, targets: dict[str, np.ndarray], seed: int) ->
     )
 
 
+class NoisyDetector:
+    """The room's detector through :class:`DetectorNoise` (see the module docstring)."""
+
+    def __init__(self, room: Room, noise: DetectorNoise, seed: int):
+        self.room, self.noise = room, noise
+        self.sampler = NoiseSampler(noise, seed)
+
+    def observe(self, pose: Pose) -> tuple[Pose, list[Detection]]:
+        """(the pose the robot reports, its detections) for a frame taken at the true ``pose``."""
+        detections = self.room.detect(pose)
+        if self.sampler.false_positive():
+            false = self._false_detection(pose)
+            if false is not None:
+                detections.append(false)
+        reported = self.sampler.reported_pose(pose)
+        return reported, [
+            Detection(d.object_id, self.sampler.jitter(self.sampler.relift(d.box, pose, reported)))
+            for d in detections
+        ]
+
+    def _false_detection(self, pose: Pose) -> Detection | None:
+        """A target-sized box on a random surface point in view, with a random target's label."""
+        room = self.room
+        candidates = room.points[room.camera.in_frustum(pose, room.points)]
+        if len(candidates) == 0:
+            return None
+        tried = candidates[self.sampler.choice(len(candidates), FALSE_CANDIDATES)]
+        seen = room.camera.sees(pose, room.grid, room.occupancy, tried, surface=True)
+        if not seen.any():
+            return None
+        point = tried[int(np.argmax(seen))]
+        toward = pose.position - point
+        centre = point + toward / max(np.linalg.norm(toward), 1e-9) * TARGET_SIDE / 2
+        ids = sorted(room.targets)
+        label = ids[self.sampler.choice(len(ids))]
+        return Detection(label, Box3D(centre, [TARGET_SIDE] * 3))
+
+
 def run_trial(
-    setting: Setting, seed: int, placement: str = "resting", max_steps: int = MAX_STEPS
+    setting: Setting,
+    seed: int,
+    placement: str = "resting",
+    max_steps: int = MAX_STEPS,
+    noise: DetectorNoise | None = None,
 ) -> dict:
     """One seeded search; returns its figures (success, length, planning, total, steps).
 
-    A pure function of its arguments but for wall time: ``planning_s`` and ``total_s`` are
-    measured, and a trial near its time budget may stop a step earlier or later."""
-    room = make_room(seed, CAMERA, placement=placement)
+    ``noise`` replaces the setting's detector noise. A pure function of its arguments but for
+    wall time: ``planning_s`` and ``total_s`` are measured, and a trial near its time budget
+    may stop a step earlier or later."""
+    noise = noise if noise is not None else setting.noise
+    if noise == TRUTHFUL:
+        noise = None
+    room = make_room(
+        seed,
+        CAMERA,
+        placement=placement,
+        miss_rate=TRUTHFUL.miss_rate if noise is None else noise.miss_rate,
+    )
+    if noise is None:
+        observe = lambda pose: (pose, room.detect(pose))  # noqa: E731
+    else:
+        observe = NoisyDetector(room, noise, seed).observe
     pose = start_pose(seed, room)
-    agent = LocalSearchAgent(agent_config(setting, room.targets, seed), room.points, pose)
-    agent.update(Observation(pose, room.detect(pose)))
+    reported, detections = observe(pose)
+    agent = LocalSearchAgent(
+        agent_config(setting, room.targets, seed, noise), room.points, reported
+    )
+    agent.update(Observation(reported, detections))
     steps, sims = 0, []
     while steps < max_steps and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
@@ -97,18 +192,19 @@ def run_trial(
         if isinstance(action, MoveAction):
             elapsed = motion_time(pose, action.viewpoint)
             pose = action.viewpoint
+        reported, detections = observe(pose)
         agent.update(
-            Observation(pose, room.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
+            Observation(reported, detections, action_id=action.action_id, elapsed_s=elapsed)
         )
         steps += 1
         if "num_sims" in agent.last_stats and agent.last_stats.get("planning_time", 0) > 0:
             sims.append(agent.last_stats["num_sims"] / agent.last_stats["planning_time"])
     found_ok = all(
-        np.linalg.norm(np.asarray(f.position) - room.targets[oid]) <= 0.2
-        for oid, f in agent.found().items()
+        judge_find(f.position, room.targets[oid]) == "found" for oid, f in agent.found().items()
     )
     return {
         "success": bool(agent.done and found_ok and agent.elapsed_s <= BUDGET_S),
+        "false_finds": len(false_finds(agent.found(), room.targets)),
         "length_m": agent.path_length,
         "planning_s": agent.planning_s,
         "total_s": agent.elapsed_s,
@@ -116,6 +212,70 @@ def run_trial(
         "found": len(agent.found()),
         "sims_per_s": sims,
     }
+
+
+def add_noise_arguments(parser) -> None:
+    """``genmos bench paper``'s detector-noise options (they replace every row's own)."""
+    from genmos.sim.noise import parse_pose_noise
+
+    def rate(name):
+        def parse(text):
+            try:
+                v = float(text)
+            except ValueError:
+                v = float("nan")
+            if not 0 <= v <= 1:
+                raise argparse.ArgumentTypeError(
+                    f"{name}: expected a probability from 0 to 1, got {text!r}"
+                )
+            return v
+
+        return parse
+
+    def centimetres(text):
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        if not v >= 0 or v == float("inf"):
+            raise argparse.ArgumentTypeError(f"--box-jitter: expected cm >= 0, got {text!r}")
+        return v / 100.0
+
+    def pose(text):
+        try:
+            return parse_pose_noise(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    group = parser.add_argument_group("detector noise (paper; replaces each row's own)")
+    group.add_argument(
+        "--false-positive-rate", type=rate("--false-positive-rate"), metavar="P",
+        help="chance per frame of one false detection (the noisy row: 0.02)",
+    )  # fmt: skip
+    group.add_argument(
+        "--miss-rate", type=rate("--miss-rate"), metavar="P",
+        help="chance a visible target is missed (truthful: 0.05; the noisy row: 0.15)",
+    )  # fmt: skip
+    group.add_argument(
+        "--box-jitter", type=centimetres, metavar="CM",
+        help="standard deviation per axis of a box centre's error, cm (the noisy row: 3)",
+    )  # fmt: skip
+    group.add_argument(
+        "--pose-noise", type=pose, metavar="CM,DEG",
+        help="camera pose error: standard deviations of position (cm per axis) and "
+        "rotation (degrees), e.g. 2,2 (the noisy row)",
+    )  # fmt: skip
+
+
+def noise_overrides(args) -> dict:
+    """The noise options given on the command line, as DetectorNoise fields."""
+    fields = {
+        "false_positive_rate": getattr(args, "false_positive_rate", None),
+        "miss_rate": getattr(args, "miss_rate", None),
+        "box_jitter_m": getattr(args, "box_jitter", None),
+        "pose_noise": getattr(args, "pose_noise", None),
+    }
+    return {k: v for k, v in fields.items() if v is not None}
 
 
 def run(
@@ -128,16 +288,28 @@ def run(
     address: str | None = None,
     max_steps: int = MAX_STEPS,
     progress: bool = False,
+    noise: dict | None = None,
 ) -> dict:
     """Every setting's ``trials`` trials through the executor; the table's rows, the trials
-    (their figures and where they ran) and the run's execution facts (trials at once)."""
+    (their figures and where they ran) and the run's execution facts (trials at once).
+    ``noise``: DetectorNoise fields that replace those of every row's detector."""
     from genmos.bench.executor import run_trials
 
     names = only or [s.name for s in SETTINGS]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown:
         raise SystemExit(f"--only: unknown setting(s) {unknown}; choose from {list(BY_NAME)}")
-    jobs = [(BY_NAME[n], seed + i, placement, max_steps) for n in names for i in range(trials)]
+
+    def noise_of(setting: Setting) -> DetectorNoise | None:
+        if not noise:
+            return setting.noise
+        return replace(setting.noise or TRUTHFUL, **noise)
+
+    jobs = [
+        (BY_NAME[n], seed + i, placement, max_steps, noise_of(BY_NAME[n]))
+        for n in names
+        for i in range(trials)
+    ]
     ran = run_trials(
         run_trial, jobs, workers=workers, address=address, progress=progress and "paper trials"
     )
@@ -168,6 +340,7 @@ def run(
                 "planner": setting.planner,
                 "trials": len(results),
                 "success_rate": mean(r["success"] for r in results),
+                "false_finds": sum(r["false_finds"] for r in results),
                 "length_m": mean(r["length_m"] for r in results),
                 "planning_s": mean(r["planning_s"] for r in results),
                 "total_s": mean(r["total_s"] for r in results),
@@ -187,16 +360,23 @@ def print_table(result: dict, console) -> None:
     t = Table(title="genmos bench paper: Table I (ours | paper)")
     for col in ("setting", "length m", "planning s", "total s", "success"):
         t.add_column(col, justify="right" if col != "setting" else "left")
+    t.add_column("false finds", justify="right")
     for row in result["rows"]:
         p = BY_NAME[row["setting"]].paper
+
+        def cell(value: str, k: int, fmt: str, p=p) -> str:
+            return value if p is None else f"{value} | {format(p[k], fmt)}"
+
         t.add_row(
             row["setting"],
-            f"{row['length_m']:.2f} | {p[0]:.2f}",
-            f"{row['planning_s']:.2f} | {p[1]:.2f}",
-            f"{row['total_s']:.2f} | {p[2]:.2f}",
-            f"{row['success_rate']:.0%} | {p[3]:.0%}",
+            cell(f"{row['length_m']:.2f}", 0, ".2f"),
+            cell(f"{row['planning_s']:.2f}", 1, ".2f"),
+            cell(f"{row['total_s']:.2f}", 2, ".2f"),
+            cell(f"{row['success_rate']:.0%}", 3, ".0%"),
+            str(row["false_finds"]),
         )
     console.print(t)
+    console.print("the paper has no noisy row; a false find is never a success")
     if result["pouct_sims_per_s"]:
         console.print(
             f"POUCT simulations per second (median over planning calls): {result['pouct_sims_per_s']:,.0f}"
@@ -217,6 +397,7 @@ def main(args) -> int:
         workers=args.workers,
         address=args.ray,
         progress=True,
+        noise=noise_overrides(args),
     )
     print_table(result, console)
     console.print(f"target placement: {args.placement}")

@@ -93,6 +93,8 @@ class AreaBelief:
                 if (lab & finite).any():
                     detected[oid] = det
                 labelled |= lab
+            if model.derived:  # alpha per frame (DetectorModel.alpha_for)
+                log_alpha = np.log(model.alpha_for(int(labelled.sum()), int(seen.sum())))
             add = np.where(labelled, log_alpha, np.where(seen, log_beta, 0.0))
             change = finite & ~keep
             log3d[change] += add[change]

@@ -11,7 +11,10 @@ and its views (resampled when the belief mass they cover drops), and a planner. 
 After a FindAction, every unfound target detected in the following observation within
 ``find_angle_deg`` of the view axis is declared found at its detection's centre. When the last
 frame already holds such a detection, ``plan`` returns Find without asking the planner (its
-``last_stats`` is then ``{"sure_find": True}``). Time is accounted as the paper does: planning
+``last_stats`` is then ``{"sure_find": True}``). With a detector model derived from precision
+and recall (:class:`~genmos.local3d.observation.DetectorModel`), a detection counts for Find
+(and for the planner) only once the belief confirms it (``find_confidence``), and a frame from
+the very pose of the last one is not folded in again. Time is accounted as the paper does: planning
 and belief-update wall time plus the robot time reported in ``Observation.elapsed_s``.
 """
 
@@ -36,7 +39,7 @@ from genmos.agent import (
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.observation import Detection, UpdateReport, update_beliefs
+from genmos.local3d.observation import Detection, DetectorModel, UpdateReport, update_beliefs
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.prior import prior_belief, region_mask
@@ -55,6 +58,14 @@ from genmos.planning.tables import Tables
 from genmos.types import BeliefGrid
 
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
+UNCHANGED = DetectorModel(alpha=1.0, beta=1.0)  # folds a frame in without changing a belief
+
+
+def same_pose(a: Pose, b: Pose, tol_m: float = 1e-3, tol_rad: float = 1e-3) -> bool:
+    """Whether two camera poses are one (within a millimetre and a milliradian)."""
+    if np.linalg.norm(a.position - b.position) > tol_m:
+        return False
+    return 2 * np.arccos(min(abs(float(np.dot(a.quaternion, b.quaternion))), 1.0)) <= tol_rad
 
 
 def grid_for(
@@ -146,6 +157,8 @@ class LocalSearchAgent(SearchAgent):
         self._plan_centers = self.grid.center(np.argwhere(np.ones((side,) * 3, bool)), self.level)
         self._found: dict[str, FoundObject] = {}
         self._detected: dict[str, Detection] = {}
+        self._confirmed: set[str] = set()  # of _detected, those evidence enough for Find
+        self._folded_pose: Pose | None = None  # the pose of the last frame folded in
         self._pending: MoveAction | FindAction | None = None
         self._graph: ViewGraph | None = None
         self._views: ViewSet | None = None
@@ -186,6 +199,7 @@ class LocalSearchAgent(SearchAgent):
             )
         self._found.setdefault(found.object_id, found)
         self._detected.pop(found.object_id, None)
+        self._confirmed.discard(found.object_id)
 
     def resume(
         self,
@@ -278,13 +292,18 @@ class LocalSearchAgent(SearchAgent):
         self.history.append((observation.action_id or "frame", pose))
         unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
         volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0, surface=True)
-        report = update_beliefs(unfound, volume, observation.detections, self.config.detector)
+        model = self.config.detector
+        if model.derived and self._folded_pose is not None and same_pose(pose, self._folded_pose):
+            model = UNCHANGED  # the same image again: a real detector repeats its errors
+        report = update_beliefs(unfound, volume, observation.detections, model)
+        self._folded_pose = pose
         ignored = {id(d) for d, _ in report.ignored}
         self._detected = {
             d.object_id: d
             for d in observation.detections
             if d.object_id in unfound and id(d) not in ignored
         }
+        self._confirmed = {oid for oid, d in self._detected.items() if self._confident(oid, d)}
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         self.update_s += time.perf_counter() - t0
         # only the Find's own observation declares found (not an unsolicited frame meanwhile)
@@ -295,6 +314,8 @@ class LocalSearchAgent(SearchAgent):
         ):
             before = len(self._found)
             for oid, det in self._detected.items():
+                if oid not in self._confirmed:
+                    continue  # not evidence enough yet (DetectorModel.find_confidence)
                 if det.box is not None:
                     position = det.box.center
                     if not self._in_find_cone(position):
@@ -305,6 +326,7 @@ class LocalSearchAgent(SearchAgent):
                     oid, tuple(float(v) for v in position), self.elapsed_s
                 )
             self._detected.clear()  # what was just found is no longer a reason to Find
+            self._confirmed.clear()
             self._find_failed = len(self._found) == before
         elif isinstance(self._pending, MoveAction) and observation.action_finished:
             self._find_failed = False
@@ -331,9 +353,27 @@ class LocalSearchAgent(SearchAgent):
         """Whether Find now would count a target: the last frame detected an unfound target,
         with its box, within the Find cone (and no Find has failed here since)."""
         return not self._find_failed and any(
-            det.box is not None and self._in_find_cone(det.box.center)
-            for det in self._detected.values()
+            det.box is not None and self._in_find_cone(det.box.center) and oid in self._confirmed
+            for oid, det in self._detected.items()
         )
+
+    def _confident(self, object_id: str, det: Detection) -> bool:
+        """Whether a detection is evidence enough for Find: always with the paper's alpha and
+        beta; with a derived detector model, once the target's belief within the detection's
+        box, grown by a voxel (the box's and the pose's errors), holds ``find_confidence``."""
+        model = self.config.detector
+        if not model.derived:
+            return True
+        belief = self.octree_beliefs[object_id]
+        if det.box is None:
+            coords = belief.mode(0)[0][None]
+            lo = self.grid.center(coords, 0)[0] - 1.5 * self.grid.resolution
+            hi = lo + 3 * self.grid.resolution
+        else:
+            lo = det.box.min - self.grid.resolution
+            hi = det.box.max + self.grid.resolution
+        coords = self.grid.box_voxels(lo, hi, 0)
+        return coords.size > 0 and float(belief.prob(0, coords).sum()) >= model.find_confidence
 
     # ----------------------------------------------------------------------------- planning
     def _context(self) -> PlanningContext:
@@ -359,7 +399,7 @@ class LocalSearchAgent(SearchAgent):
                     self._graph, self._views, self._tables = graph, views, tables
                     self._blocked_nodes = set()
         found = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._found)
-        detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._detected)
+        detected = sum(1 << k for k, t in enumerate(self.targets) if t.object_id in self._confirmed)
         if self._blocked_nodes:
             here = self._graph.nearest(self.camera_pose.position)
             if all(j in self._blocked_nodes for j in self._graph.neighbors[here]):

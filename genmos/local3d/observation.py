@@ -13,28 +13,68 @@ visible volume serves every target.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from genmos.geometry import Box3D
 from genmos.local3d import morton
 from genmos.local3d.camera import VisibleVolume
 from genmos.local3d.octree import unique_sorted
 from genmos.local3d.octree_belief import OctreeBelief
-from genmos.sections import Section
+from genmos.sections import FieldProblem, Section
 from genmos.types import Detection, UpdateReport
 
 BOX_LABELS = ("visible", "whole-box")  # DetectorModel.box_labels
 
 
 class DetectorModel(Section):
-    """Detector quality: ``alpha`` scales voxels labelled the object, ``beta`` free ones."""
+    """Detector quality: ``alpha`` scales voxels labelled the object, ``beta`` free ones.
+
+    Either ``alpha`` and ``beta`` are given (the paper's two numbers), or they are derived from
+    the detector's measured ``precision`` and ``recall``. The derivation: in one frame a target
+    in view is detected with probability r (the recall), and, independently, false detections
+    come at f a frame, each labelling the n_B voxels of its box at a place uniform over the
+    |V| voxels in view. A precision p measured on frames that show the target (as the YOLO
+    plugin's held-out renders do) is p = r / (r + f), so f = r (1 - p) / p. For the hypothesis
+    "the target is in voxel v", against "it is not":
+
+    - v labelled: r / q, with q = f n_B / |V| the chance a false box covers v, so
+      ``alpha = r / q = p / (1 - p) * |V| / n_B``, per frame (:meth:`alpha_for`; the field
+      ``alpha`` is its value for a label-only detection, n_B = |V|);
+    - v seen and not labelled: (1 - r) / (1 - q), which is ``beta = 1 - r`` (q << 1);
+    - v not seen: 1 (the reference every factor is relative to).
+
+    One detection then moves the odds of its box by ``alpha`` and no more, so a Find needs
+    the belief's confirmation: with precision and recall set, a detection counts for Find only
+    once the target's belief within its box (grown by a voxel) holds ``find_confidence``, which
+    a single false positive does not give unless the belief already pointed there, and a frame
+    taken again from the same pose (a Find's own frame) is not folded in again (a real
+    detector repeats its errors on the same image).
+    """
 
     alpha: float = Field(1e7, gt=0, description="belief factor for voxels labelled the object")
     beta: float = Field(0.1, gt=0, description="belief factor for voxels seen free")
+    precision: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="the detector's measured precision: with recall, alpha and beta are "
+        "derived from it (see DetectorModel) and a Find needs find_confidence",
+    )
+    recall: float | None = Field(
+        None, gt=0, lt=1, description="the detector's measured recall (with precision)"
+    )
+    find_confidence: float = Field(
+        0.999,
+        gt=0,
+        lt=1,
+        description="with precision and recall: a detection counts for Find once the target's "
+        "belief within its box holds this much",
+    )
     # A voxel seen only at a grazing angle (an object on a surface seen past the surface's
     # edge, see genmos.local3d.visibility._clear) is labelled FREE with ``beta ** grazing``:
     # 1 trusts it like any other, 0 ignores it. The map's voxels are coarser than the detector:
@@ -55,6 +95,49 @@ class DetectorModel(Section):
         description="which voxels a detection's box labels: visible (those in view, the "
         "paper's rule) or whole-box (all of them, seen or not)",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _derive(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or (
+            data.get("precision") is None and data.get("recall") is None
+        ):
+            return data
+        for given, other in (("precision", "recall"), ("recall", "precision")):
+            if data.get(given) is not None and data.get(other) is None:
+                raise FieldProblem(
+                    (other,), f"{given} is given: give {other} too (both derive alpha and beta)"
+                )
+        p, r = data["precision"], data["recall"]
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (p, r)):
+            return data  # the fields' own checks say what is wrong
+        if not (0 < p < 1 and 0 < r < 1):
+            return data
+        derived = {"alpha": p / (1 - p), "beta": 1 - r}
+        for name, value in derived.items():
+            given = data.get(name)
+            # a dump of a derived model gives them back unchanged: that is no conflict
+            if given is not None and not (
+                isinstance(given, int | float) and math.isclose(given, value, rel_tol=1e-9)
+            ):
+                raise FieldProblem(
+                    (name,),
+                    f"{name} is derived from precision and recall ({value:.6g}): give either "
+                    "alpha and beta or precision and recall, not both",
+                )
+        return {**data, **derived}
+
+    @property
+    def derived(self) -> bool:
+        """Whether alpha and beta come from precision and recall (and Find needs confidence)."""
+        return self.precision is not None
+
+    def alpha_for(self, labelled: int, visible: int) -> float:
+        """The factor of ``labelled`` voxels of a frame that sees ``visible`` voxels: ``alpha``,
+        or, derived, ``p / (1 - p) * visible / labelled`` (see the class docstring)."""
+        if not self.derived or labelled <= 0:
+            return self.alpha
+        return self.alpha * max(visible, labelled) / labelled
 
 
 def box_codes(volume: VisibleVolume, box: Box3D) -> np.ndarray:
@@ -118,6 +201,8 @@ def update_beliefs(
         factors = np.full(codes.size, model.beta)
         if grazing.size and model.grazing != 1.0:
             factors[np.searchsorted(codes, grazing)] = model.beta**model.grazing
-        factors[np.searchsorted(codes, labelled)] = model.alpha
+        factors[np.searchsorted(codes, labelled)] = model.alpha_for(
+            labelled.size, volume.codes.size
+        )
         belief.update_codes(volume.level, codes, factors)
     return report
