@@ -122,6 +122,7 @@ class NoisyDetector:
     def __init__(self, room: Room, noise: DetectorNoise, seed: int):
         self.room, self.noise = room, noise
         self.sampler = NoiseSampler(noise, seed)
+        self._occupied = room.occupancy.dense(0)  # for line of sight to a false detection
 
     def observe(self, pose: Pose) -> tuple[Pose, list[Detection]]:
         """(the pose the robot reports, its detections) for a frame taken at the true ``pose``."""
@@ -138,15 +139,18 @@ class NoisyDetector:
 
     def _false_detection(self, pose: Pose) -> Detection | None:
         """A target-sized box on a random surface point in view, with a random target's label."""
-        room = self.room
-        candidates = room.points[room.camera.in_frustum(pose, room.points)]
-        if len(candidates) == 0:
+        room, point = self.room, None
+        for _ in range(4):  # a few batches of the room's points: the first seen one in view
+            batch = room.points[self.sampler.choice(len(room.points), 16 * FALSE_CANDIDATES)]
+            tried = batch[room.camera.in_frustum(pose, batch)][:FALSE_CANDIDATES]
+            if len(tried) == 0:
+                continue
+            seen = room.camera.sees(pose, room.grid, self._occupied, tried, surface=True)
+            if seen.any():
+                point = tried[int(np.argmax(seen))]
+                break
+        if point is None:
             return None
-        tried = candidates[self.sampler.choice(len(candidates), FALSE_CANDIDATES)]
-        seen = room.camera.sees(pose, room.grid, room.occupancy, tried, surface=True)
-        if not seen.any():
-            return None
-        point = tried[int(np.argmax(seen))]
         toward = pose.position - point
         centre = point + toward / max(np.linalg.norm(toward), 1e-9) * TARGET_SIDE / 2
         ids = sorted(room.targets)
