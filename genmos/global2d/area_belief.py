@@ -56,6 +56,13 @@ class AreaBelief:
         e = np.exp(lv - lv.max())
         return e / e.sum()
 
+    def mass_in_box(self, object_id: str, lo, hi) -> float:
+        """The target's probability within the world box [lo, hi] (the map voxels it overlaps)."""
+        coords = self.grid.box_voxels(lo, hi)
+        if len(coords) == 0:
+            return 0.0
+        return float(self.normalised(object_id)[tuple(coords.T)].sum())
+
     # ----------------------------------------------------------------------------- frames
     def fold(
         self,

@@ -53,7 +53,7 @@ from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.observation import UpdateReport
+from genmos.local3d.observation import UNCHANGED, UpdateReport, same_pose
 from genmos.local3d.occupancy import OccupancyOctree, load_points
 from genmos.local3d.prior import prior_belief, region_mask
 from genmos.local3d.views import most_mass_views
@@ -107,6 +107,7 @@ class HierarchicalSearch(SearchAgent):
         self.targets = list(config.targets)
         self.camera = config.local.camera
         self.detector = config.local.detector
+        self._folded_pose: Pose | None = None  # the pose of the last frame folded in
         self.camera_pose = camera_pose
         self.points = load_points(point_cloud) if point_cloud is not None else np.zeros((0, 3))
         if config.area_box is not None:
@@ -542,6 +543,10 @@ class HierarchicalSearch(SearchAgent):
         unfound = {t.object_id for t in self.targets if t.object_id not in self._found}
         recorded = unfound & self.locals.recorded(local) if local is not None else set()
         dets, model = observation.detections, self.detector
+        pose = observation.camera_pose
+        if model.derived and self._folded_pose is not None and same_pose(pose, self._folded_pose):
+            model = UNCHANGED  # the same image again: a real detector repeats its errors
+        self._folded_pose = pose
         self._detected = self.area_belief.fold(
             volume, dets, model, sorted(recorded), skip=None if local is None else local.grid
         )
@@ -551,6 +556,19 @@ class HierarchicalSearch(SearchAgent):
         if local is not None:
             self.locals.write_back(local, self._found, recorded)
         self._refresh_2d(unfound)
+        if self.detector.derived:  # a detection counts for Find once the belief confirms it
+            self._detected = {
+                oid: d for oid, d in self._detected.items() if self._confirmed(oid, d)
+            }
+
+    def _confirmed(self, object_id: str, det) -> bool:
+        """Whether the record holds ``find_confidence`` of the target within the detection's
+        box grown by a map voxel (a label-only detection: never; a global Find needs a box)."""
+        if det.box is None:
+            return False
+        pad = self.map_grid.resolution
+        mass = self.area_belief.mass_in_box(object_id, det.box.min - pad, det.box.max + pad)
+        return mass >= self.detector.find_confidence
 
     def _refresh_2d(self, object_ids) -> None:
         """The 2D beliefs of ``object_ids``: the record's column marginals."""

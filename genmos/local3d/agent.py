@@ -39,7 +39,13 @@ from genmos.agent import (
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.observation import Detection, DetectorModel, UpdateReport, update_beliefs
+from genmos.local3d.observation import (
+    UNCHANGED,
+    Detection,
+    UpdateReport,
+    same_pose,
+    update_beliefs,
+)
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
 from genmos.local3d.prior import prior_belief, region_mask
@@ -58,14 +64,6 @@ from genmos.planning.tables import Tables
 from genmos.types import BeliefGrid
 
 REFUSED_M = 0.15  # a move that ends farther than this from its viewpoint was refused
-UNCHANGED = DetectorModel(alpha=1.0, beta=1.0)  # folds a frame in without changing a belief
-
-
-def same_pose(a: Pose, b: Pose, tol_m: float = 1e-3, tol_rad: float = 1e-3) -> bool:
-    """Whether two camera poses are one (within a millimetre and a milliradian)."""
-    if np.linalg.norm(a.position - b.position) > tol_m:
-        return False
-    return 2 * np.arccos(min(abs(float(np.dot(a.quaternion, b.quaternion))), 1.0)) <= tol_rad
 
 
 def grid_for(

@@ -20,7 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from genmos.geometry import Box3D
+from genmos.geometry import Box3D, Pose
 from genmos.local3d import morton
 from genmos.local3d.camera import VisibleVolume
 from genmos.local3d.octree import unique_sorted
@@ -138,6 +138,17 @@ class DetectorModel(Section):
         if not self.derived or labelled <= 0:
             return self.alpha
         return self.alpha * max(visible, labelled) / labelled
+
+
+UNCHANGED = DetectorModel(alpha=1.0, beta=1.0)  # folds a frame in without changing a belief
+
+
+def same_pose(a: Pose, b: Pose, tol_m: float = 1e-3, tol_rad: float = 1e-3) -> bool:
+    """Whether two camera poses are one (within a millimetre and a milliradian): a frame from
+    the pose of the last is the same image to a real detector, not new evidence."""
+    if np.linalg.norm(a.position - b.position) > tol_m:
+        return False
+    return 2 * np.arccos(min(abs(float(np.dot(a.quaternion, b.quaternion))), 1.0)) <= tol_rad
 
 
 def box_codes(volume: VisibleVolume, box: Box3D) -> np.ndarray:
