@@ -24,6 +24,10 @@ area:
   point_cloud: robot
 search:
   mode: hierarchical
+  # the shipped model's cat class on 400 held-out renders (genmos_yolo/models/lobby_yolo.json):
+  # alpha and beta derived from them, and a Find needs the belief's confirmation, so one false
+  # detection does not end the search
+  detector_model: {precision: 0.94, recall: 0.82}
   view_graph: {height_range: [0.3, 1.2], inflation: 0.1}
   planner: {kind: pouct, num_sims: 200, max_depth: 8}
   motion: {speed: 1.0, turn_speed: 49.85}  # 0.87 rad/s, as the sim robot turns
