@@ -3,8 +3,8 @@
 For each (target placement, world seed) it writes a copy of
 ``plugins/yolo/missions/lobby_local_yolo.yaml`` with that world and detector, runs
 ``genmos run`` on it and reads ``report.json``. A run counts as a true find only when the
-reported position is within ``--tolerance`` m of the cat's true centre (``error_m``): the
-mission itself reports success on any detection. Only placements that put the cat inside the
+reported position is within ``--tolerance`` m of the cat's true centre (``error_m``; the
+mission itself reports a Find more than 0.2 m off as ``false find``). Only placements that put the cat inside the
 mission's region are used (0: on the tall chair, 3: on the shelf); world seeds are ones the
 detector's training data never used.
 
