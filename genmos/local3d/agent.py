@@ -14,8 +14,8 @@ frame already holds such a detection, ``plan`` returns Find without asking the p
 ``last_stats`` is then ``{"sure_find": True}``). With a detector model derived from precision
 and recall (:class:`~genmos.local3d.observation.DetectorModel`), a detection counts for Find
 (and for the planner) only once the belief confirms it (``find_confidence``), and a frame from
-the very pose of the last one is not folded in again. Time is accounted as the paper does: planning
-and belief-update wall time plus the robot time reported in ``Observation.elapsed_s``.
+the very pose of the last one is not folded in again. Time is accounted as the paper does:
+planning and belief-update wall time plus the robot time reported in ``Observation.elapsed_s``.
 """
 
 from __future__ import annotations
