@@ -56,6 +56,13 @@ class AreaBelief:
         e = np.exp(lv - lv.max())
         return e / e.sum()
 
+    def mass_in_box(self, object_id: str, lo, hi) -> float:
+        """The target's probability within the world box [lo, hi] (the map voxels it overlaps)."""
+        coords = self.grid.box_voxels(lo, hi)
+        if len(coords) == 0:
+            return 0.0
+        return float(self.normalised(object_id)[tuple(coords.T)].sum())
+
     # ----------------------------------------------------------------------------- frames
     def fold(
         self,
@@ -93,6 +100,8 @@ class AreaBelief:
                 if (lab & finite).any():
                     detected[oid] = det
                 labelled |= lab
+            if model.derived:  # alpha per frame (DetectorModel.alpha_for)
+                log_alpha = np.log(model.alpha_for(int(labelled.sum()), int(seen.sum())))
             add = np.where(labelled, log_alpha, np.where(seen, log_beta, 0.0))
             change = finite & ~keep
             log3d[change] += add[change]
