@@ -26,3 +26,19 @@ def test_a_search_after_the_warm_up_compiles_nothing_new():
     assert result["again"] == 0.0  # once per process
     assert all(result["before"].values()), f"a kernel was not compiled: {result['before']}"
     assert result["after"] == result["before"]
+
+
+def test_ctrl_c_during_the_warm_up_ends_the_run_before_any_plugin_exists(monkeypatch):
+    from genmos.local3d import warmup
+    from genmos.mission.runner import run_mission
+    from mission_fakes import ScriptedDriver, fake_mission, fake_registry
+
+    def interrupted(force: bool = False) -> float:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(warmup, "warm_up", interrupted)
+    registry = fake_registry()
+    result = run_mission(fake_mission("warm-up"), registry=registry)  # genmos's own agent
+    assert result.interrupted and result.status == "failed"
+    assert "interrupted (Ctrl-C) before the start" in result.message
+    assert ScriptedDriver.instances == []  # no robot was created, so none is left held

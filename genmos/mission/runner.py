@@ -136,6 +136,22 @@ def run_mission(
             mission, "failed", f"interrupted by {stop.describe()} before the start", stats,
             interrupted=True, trace=trace, versions=versions, seed=seed,
         )  # fmt: skip
+    if mission.server is None and agent_factory is build.make_agent:
+        # genmos's agent runs here: its kernels are made ready before any plugin exists (a
+        # Ctrl-C during a first compile then has no robot to release) and before the clock
+        try:
+            warm_s = warmup.warm_up()
+        except KeyboardInterrupt:
+            trace.close()
+            return MissionResult(
+                mission, "failed", "interrupted (Ctrl-C) before the start", stats,
+                interrupted=True, trace=trace, versions=versions, seed=seed,
+            )  # fmt: skip
+        except Exception as exc:  # the search compiles them itself then, inside its first step
+            stats.events.append(f"kernel warm-up failed: {describe_exception(exc)}")
+        else:
+            if warm_s > 5.0:
+                stats.events.append(f"compiled the line-of-sight kernels in {warm_s:.1f} s")
     try:
         driver = registry.robot_driver(mission.robot.plugin, mission.robot.params)
         detector = registry.detector(mission.detector.plugin, mission.detector.params)
@@ -148,15 +164,6 @@ def run_mission(
             trace=trace, versions=versions, seed=seed,
         )  # fmt: skip
 
-    if mission.server is None and agent_factory is build.make_agent:
-        # genmos's agent runs here: its kernels are compiled before the search's clock starts
-        try:
-            warm_s = warmup.warm_up()
-        except Exception as exc:  # the search compiles them itself then, inside its first step
-            stats.events.append(f"kernel warm-up failed: {describe_exception(exc)}")
-        else:
-            if warm_s > 5.0:
-                stats.events.append(f"compiled the line-of-sight kernels in {warm_s:.1f} s")
     ns = f"/genmos/run{next(_RUN_IDS)}"
     board = py_trees.blackboard.Client(name="mission runner", namespace=ns)
     for key in KEYS:
