@@ -1,5 +1,5 @@
-"""Small helpers several test modules share: a connected robot driver for a fixture, and
-``genmos serve`` run as a user runs it."""
+"""Small helpers several test modules share: a connected robot driver for a fixture,
+``genmos serve`` run as a user runs it, and a plan request run in a background thread."""
 
 from __future__ import annotations
 
@@ -7,7 +7,11 @@ import contextlib
 import re
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
+
+from genmos.client import GenMOSClient, GenMOSError
 
 
 def connected(driver) -> Iterator:
@@ -40,3 +44,22 @@ def serve_process(*args: str) -> Iterator[tuple[subprocess.Popen, str]]:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def plan_in_thread(address: str, rid: str, timeout_s: float = 30) -> tuple[threading.Thread, dict]:
+    """PlanAction for ``rid`` on its own client in a daemon thread: (the thread, a dict that gets
+    ``action`` or ``error`` and the ``seconds`` it took)."""
+    out: dict = {}
+
+    def run():
+        t0 = time.monotonic()
+        try:
+            with GenMOSClient(address, timeout_s=timeout_s) as c:
+                out["action"] = c.plan_action(rid)
+        except GenMOSError as exc:
+            out["error"] = exc
+        out["seconds"] = time.monotonic() - t0
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread, out

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scripted_planner import ScriptedPlanner, far_node
 
 from genmos.agent import FindAction, FoundObject, MoveAction, Observation, RegionRequest
 from genmos.bench.hier import CAMERA, config, make_lobby, run_trial
@@ -17,7 +18,7 @@ from genmos.global2d.project import ColumnMap
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.config import TargetSpec
 from genmos.local3d.observation import Detection
-from genmos.planning.pomdp import STAY, Move
+from genmos.planning.pomdp import STAY
 
 SEED = 1
 START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
@@ -208,22 +209,6 @@ def test_a_3d_view_lowers_each_cell_by_the_seen_fraction_of_its_column(world):
     ratio = (p1[partial] / p0[partial]) / (p1[unseen][0] / p0[unseen][0])
     assert np.allclose(ratio, (1 - f[partial]) + f[partial] * beta)
     assert np.all(ratio > beta + 0.04)
-
-
-class ScriptedPlanner:
-    """Returns the given global choices in turn (callables get the planning context)."""
-
-    def __init__(self, choices):
-        self.choices = list(choices)
-
-    def plan(self, ctx):
-        choice = self.choices.pop(0)
-        return choice(ctx) if callable(choice) else choice
-
-
-def far_node(ctx) -> Move:
-    here = ctx.graph.positions[ctx.views.node_of[ctx.current_view]]
-    return Move(int(np.argmax(np.linalg.norm(ctx.graph.positions - here, axis=1))))
 
 
 def test_a_local_search_is_kept_and_resumed_on_return(world):

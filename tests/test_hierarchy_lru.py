@@ -10,6 +10,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scripted_planner import ScriptedPlanner, far_node
 
 from genmos.agent import MoveAction, Observation, RegionRequest
 from genmos.bench.hier import config, make_lobby
@@ -17,7 +18,7 @@ from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.local3d.config import TargetSpec
 from genmos.local3d.observation import Detection
-from genmos.planning.pomdp import STAY, Move
+from genmos.planning.pomdp import STAY
 
 SEED = 1
 START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
@@ -43,20 +44,6 @@ def answer(hs, world, request) -> None:
 def step(hs, world, action) -> None:
     pose = action.viewpoint if isinstance(action, MoveAction) else hs.camera_pose
     hs.update(Observation(pose, world.detect(pose), action_id=action.action_id))
-
-
-class ScriptedPlanner:
-    def __init__(self, choices):
-        self.choices = list(choices)
-
-    def plan(self, ctx):
-        choice = self.choices.pop(0)
-        return choice(ctx) if callable(choice) else choice
-
-
-def far_node(ctx) -> Move:
-    here = ctx.graph.positions[ctx.views.node_of[ctx.current_view]]
-    return Move(int(np.argmax(np.linalg.norm(ctx.graph.positions - here, axis=1))))
 
 
 def test_the_least_recently_used_search_is_dropped_and_its_time_kept(world):

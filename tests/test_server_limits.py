@@ -18,6 +18,7 @@ import time
 import grpc
 import numpy as np
 import pytest
+from fixture_helpers import plan_in_thread
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from genmos.agent import Observation
@@ -44,23 +45,6 @@ def health(address: str, timeout: float = 2.0) -> int:
 def build(client: GenMOSClient, rid: str, config=SLOW) -> None:
     client.create_agent(rid, config)
     client.update_search_region(rid, CLOUD, POSE)
-
-
-def plan_in_thread(address: str, rid: str, timeout_s: float = 30) -> tuple[threading.Thread, dict]:
-    out: dict = {}
-
-    def run():
-        t0 = time.monotonic()
-        try:
-            with GenMOSClient(address, timeout_s=timeout_s) as c:
-                out["action"] = c.plan_action(rid)
-        except GenMOSError as exc:
-            out["error"] = exc
-        out["seconds"] = time.monotonic() - t0
-
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    return thread, out
 
 
 def wait_until(predicate, timeout: float = 5.0) -> None:

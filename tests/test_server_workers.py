@@ -12,6 +12,7 @@ import time
 
 import grpc
 import pytest
+from fixture_helpers import plan_in_thread
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from genmos.agent import MoveAction, Observation
@@ -107,27 +108,10 @@ def _build(c: GenMOSClient, rid: str, config=SLOW) -> None:
     c.update_search_region(rid, None, POSE)
 
 
-def _plan_in_thread(address: str, rid: str, timeout_s: float = 30):
-    out: dict = {}
-
-    def run():
-        t0 = time.monotonic()
-        try:
-            with GenMOSClient(address, timeout_s=timeout_s) as c:
-                out["action"] = c.plan_action(rid)
-        except GenMOSError as exc:
-            out["error"] = exc
-        out["seconds"] = time.monotonic() - t0
-
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    return thread, out
-
-
 def test_reset_deadline_and_cancel_stop_a_plan_in_a_worker(server):
     with GenMOSClient(server.address, timeout_s=60) as c:
         _build(c, "slow")
-        thread, out = _plan_in_thread(server.address, "slow")
+        thread, out = plan_in_thread(server.address, "slow")
         _wait_until(lambda: server.service.plan_slots.running == 1)
         time.sleep(0.2)  # the plan is running in its worker
         t0 = time.monotonic()
