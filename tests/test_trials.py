@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from genmos.bench import paper
-from genmos.bench.executor import print_execution, run_trials
+from genmos.bench.executor import finish_bench, print_execution, run_trials
 from genmos.sweep import run as sweep_run
 from genmos.sweep.run import ResultsFile, columns, run_sweep
 from genmos.sweep.spec import (
@@ -528,6 +528,21 @@ def test_execution_report_says_how_trials_ran():
     assert print_execution(crowded, console) is False
     text = console.export_text()
     assert "8 trials at once on 2 CPUs" in text and "one trial per core" in text
+
+
+def test_finish_bench_writes_the_json_and_gives_the_exit_status(tmp_path):
+    import json
+
+    from rich.console import Console
+
+    console = Console(record=True, width=200)
+    failed = {"rows": [1], "execution": run_trials(fails_on, [(1, 1)]).execution()}
+    path = tmp_path / "out.json"
+    assert finish_bench(failed, str(path), console) == 1
+    assert json.loads(path.read_text()) == json.loads(json.dumps(failed))
+    assert f"wrote {path}" in console.export_text()
+    ok = {"rows": [], "execution": run_trials(fails_on, [(0, 1)]).execution()}
+    assert finish_bench(ok, None, console) == 0
 
 
 def test_unreadable_sweep_files_are_clear_errors(tmp_path):

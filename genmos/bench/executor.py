@@ -25,6 +25,7 @@ cores inflate them).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import socket
 import time
@@ -412,3 +413,15 @@ def print_execution(execution: dict, console) -> bool:
     if execution["interrupted"]:
         console.print("  [yellow]interrupted[/yellow] (Ctrl-C): the finished trials are kept")
     return bool(execution["failed"]) or execution["interrupted"]
+
+
+def finish_bench(result: dict, json_path: str | None, console) -> int:
+    """A bench command's ending: say how the trials ran, write the whole result (per-trial
+    entries included) to ``json_path`` if given; the exit status (1 if any trial failed or the
+    run was stopped)."""
+    bad = print_execution(result["execution"], console)
+    if json_path:
+        with open(json_path, "w") as f:
+            json.dump(result, f, indent=2)
+        console.print(f"wrote {json_path}")
+    return 1 if bad else 0

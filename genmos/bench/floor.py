@@ -26,7 +26,6 @@ searches the floor of seed ``seed + i``, the same floor and cat for every planne
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field, replace
 from statistics import mean
@@ -452,7 +451,7 @@ def main(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from genmos.bench.executor import print_execution
+    from genmos.bench.executor import finish_bench
 
     console = Console()
     areas = args.area or list(AREAS)
@@ -497,9 +496,4 @@ def main(args) -> int:
             f"{area:.0f} m^2: frontier / POUCT mean total time (a miss counts as the budget) = "
             f"{ratio:.2f} ({verdict}; target > 1)"
         )
-    bad = print_execution(result["execution"], console)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
-        console.print(f"wrote {args.json}")
-    return 1 if bad else 0
+    return finish_bench(result, args.json, console)

@@ -12,7 +12,6 @@ local views at 0.3-1.2 m). The detector is truthful (centre in frustum and in li
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from statistics import mean
 
@@ -212,7 +211,7 @@ def main(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from genmos.bench.executor import print_execution
+    from genmos.bench.executor import finish_bench
 
     console = Console()
     result = run(args.trials, args.seed, workers=args.workers, address=args.ray, progress=True)
@@ -236,9 +235,4 @@ def main(args) -> int:
             row["spot"], str(row["trials"]), str(row["successes"]), f"{row['mean_s']:.1f}"
         )
     console.print(spots_t)
-    bad = print_execution(result["execution"], console)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)  # the keys, and per_trial for each trial
-        console.print(f"wrote {args.json}")
-    return 1 if bad else 0
+    return finish_bench(result, args.json, console)

@@ -8,7 +8,6 @@ spent: measured planning and belief-update wall time plus simulated robot motion
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from statistics import mean, median
 
@@ -206,7 +205,7 @@ def print_table(result: dict, console) -> None:
 def main(args) -> int:
     from rich.console import Console
 
-    from genmos.bench.executor import print_execution
+    from genmos.bench.executor import finish_bench
 
     console = Console()
     result = run(
@@ -220,9 +219,4 @@ def main(args) -> int:
     )
     print_table(result, console)
     console.print(f"target placement: {args.placement}")
-    bad = print_execution(result["execution"], console)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
-        console.print(f"wrote {args.json}")
-    return 1 if bad else 0
+    return finish_bench(result, args.json, console)
