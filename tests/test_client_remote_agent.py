@@ -16,6 +16,7 @@ from genmos.client import (
 )
 from genmos.geometry import Box3D, Pose, look_at
 from genmos.local3d.camera import FrustumCamera
+from genmos.server.bench import local16_mission
 from genmos.server.echo import EchoAgent, EchoConfig
 from genmos.server.service import GenMOSServer
 from genmos.types import Detection
@@ -105,24 +106,16 @@ FLOOR = floor(np.linspace(0, 3.2, 17), np.linspace(0, 3.2, 17))
 
 
 def local_mission(planner: dict) -> dict:
-    return {
-        "targets": [{"id": "cup", "size": [0.12, 0.12, 0.12]}],
-        "search": {
-            "octree_size": 16,
-            "resolution": 0.2,
-            "origin": [0.0, 0.0, 0.0],
-            "camera": {
-                "fov_deg": CAMERA.fov,
-                "aspect": CAMERA.aspect,
-                "near": CAMERA.near,
-                "far": CAMERA.far,
-            },
-            "planner": planner,
-            "view_graph": {"num_candidates": 200, "height_range": [0.3, 1.2]},
-        },
-        "area": {"bounds": {"min": [0, 0, 0], "max": [3.2, 3.2, 1.6]}, "point_cloud": "none"},
-        "seed": 3,
+    """The server benches' 16^3 mission (seed 3) with this test's camera and ``planner``."""
+    mission = local16_mission(3)
+    mission["search"]["camera"] = {
+        "fov_deg": CAMERA.fov,
+        "aspect": CAMERA.aspect,
+        "near": CAMERA.near,
+        "far": CAMERA.far,
     }
+    mission["search"]["planner"] = planner
+    return mission
 
 
 def detect(pose: Pose) -> list[Detection]:
