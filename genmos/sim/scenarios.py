@@ -132,28 +132,36 @@ def table_boxes(x0, y0, x1, y1, height, top=0.04, leg=0.05) -> tuple[Box, ...]:
     return tuple(boxes)
 
 
+def _pybullet_table(
+    name: str,
+    x: float,
+    y: float,
+    top: tuple[float, float, float, float],
+    legs: tuple[float, float, float, float],
+    urdf: str,
+) -> Furniture:
+    """A pybullet_data table at (x, y): a top of half-size ``top[:2]`` from z ``top[2]`` to
+    ``top[3]``; four legs of half-width ``legs[2]`` up to ``legs[3]``, at (+-legs[0], +-legs[1])."""
+    hx, hy, z0, z1 = top
+    lx, ly, leg, leg_top = legs
+    boxes = [_box(x - hx, y - hy, z0, x + hx, y + hy, z1)]
+    for dx in (-lx, lx):
+        for dy in (-ly, ly):
+            boxes.append(_box(x + dx - leg, y + dy - leg, 0.0, x + dx + leg, y + dy + leg, leg_top))
+    return Furniture(name, tuple(boxes), (1, 1, 1, 1), Asset(urdf, (x, y, 0.0)))
+
+
 def pybullet_table(name: str, x: float, y: float) -> Furniture:
     """pybullet_data table/table.urdf at (x, y): a 1.5 x 1.0 m top (z 0.575-0.625), 0.1 m legs."""
-    boxes = [_box(x - 0.75, y - 0.5, 0.575, x + 0.75, y + 0.5, 0.625)]
-    for dx in (-0.65, 0.65):
-        for dy in (-0.4, 0.4):
-            boxes.append(
-                _box(x + dx - 0.05, y + dy - 0.05, 0.0, x + dx + 0.05, y + dy + 0.05, 0.58)
-            )
-    return Furniture(name, tuple(boxes), (1, 1, 1, 1), Asset("table/table.urdf", (x, y, 0.0)))
+    return _pybullet_table(
+        name, x, y, (0.75, 0.5, 0.575, 0.625), (0.65, 0.4, 0.05, 0.58), "table/table.urdf"
+    )
 
 
 def pybullet_square_table(name: str, x: float, y: float) -> Furniture:
     """pybullet_data table_square: a 0.6 x 0.6 m top (z 0.56-0.64) on 0.05 m legs."""
-    boxes = [_box(x - 0.3, y - 0.3, 0.56, x + 0.3, y + 0.3, 0.64)]
-    for dx in (-0.25, 0.25):
-        for dy in (-0.25, 0.25):
-            boxes.append(
-                _box(x + dx - 0.025, y + dy - 0.025, 0.0, x + dx + 0.025, y + dy + 0.025, 0.56)
-            )
-    return Furniture(
-        name, tuple(boxes), (1, 1, 1, 1), Asset("table_square/table_square.urdf", (x, y, 0.0))
-    )
+    urdf = "table_square/table_square.urdf"
+    return _pybullet_table(name, x, y, (0.3, 0.3, 0.56, 0.64), (0.25, 0.25, 0.025, 0.56), urdf)
 
 
 def couch_boxes(
