@@ -4,11 +4,18 @@ fraction of each column, local searches kept and resumed, and a seeded end-to-en
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
-from scripted_planner import ScriptedPlanner, far_node
+from hierarchy_helpers import (
+    SEED,
+    START,
+    ScriptedPlanner,
+    answer,
+    far_node,
+    make_search,
+    points_in,
+    step,
+)
 
 from genmos.agent import FindAction, FoundObject, MoveAction, Observation, RegionRequest
 from genmos.bench.hier import CAMERA, config, make_lobby, run_trial
@@ -20,39 +27,10 @@ from genmos.local3d.config import TargetSpec
 from genmos.local3d.observation import Detection
 from genmos.planning.pomdp import STAY
 
-SEED = 1
-START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-
 
 @pytest.fixture(scope="module")
 def world():
     return make_lobby(SEED)
-
-
-def make_search(world, **changes) -> HierarchicalSearch:
-    """The benchmark's configuration, with a uniform prior unless ``targets`` says otherwise
-    (the exact checks below count voxels, so equal weights keep them readable)."""
-    changes.setdefault("targets", (TargetSpec("cat", (0.1,) * 3),))
-    return HierarchicalSearch(replace(config(SEED), **changes), world.points, START)
-
-
-def points_in(world, box: Box3D) -> np.ndarray:
-    inside = np.all((world.points >= box.min) & (world.points <= box.max), axis=1)
-    return world.points[inside]
-
-
-def answer(hs: HierarchicalSearch, world, request: RegionRequest) -> None:
-    hs.update(
-        Observation(
-            hs.camera_pose, point_cloud=points_in(world, request.box), action_id=request.action_id
-        )
-    )
-
-
-def step(hs: HierarchicalSearch, world, action) -> None:
-    """Execute a move or find in the lobby and report it (as the benchmark does)."""
-    pose = action.viewpoint if isinstance(action, MoveAction) else hs.camera_pose
-    hs.update(Observation(pose, world.detect(pose), action_id=action.action_id))
 
 
 def local_marginal(hs: HierarchicalSearch, agent: LocalSearchAgent, object_id: str) -> np.ndarray:

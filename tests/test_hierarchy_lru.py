@@ -5,45 +5,30 @@ learnt (it was folded into the record, and the 2D belief, frame by frame)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from scripted_planner import ScriptedPlanner, far_node
+from hierarchy_helpers import (
+    SEED,
+    START,
+    ScriptedPlanner,
+    answer,
+    far_node,
+    make_search,
+    step,
+)
 
-from genmos.agent import MoveAction, Observation, RegionRequest
-from genmos.bench.hier import config, make_lobby
-from genmos.geometry import Box3D, yaw_pitch_pose
-from genmos.global2d.hierarchy import HierarchicalSearch
-from genmos.local3d.config import TargetSpec
+from genmos.agent import Observation, RegionRequest
+from genmos.bench.hier import make_lobby
+from genmos.geometry import Box3D
 from genmos.local3d.observation import Detection
 from genmos.planning.pomdp import STAY
-
-SEED = 1
-START = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
 
 
 @pytest.fixture(scope="module")
 def world():
     return make_lobby(SEED)
-
-
-def make_search(world, **changes) -> HierarchicalSearch:
-    changes.setdefault("targets", (TargetSpec("cat", (0.1,) * 3),))
-    return HierarchicalSearch(replace(config(SEED), **changes), world.points, START)
-
-
-def answer(hs, world, request) -> None:
-    inside = np.all((world.points >= request.box.min) & (world.points <= request.box.max), axis=1)
-    hs.update(
-        Observation(hs.camera_pose, point_cloud=world.points[inside], action_id=request.action_id)
-    )
-
-
-def step(hs, world, action) -> None:
-    pose = action.viewpoint if isinstance(action, MoveAction) else hs.camera_pose
-    hs.update(Observation(pose, world.detect(pose), action_id=action.action_id))
 
 
 def test_the_least_recently_used_search_is_dropped_and_its_time_kept(world):
