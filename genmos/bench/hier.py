@@ -17,8 +17,8 @@ from statistics import mean
 
 import numpy as np
 
-from genmos.agent import MoveAction, Observation, RegionRequest
-from genmos.bench.room import motion_time
+from genmos.agent import Observation, RegionRequest
+from genmos.bench.room import act
 from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.hierarchy import HierarchicalSearch
@@ -129,13 +129,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
                 Observation(pose, point_cloud=world.points[inside], action_id=action.action_id)
             )
             continue
-        elapsed = 0.0
-        if isinstance(action, MoveAction):
-            elapsed = motion_time(pose, action.viewpoint)
-            pose = action.viewpoint
-        agent.update(
-            Observation(pose, world.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
-        )
+        pose = act(agent, pose, action, world.detect)
         volume = CAMERA.visible_volume(pose, agent.map_grid, agent.map_occ)
         seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
         steps += 1

@@ -13,8 +13,8 @@ from statistics import mean, median
 
 import numpy as np
 
-from genmos.agent import MoveAction, Observation
-from genmos.bench.room import REGION, TARGET_SIDE, make_room, motion_time, start_pose
+from genmos.agent import Observation
+from genmos.bench.room import REGION, TARGET_SIDE, act, make_room, start_pose
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
@@ -92,13 +92,7 @@ def run_trial(
     steps, sims = 0, []
     while steps < max_steps and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
-        elapsed = 0.0
-        if isinstance(action, MoveAction):
-            elapsed = motion_time(pose, action.viewpoint)
-            pose = action.viewpoint
-        agent.update(
-            Observation(pose, room.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
-        )
+        pose = act(agent, pose, action, room.detect)
         steps += 1
         if "num_sims" in agent.last_stats and agent.last_stats.get("planning_time", 0) > 0:
             sims.append(agent.last_stats["num_sims"] / agent.last_stats["planning_time"])

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from genmos.agent import MoveAction, Observation
 from genmos.geometry import Box3D, Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
@@ -141,3 +142,15 @@ def motion_time(a: Pose, b: Pose, speed: float = 1.0, turn_speed: float = 0.87) 
     dot = abs(float(np.dot(a.quaternion, b.quaternion)))
     angle = 2 * np.arccos(min(dot, 1.0))
     return dist / speed + angle / turn_speed
+
+
+def act(agent, pose: Pose, action, detect) -> Pose:
+    """Carry out a planned ``action`` from camera pose ``pose`` as the benches do: a Move takes
+    :func:`motion_time` and ends at its viewpoint, a Find takes no robot time; the agent is then
+    told what ``detect(pose)`` sees there. The camera pose after the action."""
+    elapsed = 0.0
+    if isinstance(action, MoveAction):
+        elapsed = motion_time(pose, action.viewpoint)
+        pose = action.viewpoint
+    agent.update(Observation(pose, detect(pose), action_id=action.action_id, elapsed_s=elapsed))
+    return pose
