@@ -156,6 +156,18 @@ class SpotDriver(RobotDriver):
     def _world_T_frame(self) -> Pose:
         return self.config.world_T_frame
 
+    def _world_T_sensor(self, image_response) -> Pose:
+        """The world pose of the sensor that took ``image_response``, from its own snapshot."""
+        shot = image_response.shot
+        return compose(
+            self._world_T_frame(),
+            from_se3(
+                frame_helpers.get_a_tform_b(
+                    shot.transforms_snapshot, self.config.world_frame, shot.frame_name_image_sensor
+                )
+            ),
+        )
+
     def _snapshot(self):
         state = self._call(lambda: self._state.get_robot_state(timeout=self.config.rpc_timeout))
         return state.kinematic_state.transforms_snapshot
@@ -360,16 +372,7 @@ class SpotDriver(RobotDriver):
         color, depth = self._get_images([cfg.color_source, cfg.depth_source])
         rgb = decode_rgb(color)
         depth_m = decode_depth(depth, cfg.max_depth)
-        world_T_cam = compose(
-            self._world_T_frame(),
-            from_se3(
-                frame_helpers.get_a_tform_b(
-                    color.shot.transforms_snapshot,
-                    cfg.world_frame,
-                    color.shot.frame_name_image_sensor,
-                )
-            ),
-        )
+        world_T_cam = self._world_T_sensor(color)
         stamp = color.shot.acquisition_time.seconds + color.shot.acquisition_time.nanos * 1e-9
         frame = CameraFrame(
             rgb, depth_m, _intrinsics(color.source), world_T_cam, stamp, extras={"robot": "spot"}
@@ -382,16 +385,7 @@ class SpotDriver(RobotDriver):
         cfg = self.config
         for resp in self._get_images(list(cfg.cloud_sources or [cfg.depth_source])):
             depth_m = decode_depth(resp, cfg.max_depth)
-            world_T_sensor = compose(
-                self._world_T_frame(),
-                from_se3(
-                    frame_helpers.get_a_tform_b(
-                        resp.shot.transforms_snapshot,
-                        cfg.world_frame,
-                        resp.shot.frame_name_image_sensor,
-                    )
-                ),
-            )
+            world_T_sensor = self._world_T_sensor(resp)
             self._add_to_cloud(depth_to_points(depth_m, _intrinsics(resp.source), world_T_sensor))
         pts = self._cloud
         if region is not None:
