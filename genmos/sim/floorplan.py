@@ -27,6 +27,11 @@ SMALL_PIECE_M2 = 0.3  # unnamed on a large floor
 COLUMN_IN = 2.7  # width of a column of the spot list (inches)
 
 
+def _spot_label(ax, x: float, y: float, text: str, ha: str, va: str, color: str, size: float):
+    """A spot's number on the plan: bold, above the spot markers."""
+    ax.text(x, y, text, ha=ha, va=va, color=color, fontsize=size, fontweight="bold", zorder=7)
+
+
 def _number_ranges(numbers: list[int]) -> str:
     """1, 2, 3, 5 -> '1-3,5'."""
     out, start = [], numbers[0]
@@ -158,31 +163,13 @@ def draw(scenario: Scenario, output: str | Path, dpi: int = 100) -> Path:
         for numbers in places.values():
             x, y, _ = scenario.spots[numbers[0] - 1].position
             ax.plot(x, y, "o", ms=6, mfc="#d1495b", mec="white", mew=0.8, zorder=6)
-            ax.text(
-                x + 0.09,
-                y + 0.04,
-                _number_ranges(numbers),
-                ha="left",
-                va="bottom",
-                color="#8e1b2c",
-                fontsize=6,
-                fontweight="bold",
-                zorder=7,
+            _spot_label(
+                ax, x + 0.09, y + 0.04, _number_ranges(numbers), "left", "bottom", "#8e1b2c", 6
             )
     for k, spot in enumerate(scenario.spots if not large else (), 1):
         x, y, z = spot.position
         ax.plot(x, y, "o", ms=13, mfc="#d1495b", mec="white", mew=1.5, zorder=6)
-        ax.text(
-            x,
-            y,
-            str(k),
-            ha="center",
-            va="center",
-            color="white",
-            fontsize=8,
-            fontweight="bold",
-            zorder=7,
-        )
+        _spot_label(ax, x, y, str(k), "center", "center", "white", 8)
     s = scenario.robot_start
     ax.plot(
         s.x, s.y, "s", ms=14, mfc="#2e8b57", mec="white", mew=1.5, zorder=6, label="robot start"
