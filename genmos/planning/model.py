@@ -115,13 +115,7 @@ class MosPolicy(pomdp_py.RolloutPolicy):
             for tg in unfound:
                 if row[tg]:
                     return FIND
-        node = t.node_of[state.view]
-        if t.local_rows is not None:
-            local = t.local_rows[node]
-            for tg in unfound:
-                if local[tg]:
-                    return STAY
-        return self._closer(node, unfound)
+        return self._stay_or_closer(state.view, unfound)
 
     def _observed_rollout(self, state: MosState):
         """The ``observed`` rollout: Find from the last observation, else head for the goal."""
@@ -136,11 +130,17 @@ class MosPolicy(pomdp_py.RolloutPolicy):
                     return FIND
         goal = t.rollout_goal(state.targets)
         unfound = [g for k, g in enumerate(goal) if not state.found >> k & 1]
-        node = t.node_of[state.view]
+        return self._stay_or_closer(state.view, unfound)
+
+    def _stay_or_closer(self, view: int, unfound: list[int]):
+        """Both rollouts' last resort: Stay if a local search at ``view``'s node would cover a
+        cell of ``unfound``, else a Move closer to them."""
+        t = self.t
+        node = t.node_of[view]
         if t.local_rows is not None:
             local = t.local_rows[node]
-            for g in unfound:
-                if local[g]:
+            for tg in unfound:
+                if local[tg]:
                     return STAY
         return self._closer(node, unfound)
 
