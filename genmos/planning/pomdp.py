@@ -47,37 +47,37 @@ class Move(pomdp_py.Action):
         return f"Move({self.node})"
 
 
-class Find(pomdp_py.Action):
+class _Sole(pomdp_py.Action):
+    """An action without arguments: every instance of its class is the same action, with the
+    class's fixed hash."""
+
+    _hash: int
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return isinstance(other, type(self))
+
+    def __repr__(self):
+        return f"{type(self).__name__}()"
+
+
+class Find(_Sole):
     """Declare found every target in the current view."""
 
     name = "find"
-
-    def __hash__(self):
-        return 7919
-
-    def __eq__(self, other):
-        return isinstance(other, Find)
-
-    def __repr__(self):
-        return "Find()"
+    _hash = 7919
 
 
 FIND = Find()
 
 
-class Stay(pomdp_py.Action):
+class Stay(_Sole):
     """Stay here and search locally (the 2D global model's hand-over to a 3D local search)."""
 
     name = "stay"
-
-    def __hash__(self):
-        return 7927
-
-    def __eq__(self, other):
-        return isinstance(other, Stay)
-
-    def __repr__(self):
-        return "Stay()"
+    _hash = 7927
 
 
 STAY = Stay()
