@@ -9,15 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hierarchy_helpers import (
-    SEED,
-    START,
-    ScriptedPlanner,
-    answer,
-    far_node,
-    make_search,
-    step,
-)
+from hierarchy_helpers import SEED, START, ScriptedPlanner, answer, far_node, make_search, step
 
 from genmos.agent import Observation, RegionRequest
 from genmos.bench.hier import make_lobby
