@@ -214,26 +214,27 @@ def _reads(*keys: str) -> tuple[str, ...]:
     return ("mission", "stats", "wake", "trace", *keys)
 
 
-class ConnectRobot(AsyncBehaviour):
+class _SetUp(AsyncBehaviour):
+    """A set-up call whose result is not used: it succeeds once the call returns."""
+
+    def finish(self, value) -> Status:
+        return Status.SUCCESS
+
+
+class ConnectRobot(_SetUp):
     reads = _reads("driver")
     what = "robot connect()"
 
     def prepare(self):
         return self.bb.driver.connect
 
-    def finish(self, value) -> Status:
-        return Status.SUCCESS
 
-
-class SetupDetector(AsyncBehaviour):
+class SetupDetector(_SetUp):
     reads = _reads("detector")
     what = "detector setup()"
 
     def prepare(self):
         return self.bb.detector.setup
-
-    def finish(self, value) -> Status:
-        return Status.SUCCESS
 
 
 class AcquireMap(AsyncBehaviour):
