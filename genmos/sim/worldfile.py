@@ -74,14 +74,18 @@ def _ordered(lo, hi, key: str = "max") -> None:
         )
 
 
-class _Rect(_Section):
-    min: XY = Field(description="lowest corner [x, y] (m)")
-    max: XY = Field(description="highest corner [x, y] (m)")
+class _MinMax(_Section):
+    """A section with corners ``min`` and ``max`` (given by the subclass), checked in order."""
 
     @model_validator(mode="after")
     def _check_order(self):
         _ordered(self.min, self.max)
         return self
+
+
+class _Rect(_MinMax):
+    min: XY = Field(description="lowest corner [x, y] (m)")
+    max: XY = Field(description="highest corner [x, y] (m)")
 
 
 # --- floor and walls -----------------------------------------------------------------------------
@@ -188,14 +192,9 @@ class Wall(_Section):
 # --- furniture -----------------------------------------------------------------------------------
 
 
-class BoxSpec(_Section):
+class BoxSpec(_MinMax):
     min: Vec3 = Field(description="lowest corner [x, y, z] (m)")
     max: Vec3 = Field(description="highest corner [x, y, z] (m)")
-
-    @model_validator(mode="after")
-    def _check_order(self):
-        _ordered(self.min, self.max)
-        return self
 
 
 class TableSpec(_Rect):
