@@ -22,12 +22,32 @@ def _vec3(value, name: str) -> np.ndarray:
     return arr
 
 
-@dataclass(frozen=True)
-class Pose:
+class _ArrayPair:
+    """Equality and hash by the values of two numpy fields (named in ``_pair``), which numpy
+    arrays do not give: a value equals another of the same class with equal arrays."""
+
+    _pair: tuple[str, str]
+
+    def __eq__(self, other) -> bool:
+        a, b = self._pair
+        return (
+            isinstance(other, type(self))
+            and np.array_equal(getattr(self, a), getattr(other, a))
+            and np.array_equal(getattr(self, b), getattr(other, b))
+        )
+
+    def __hash__(self) -> int:
+        a, b = self._pair
+        return hash((tuple(getattr(self, a)), tuple(getattr(self, b))))
+
+
+@dataclass(frozen=True, eq=False)
+class Pose(_ArrayPair):
     """A 6-DoF pose: position (m) and orientation as a unit quaternion (x, y, z, w)."""
 
     position: np.ndarray
     quaternion: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    _pair = ("position", "quaternion")
 
     def __post_init__(self):
         object.__setattr__(self, "position", _vec3(self.position, "position"))
@@ -67,16 +87,6 @@ class Pose:
             raise ValueError(f"pose: expected [x, y, z, qx, qy, qz, qw], got {len(values)} numbers")
         return cls(values[:3], values[3:])
 
-    def __eq__(self, other) -> bool:
-        return (
-            isinstance(other, Pose)
-            and np.array_equal(self.position, other.position)
-            and np.array_equal(self.quaternion, other.quaternion)
-        )
-
-    def __hash__(self) -> int:
-        return hash((tuple(self.position), tuple(self.quaternion)))
-
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> Pose:
     """The optical-frame camera pose at ``eye`` whose +z axis points at ``target``."""
@@ -106,11 +116,12 @@ def yaw_pitch_pose(eye, yaw: float, pitch: float) -> Pose:
 
 
 @dataclass(frozen=True, eq=False)
-class Box3D:
+class Box3D(_ArrayPair):
     """An axis-aligned box in the world: centre and full size (m)."""
 
     center: np.ndarray
     size: np.ndarray
+    _pair = ("center", "size")
 
     def __post_init__(self):
         object.__setattr__(self, "center", _vec3(self.center, "box.center"))
@@ -120,16 +131,6 @@ class Box3D:
                 f"box.size: expected 3 positive numbers in metres, got {size.tolist()}"
             )
         object.__setattr__(self, "size", size)
-
-    def __eq__(self, other) -> bool:
-        return (
-            isinstance(other, Box3D)
-            and np.array_equal(self.center, other.center)
-            and np.array_equal(self.size, other.size)
-        )
-
-    def __hash__(self) -> int:
-        return hash((tuple(self.center), tuple(self.size)))
 
     @property
     def min(self) -> np.ndarray:
