@@ -13,11 +13,12 @@ was, and other robots are untouched. Only the transport rejects a message above 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent import futures
 from pathlib import Path
 from typing import Any
@@ -270,9 +271,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     # -- the search loop -------------------------------------------------------------------
     @_rpc(pb.PlanActionReply)
     def PlanAction(self, request, context):
-        session = self.registry.get(request.robot_id, self._owner(context))
-        with session.locked(self.lock_timeout_s):
-            agent = session.require_agent()
+        with self._agent_session(request, context) as (session, agent):
             if session.pending is not None:
                 p = session.pending
                 raise SessionError(
@@ -347,9 +346,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     # -- read-only views -------------------------------------------------------------------
     @_rpc(pb.GetObjectBeliefsReply)
     def GetObjectBeliefs(self, request, context):
-        session = self.registry.get(request.robot_id, self._owner(context))
-        with session.locked(self.lock_timeout_s):
-            agent = session.require_agent()
+        with self._agent_session(request, context) as (session, agent):
             summaries = agent.beliefs()
             ids = list(request.object_ids) or list(summaries)
             grid = agent.belief_grid()
@@ -399,9 +396,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
 
     @_rpc(pb.GetRobotBeliefReply)
     def GetRobotBelief(self, request, context):
-        session = self.registry.get(request.robot_id, self._owner(context))
-        with session.locked(self.lock_timeout_s):
-            agent = session.require_agent()
+        with self._agent_session(request, context) as (session, agent):
             reply = pb.GetRobotBeliefReply(done=bool(agent.done))
             if session.pose is not None:
                 reply.camera_pose.CopyFrom(convert.pose_to_pb(session.pose))
@@ -454,6 +449,14 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                     self.streams -= 1
 
     # -- helpers ---------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _agent_session(self, request, context) -> Iterator[tuple[Session, Any]]:
+        """The caller's session of ``request.robot_id``, locked, and its agent (a SessionError
+        if it has none yet)."""
+        session = self.registry.get(request.robot_id, self._owner(context))
+        with session.locked(self.lock_timeout_s):
+            yield session, session.require_agent()
+
     def _owner(self, context) -> str:
         """The principal of this call: sessions belong to the one that created them."""
         return principal(context, self.tokens_checked)
