@@ -12,14 +12,13 @@ local views at 0.3-1.2 m). The detector is truthful (centre in frustum and in li
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from statistics import mean
 
 import numpy as np
 
-from genmos.agent import MoveAction, Observation, RegionRequest
-from genmos.bench.room import motion_time
+from genmos.agent import Observation, RegionRequest
+from genmos.bench.room import act
 from genmos.geometry import Box3D, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.hierarchy import HierarchicalSearch
@@ -131,13 +130,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
                 Observation(pose, point_cloud=world.points[inside], action_id=action.action_id)
             )
             continue
-        elapsed = 0.0
-        if isinstance(action, MoveAction):
-            elapsed = motion_time(pose, action.viewpoint)
-            pose = action.viewpoint
-        agent.update(
-            Observation(pose, world.detect(pose), action_id=action.action_id, elapsed_s=elapsed)
-        )
+        pose = act(agent, pose, action, lambda p: (p, world.detect(p)))
         volume = CAMERA.visible_volume(pose, agent.map_grid, agent.map_occ)
         seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
         steps += 1
@@ -213,7 +206,7 @@ def main(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from genmos.bench.executor import print_execution
+    from genmos.bench.executor import finish_bench
 
     console = Console()
     result = run(args.trials, args.seed, workers=args.workers, address=args.ray, progress=True)
@@ -237,9 +230,4 @@ def main(args) -> int:
             row["spot"], str(row["trials"]), str(row["successes"]), f"{row['mean_s']:.1f}"
         )
     console.print(spots_t)
-    bad = print_execution(result["execution"], console)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)  # the keys, and per_trial for each trial
-        console.print(f"wrote {args.json}")
-    return 1 if bad else 0
+    return finish_bench(result, args.json, console)

@@ -20,14 +20,13 @@ within 0.2 m of the truth (:mod:`genmos.judging`); a Find farther off counts as 
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import dataclass, replace
 from statistics import mean, median
 
 import numpy as np
 
-from genmos.agent import MoveAction, Observation
-from genmos.bench.room import REGION, TARGET_SIDE, Room, make_room, motion_time, start_pose
+from genmos.agent import Observation
+from genmos.bench.room import REGION, TARGET_SIDE, Room, act, make_room, start_pose
 from genmos.geometry import Box3D, Pose
 from genmos.judging import false_finds, judge_find
 from genmos.local3d.agent import LocalSearchAgent
@@ -192,14 +191,7 @@ def run_trial(
     steps, sims = 0, []
     while steps < max_steps and not agent.done and agent.elapsed_s < BUDGET_S:
         action = agent.plan()
-        elapsed = 0.0
-        if isinstance(action, MoveAction):
-            elapsed = motion_time(pose, action.viewpoint)
-            pose = action.viewpoint
-        reported, detections = observe(pose)
-        agent.update(
-            Observation(reported, detections, action_id=action.action_id, elapsed_s=elapsed)
-        )
+        pose = act(agent, pose, action, observe)
         steps += 1
         if "num_sims" in agent.last_stats and agent.last_stats.get("planning_time", 0) > 0:
             sims.append(agent.last_stats["num_sims"] / agent.last_stats["planning_time"])
@@ -390,7 +382,7 @@ def print_table(result: dict, console) -> None:
 def main(args) -> int:
     from rich.console import Console
 
-    from genmos.bench.executor import print_execution
+    from genmos.bench.executor import finish_bench
 
     console = Console()
     result = run(
@@ -405,9 +397,4 @@ def main(args) -> int:
     )
     print_table(result, console)
     console.print(f"target placement: {args.placement}")
-    bad = print_execution(result["execution"], console)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
-        console.print(f"wrote {args.json}")
-    return 1 if bad else 0
+    return finish_bench(result, args.json, console)
