@@ -29,9 +29,10 @@ def test_a_search_after_the_warm_up_compiles_nothing_new():
 
 
 def test_ctrl_c_during_the_warm_up_ends_the_run_before_any_plugin_exists(monkeypatch):
+    from mission_fakes import ScriptedDriver, fake_mission, fake_registry
+
     from genmos.local3d import warmup
     from genmos.mission.runner import run_mission
-    from mission_fakes import ScriptedDriver, fake_mission, fake_registry
 
     def interrupted(force: bool = False) -> float:
         raise KeyboardInterrupt
