@@ -284,7 +284,8 @@ def test_frustum_boxes_hold_every_voxel_centre_in_the_frustum():
     poses = [look_at(c, c + rng.normal(size=3)) for c in cams]
     rots = np.array([p.rotation.T for p in poses])
     local = CAMERA.corners(Pose(np.zeros(3)))
-    blo, bhi = frustum_boxes(local, cams, rots, grid.lo, 0.1, side)
+    world = np.einsum("cj,vjk->vck", local, rots) + cams[:, None, :]
+    blo, bhi = frustum_boxes(world, grid.lo, 0.1, side)
     idx = np.argwhere(np.ones((side,) * 3, bool))
     for v, pose in enumerate(poses):
         inside = CAMERA.in_frustum(pose, centers)

@@ -18,7 +18,7 @@ import numpy as np
 from genmos.geometry import Pose
 from genmos.local3d import morton
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.visibility import frustum_mask, lines_clear
+from genmos.local3d.visibility import frustum_boxes, frustum_mask, lines_clear
 
 
 @dataclass(frozen=True)
@@ -135,9 +135,7 @@ class FrustumCamera:
                 f"occupancy: expected a {side}^3 grid at level {level} (the grid's size "
                 f"{grid.size} >> level), got shape {occ.shape}"
             )
-        corners = self.corners(pose)
-        blo = np.clip(np.floor((corners.min(axis=0) - grid.lo) / vs).astype(np.int64), 0, side)
-        bhi = np.clip(np.ceil((corners.max(axis=0) - grid.lo) / vs).astype(np.int64) + 1, 0, side)
+        (blo,), (bhi,) = frustum_boxes(self.corners(pose)[None], grid.lo, vs, side)
         if np.any(bhi <= blo):
             return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
         mask = frustum_mask(

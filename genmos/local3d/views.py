@@ -205,7 +205,8 @@ def build_views(
         [np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1)), current_pose.rotation.T[None]]
     )
     local = camera.corners(Pose(np.zeros(3)))  # the camera frame's corners
-    blo, bhi = frustum_boxes(local, cams, rots, grid.lo, grid.voxel_size(level), side)
+    world = np.einsum("cj,vjk->vck", local, rots) + cams[:, None, :]
+    blo, bhi = frustum_boxes(world, grid.lo, grid.voxel_size(level), side)
     table = view_table(
         np.ascontiguousarray(occ),
         grid.lo,
@@ -226,12 +227,15 @@ def build_views(
         dirs, np.ascontiguousarray(graph.positions, dtype=np.float64), d, centers, visible,
         float(np.cos(np.radians(find_angle_deg))),
     )  # fmt: skip
-    cone = np.vstack([cone, np.zeros((1, side**3), dtype=bool)])
-    cone[-1] = find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0]
     # Rows are read-only views of the tables (indexed like bytes), not copies: the copies were
     # a third of a server session's memory.
     rows = [memoryview(row).toreadonly() for row in table]
-    find_visible = visible & cone
+    find_visible = np.empty_like(visible)
+    np.logical_and(visible[:-1], cone, out=find_visible[:-1])  # the node views
+    np.logical_and(
+        visible[-1], find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0],
+        out=find_visible[-1],
+    )  # fmt: skip
     find_rows = [memoryview(row).toreadonly() for row in find_visible.view(np.uint8)]
     return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
 

@@ -191,14 +191,12 @@ def view_table(occ, lo, vs, cams, rots, tan_h, tan_v, near, far, blo, bhi, surfa
     return out
 
 
-def frustum_boxes(local_corners, cams, rots, lo, vs, side):
+def frustum_boxes(corners, lo, vs, side):
     """Each frustum's box of voxels [blo, bhi) (two (V, 3) int64 arrays), clipped to a grid of
-    ``side`` voxels a side: the voxels whose centres can lie in the frustum, from its corners
-    (``local_corners`` (8, 3) in the camera frame; ``rots`` world-to-camera, as in
-    :func:`view_table`). The box reaches at least half a voxel past every corner."""
-    world = np.einsum("cj,vjk->vck", local_corners, rots) + cams[:, None, :]
-    blo = np.floor((world.min(axis=1) - lo) / vs).astype(np.int64)
-    bhi = np.ceil((world.max(axis=1) - lo) / vs).astype(np.int64) + 1
+    ``side`` voxels a side: the voxels whose centres can lie in the frustum, from its world
+    ``corners`` (V, 8, 3). The box reaches at least half a voxel past every corner."""
+    blo = np.floor((corners.min(axis=1) - lo) / vs).astype(np.int64)
+    bhi = np.ceil((corners.max(axis=1) - lo) / vs).astype(np.int64) + 1
     return np.clip(blo, 0, side), np.clip(bhi, 0, side)
 
 
