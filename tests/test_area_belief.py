@@ -39,14 +39,14 @@ def expected_2d(hs: HierarchicalSearch, log3d: np.ndarray, factor: np.ndarray) -
 
 
 def seen_mask(hs: HierarchicalSearch, pose) -> np.ndarray:
-    volume = CAMERA.visible_volume(pose, hs.map_grid, hs.map_occ, surface=True)
-    seen = np.zeros((hs.map_grid.size,) * 3, bool)
+    volume = hs.map_occ.visible_volume(CAMERA, pose, surface=True)
+    seen = np.zeros(hs.map_grid.shape, bool)
     seen[tuple(volume.coords.T)] = True
     return seen
 
 
 def box_mask(hs: HierarchicalSearch, box: Box3D) -> np.ndarray:
-    m = np.zeros((hs.map_grid.size,) * 3, bool)
+    m = np.zeros(hs.map_grid.shape, bool)
     m[tuple(hs.map_grid.box_voxels(box.min, box.max).T)] = True
     return m
 

@@ -44,9 +44,9 @@ def test_a_local_search_sees_the_map_occupancy_voxel_for_voxel(world):  # noqa: 
     agent = hs._create_local(box, points_in(world, box))
     off = np.array(agent.grid.offset)
     assert np.allclose(agent.grid.lo, hs.map_grid.lo + off * hs.map_grid.resolution, atol=1e-12)
-    m, n = agent.grid.size, hs.map_grid.size
+    m, n = agent.grid.size, hs.map_grid.shape
     local = agent.occupancy.dense(0)
-    in_map = [slice(off[i], min(off[i] + m, n)) for i in range(3)]
+    in_map = [slice(off[i], min(off[i] + m, n[i])) for i in range(3)]
     mapped = hs.map_occ.dense(0)[tuple(in_map)]
     part = local[tuple(slice(0, s) for s in mapped.shape)]
     # the local cloud is the box's points (the map has all): compare where the box is
@@ -58,11 +58,13 @@ def test_a_local_search_sees_the_map_occupancy_voxel_for_voxel(world):  # noqa: 
 
 
 def test_the_map_grid_is_the_local_voxels_times_a_power_of_two():
-    from genmos.global2d.hierarchy import _map_grid
+    from genmos.global2d.areamap import map_grid
 
     lo, hi = np.zeros(3), np.array([5.0, 5.0, 1.5])
-    assert _map_grid(lo, hi, 0.1, 0.1).resolution == 0.1
-    assert _map_grid(lo, hi, 0.1, 0.2).resolution == 0.2  # never finer than the local voxels
-    assert _map_grid(lo, hi, 0.15, 0.1).resolution == 0.2
-    big = _map_grid(lo, np.array([30.0, 30.0, 2.0]), 0.1, 0.1)  # 128 a side at most
-    assert big.size == 128 and big.resolution == pytest.approx(0.4) and big.extent >= 30.0
+    assert map_grid(lo, hi, 0.1, 0.1).resolution == 0.1
+    assert map_grid(lo, hi, 0.1, 0.2).resolution == 0.2  # never finer than the local voxels
+    assert map_grid(lo, hi, 0.15, 0.1).resolution == 0.2
+    # no cap: a 40 x 40 m floor keeps the local 0.1 m voxels (the capped cube had 0.4 m)
+    big = map_grid(lo, np.array([40.0, 40.0, 1.5]), 0.1, 0.1)
+    assert big.resolution == 0.1 and big.shape == (416, 416, 16)
+    assert np.all(big.hi >= [40.0, 40.0, 1.5])

@@ -120,7 +120,10 @@ def test_hand_over_with_an_occupancy_prior_keeps_the_marginal(world):
     blocks = hs.map_occ.dense(2)
     on_map = np.repeat(np.repeat(np.repeat(blocks, 4, 0), 4, 1), 4, 2)
     off, m = np.array(agent.grid.offset) - np.array(hs.map_grid.offset), agent.grid.size
-    boosted = on_map[tuple(slice(o, o + m) for o in off)] & agent.region
+    part = on_map[tuple(slice(o, o + m) for o in off)]  # the map box ends below the octree's top
+    boosted = np.zeros((m,) * 3, bool)
+    boosted[tuple(slice(0, s) for s in part.shape)] = part
+    boosted &= agent.region
     cm = ColumnMap(hs.region, agent.grid, agent.region)
     mixed = [
         c
@@ -155,7 +158,7 @@ def test_cells_cut_by_the_local_box_get_only_their_share(world):
 def visible_fraction(hs: HierarchicalSearch, pose) -> np.ndarray:
     """Per cell: the fraction of its column's in-area map voxels in the 3D field of view, counted
     voxel by voxel (independently of ColumnMap)."""
-    volume = CAMERA.visible_volume(pose, hs.map_grid, hs.map_occ, surface=True)
+    volume = hs.map_occ.visible_volume(CAMERA, pose, surface=True)
     mask = hs.columns.mask
     all_vox = np.argwhere(mask)
     cells_all, inside_all = hs.region.cell_of(hs.map_grid.center(all_vox)[:, :2])

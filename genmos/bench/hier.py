@@ -131,7 +131,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
             )
             continue
         pose = act(agent, pose, action, lambda p: (p, world.detect(p)))
-        volume = CAMERA.visible_volume(pose, agent.map_grid, agent.map_occ)
+        volume = agent.map_occ.visible_volume(CAMERA, pose)
         seen_cells |= agent.columns.seen_fraction(volume.coords).reshape(agent.region.shape) >= 0.2
         steps += 1
     found = agent.found().get("cat")

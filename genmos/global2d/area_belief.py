@@ -1,6 +1,8 @@
 """AreaBelief: the belief of record of a hierarchical search, and how the other beliefs follow it.
 
-One 3D belief per target over the whole area, on the coarse map grid, kept as log values. The
+One 3D belief per target over the whole area, on the map grid (a box of voxels at the local
+search's resolution whatever the area, :class:`~genmos.global2d.areamap.MapGrid`), kept as log
+values. The
 2D belief of the global planner is its column marginal; a local search's belief is a slice of it
 (the local octree sits on the map grid by whole voxels, :meth:`VoxelGrid.on`), and what the local
 search learns is written back into the slice. So the 2D belief and a local belief never drift
@@ -10,7 +12,7 @@ A camera frame that no local search takes is folded in on the map grid: the seen
 multiplied by beta, the seen voxels a detection labels by alpha (a box's seen voxels, or all the
 seen voxels for a label-only detection; a voxel nobody saw keeps its value, as in the paper's
 3D update). Seeing the same voxels again lowers only them again, not the unseen rest of their
-columns.
+columns. Folding a frame touches only the voxels the camera saw, whatever the area.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from genmos.global2d.areamap import MapGrid
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.project import ColumnMap
 from genmos.local3d.camera import VisibleVolume
@@ -39,7 +42,8 @@ class AreaBelief:
 
     def __init__(self, columns: ColumnMap, weights: Mapping[str, np.ndarray], search: np.ndarray):
         self.columns = columns
-        self.grid: VoxelGrid = columns.grid
+        self.grid: MapGrid = columns.grid
+        self.shape: tuple[int, int, int] = tuple(columns.mask.shape)
         self.log3d: dict[str, np.ndarray] = {}
         for oid, w in weights.items():
             with np.errstate(divide="ignore"):
@@ -76,35 +80,44 @@ class AreaBelief:
         the voxels under ``skip`` (the active local search's octree, which writes back what it
         saw there) are left alone. Returns, per target, a detection that labelled a seen voxel of
         the search."""
-        shape = (self.grid.size,) * 3
-        seen = np.zeros(shape, dtype=bool)
-        seen[tuple(volume.coords.T)] = True
+        shape = self.shape
+        seen = np.unique(np.ravel_multi_index(tuple(np.asarray(volume.coords).T), shape))
         log_beta, log_alpha = np.log(model.beta), np.log(model.alpha)
-        keep = np.zeros(shape, dtype=bool)
-        if skip is not None:
-            keep[self._slices(skip)[0]] = True
+        if skip is not None:  # the seen voxels under the local octree keep their values
+            map_sl, _ = self._slices(skip)
+            sx, sy, sz = np.unravel_index(seen, shape)
+            under = np.ones(len(seen), dtype=bool)
+            for axis, sl in zip((sx, sy, sz), map_sl, strict=True):
+                under &= (axis >= sl.start) & (axis < sl.stop)
+            free = seen[~under]
+        else:
+            free = seen
+        boxes: dict[int, np.ndarray] = {}  # per detection with a box: its seen voxels (sorted)
         detected = {}
         for oid in object_ids:
-            log3d = self.log3d[oid]
-            finite = np.isfinite(log3d)
-            labelled = np.zeros(shape, dtype=bool)
-            for det in detections:
+            log3d = self.log3d[oid].reshape(-1)
+            labelled = np.zeros(len(seen), dtype=bool)  # over ``seen``
+            for k, det in enumerate(detections):
                 if det.object_id != oid:
                     continue
                 if det.box is None:
-                    lab = seen
+                    lab = np.ones(len(seen), dtype=bool)
                 else:
-                    lab = np.zeros(shape, dtype=bool)
-                    lab[tuple(self.grid.box_voxels(det.box.min, det.box.max).T)] = True
-                    lab &= seen
-                if (lab & finite).any():
+                    if k not in boxes:
+                        in_box = self.grid.box_voxels(det.box.min, det.box.max)
+                        flat = np.ravel_multi_index(tuple(in_box.T), shape) if len(in_box) else []
+                        boxes[k] = np.isin(seen, flat)
+                    lab = boxes[k]
+                if np.isfinite(log3d[seen[lab]]).any():
                     detected[oid] = det
                 labelled |= lab
             if model.derived:  # alpha per frame (DetectorModel.alpha_for)
-                log_alpha = np.log(model.alpha_for(int(labelled.sum()), int(seen.sum())))
-            add = np.where(labelled, log_alpha, np.where(seen, log_beta, 0.0))
-            change = finite & ~keep
-            log3d[change] += add[change]
+                log_alpha = np.log(model.alpha_for(int(labelled.sum()), len(seen)))
+            add = np.where(labelled, log_alpha, log_beta)
+            if skip is not None:
+                add = add[~under]
+            finite = np.isfinite(log3d[free])
+            log3d[free[finite]] += add[finite]
         return detected
 
     # ----------------------------------------------------------------------------- local slices
@@ -115,7 +128,7 @@ class AreaBelief:
     def _slices(self, grid: VoxelGrid) -> tuple[tuple[slice, ...], tuple[slice, ...]]:
         """(map slices, slices of ``grid`` at :meth:`_level`) of the map voxels under ``grid``."""
         j = self._level(grid)
-        side, n = grid.size >> j, self.grid.size
+        side, n = grid.size >> j, np.asarray(self.shape)
         start = (np.asarray(grid.offset) >> j) - np.asarray(self.grid.offset)
         lo, hi = np.clip(start, 0, n), np.clip(start + side, 0, n)
         return (

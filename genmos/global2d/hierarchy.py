@@ -13,7 +13,8 @@ the routing of actions and frames between the levels; the local searches themsel
             are found, or its step budget ends.
 
 Under the 2D belief lies the belief of record (:class:`~genmos.global2d.area_belief.AreaBelief`):
-one 3D belief per target over the whole area on the coarse map (0.1 m voxels). The 2D belief is
+one 3D belief per target over the whole area on the map (:mod:`genmos.global2d.areamap`: a box
+of voxels at the local search's 0.1 m, or the config's ``map_resolution``, at any area). The 2D belief is
 its column marginal; a local search's belief is a slice of it, taken at hand-over and again at
 every resume, and the frames the local search takes are written back into it, so the 2D and the
 local beliefs agree over the local box. Local octrees sit on the map grid by whole voxels.
@@ -44,6 +45,7 @@ from genmos.agent import (
 )
 from genmos.geometry import Box3D, Pose
 from genmos.global2d.area_belief import AreaBelief
+from genmos.global2d.areamap import AreaMap, map_grid, prior_weights
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
@@ -52,10 +54,8 @@ from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
 from genmos.local3d.agent import LocalSearchAgent
-from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import UNCHANGED, UpdateReport, same_pose
-from genmos.local3d.occupancy import OccupancyOctree, load_points
-from genmos.local3d.prior import prior_belief, region_mask
+from genmos.local3d.occupancy import load_points
 from genmos.local3d.views import most_mass_views
 from genmos.planning.planners import PlanningContext, make_planner
 from genmos.planning.pomdp import Find, Stay
@@ -63,23 +63,6 @@ from genmos.planning.tables import Tables
 
 # global views look 20 deg down (furniture tops) and 50 deg down (the floor near the robot)
 GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
-
-
-def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float, local: float) -> VoxelGrid:
-    """The smallest power-of-two cube (<= 128 a side) covering the area, its voxels the local
-    voxels (``local`` m) times a power of two, at least ``resolution`` (doubled again if the area
-    needs it), so local octrees sit on it by whole voxels."""
-    extent = float(np.max(hi - lo))
-    res = local
-    while res < resolution * (1 - 1e-9):
-        res *= 2
-    size = 1
-    while size * res < extent:
-        if size < 128:
-            size *= 2
-        else:
-            res *= 2
-    return VoxelGrid((lo[0], lo[1], lo[2]), res, size)
 
 
 class HierarchicalSearch(SearchAgent):
@@ -127,15 +110,17 @@ class HierarchicalSearch(SearchAgent):
             config.occlusion_band,
             config.robot_radius,
         )
-        self.map_grid = _map_grid(lo, hi, config.map_resolution, config.local.resolution)
-        self.map_occ = OccupancyOctree(self.map_grid)
+        # the map of the whole area: a box of voxels at the local resolution (or the config's
+        # map_resolution), whatever the area
+        self.map_grid = map_grid(lo, hi, config.map_resolution, config.local.resolution)
+        self.map_occ = AreaMap(self.map_grid)
         self.map_occ.add_points(self.points)
-        map_mask = region_mask(self.map_grid, (lo, hi))
+        map_mask = self.map_grid.box_mask(lo, hi)
         self.columns = ColumnMap(self.region, self.map_grid, map_mask)
         search = self.region.search.ravel() & self.columns.cells_with_voxels()
         cell = self.columns.voxel_cell
         in_search = (cell >= 0) & search[np.maximum(cell, 0)]
-        # The belief of record: one 3D belief per target over the whole area on the coarse map;
+        # The belief of record: one 3D belief per target over the whole area on the map;
         # the 2D belief is its column marginal (repeated views of the same voxels lower a cell
         # only as much as they lower what is really left there).
         self.area_belief = AreaBelief(
@@ -174,7 +159,7 @@ class HierarchicalSearch(SearchAgent):
         self._find_failed = False  # the last global Find found nothing
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
-        """Prior weights of one target over the coarse map, from its named prior (plugin priors
+        """Prior weights of one target over the map, from its named prior (plugin priors
         included): the local searches take their beliefs from it."""
         if target.prior == "values":
             raise ValueError(
@@ -182,7 +167,7 @@ class HierarchicalSearch(SearchAgent):
                 "hierarchical search needs a prior over the whole area (from-file with a .npz of "
                 "points and values, or a plugin)"
             )
-        return prior_belief(target, map_mask, self.map_grid, self.map_occ, self.registry).dense(0)
+        return prior_weights(target, map_mask, self.map_grid, self.map_occ, self.registry)
 
     # ----------------------------------------------------------------------------- facade
     @property
@@ -247,7 +232,7 @@ class HierarchicalSearch(SearchAgent):
         return np.column_stack([xy, np.zeros(len(xy))]), p[tuple(cells.T)]
 
     def belief3d(self, object_id: str) -> tuple[np.ndarray, np.ndarray]:
-        """The 3D belief over the whole area on the coarse map (the 2D belief is its column
+        """The 3D belief over the whole area on the map (the 2D belief is its column
         marginal): voxel centres (K, 3) with non-zero probability and their probabilities."""
         if object_id not in self.area_belief.log3d:
             raise KeyError(
@@ -429,9 +414,8 @@ class HierarchicalSearch(SearchAgent):
 
     def _view_voxels(self, pose: Pose) -> np.ndarray:
         """Flat indices of the in-area map voxels the camera sees from ``pose``."""
-        coords = self.camera.visible_volume(pose, self.map_grid, self.map_occ, surface=True).coords
-        m = self.map_grid.size
-        flat = (coords[:, 0] * m + coords[:, 1]) * m + coords[:, 2]
+        coords = self.map_occ.visible_volume(self.camera, pose, surface=True).coords
+        flat = np.ravel_multi_index(tuple(coords.T), self.map_grid.shape)
         return flat[self.columns.voxel_cell.ravel()[flat] >= 0]
 
     def _view_fractions(self) -> np.ndarray:
@@ -539,9 +523,7 @@ class HierarchicalSearch(SearchAgent):
     def _fold(self, observation: Observation, local: LocalSearchAgent | None) -> None:
         """Fold a frame into the record: on the map grid, except the voxels under ``local`` (the
         local search that took the frame), which take what it now believes there."""
-        volume = self.camera.visible_volume(
-            observation.camera_pose, self.map_grid, self.map_occ, surface=True
-        )
+        volume = self.map_occ.visible_volume(self.camera, observation.camera_pose, surface=True)
         unfound = {t.object_id for t in self.targets if t.object_id not in self._found}
         recorded = unfound & self.locals.recorded(local) if local is not None else set()
         dets, model = observation.detections, self.detector

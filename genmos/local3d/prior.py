@@ -154,6 +154,17 @@ def prior_belief(
     """The initial belief of one target: the values of its prior (``target.prior``, looked up
     with ``target.prior_params`` in ``registry``, default: the installed plugins) inside the
     region ``mask``. Raises ValueError naming the target and what is wrong."""
+    where = f"targets[{target.object_id}].prior"
+    values = prior_values(target, mask, grid, occupancy, registry)
+    return belief_from_values(values, mask, where)
+
+
+def prior_values(
+    target: TargetSpec, mask: np.ndarray, grid, occupancy, registry: Any = None
+) -> np.ndarray:
+    """The values (one per voxel of ``mask``, any shape) that ``target.prior`` gives, looked up
+    in ``registry`` (default: the installed plugins); ``grid`` and ``occupancy`` are what the
+    prior may look at. Raises ValueError naming the target and what is wrong."""
     from genmos.plugins.manager import PluginError, default_registry
 
     where = f"targets[{target.object_id}].prior"
@@ -163,16 +174,23 @@ def prior_belief(
         values = registry.prior(target.prior, target.prior_params).values(context)
     except (PluginError, ValueError) as exc:
         raise ValueError(f"{where}: {exc}") from None
-    return belief_from_values(np.asarray(values, dtype=np.float64), mask, where)
+    return np.asarray(values, dtype=np.float64)
 
 
-def belief_from_values(values: np.ndarray, mask: np.ndarray, where: str = "prior") -> OctreeBelief:
-    """A belief proportional to ``values`` (one per ground voxel) inside ``mask``, 0 outside."""
+def prior_density(values: np.ndarray, mask: np.ndarray, where: str = "prior") -> np.ndarray:
+    """``values`` (one per voxel) inside ``mask``, 0 outside, checked: finite, >= 0, shaped like
+    the mask, some mass in the region."""
     mask = np.asarray(mask, dtype=bool)
     if values.shape != mask.shape or not np.all(np.isfinite(values)) or np.any(values < 0):
         raise ValueError(f"{where}: values must be finite, >= 0, shaped {mask.shape}")
     density = np.where(mask, values, 0.0)
     if not density.any():
         raise ValueError(f"{where}: gives no mass to the search region")
+    return density
+
+
+def belief_from_values(values: np.ndarray, mask: np.ndarray, where: str = "prior") -> OctreeBelief:
+    """A belief proportional to ``values`` (one per ground voxel) inside ``mask``, 0 outside."""
+    density = prior_density(values, mask, where)
     with np.errstate(divide="ignore"):
         return OctreeBelief(mask.shape[0], tree=LinearOctree.from_dense(np.log(density)))
