@@ -132,11 +132,13 @@ def test_bad_input_is_refused_with_the_field_named():
 
 def test_bench_global_reports_the_maps_build_time_and_memory():
     from genmos.bench.globalplan import tiled_lobby, time_map
-    from genmos.local3d.grid import VoxelGrid
+    from genmos.global2d.areamap import AreaMap, map_grid
 
     pts, area = tiled_lobby(1, 0.1)
-    row = time_map(pts, area, 0.1, VoxelGrid((0.0, 0.0, 0.0), 0.1, 64))
-    m = ChunkedMap(area[0], 0.1)
+    row = time_map(pts, area, 0.1, 0.1)
+    m = AreaMap(map_grid(area[0], area[1], 0.1, 0.1))
     m.add_points(pts)
-    assert row["map_mb"] == m.nbytes / 1e6 and row["map_chunks"] == len(m.chunks) > 0
-    assert row["map_build_ms"] > 0 and row["cube_build_ms"] > 0 and row["cube_mb"] == 64**3 / 1e6
+    m.dense(0)
+    assert row["map_voxel_m"] == 0.1 and row["map_shape"] == [64, 64, 16]
+    assert row["map_mb"] == m.nbytes / 1e6 and row["map_chunks"] == len(m.chunks.chunks) > 0
+    assert m.nbytes == m.chunks.nbytes + 64 * 64 * 16 and row["map_build_ms"] > 0

@@ -9,9 +9,11 @@ global one. The first plan after the first observation is timed (it samples the 
 graph), then ``plans`` more, each after a move to where the planner sent the robot. The
 points are sampled every 0.05 m (``bench hier``: 0.03 m), which only the set-up feels.
 
-Beside the plans, the map of the area: the sparse :class:`~genmos.global2d.chunkmap.ChunkedMap`
-at the local search's resolution (its build time from the points and its memory) against the
-one cube the hierarchy holds (its voxel side grows with the area; its memory as dense bools).
+Beside the plans, the hierarchy's own map of the area (:mod:`genmos.global2d.areamap`: a box of
+voxels at the local search's resolution whatever the area, its occupancy in sparse chunks): its
+voxel side, its build time from the points and its memory (chunks and dense box), and the
+search's construction time and the memory of its belief of record (the 3D beliefs and the
+voxel-to-cell tables).
 """
 
 from __future__ import annotations
@@ -78,27 +80,27 @@ def tiled_lobby(n: int, spacing: float = 0.03) -> tuple[np.ndarray, tuple]:
     return points, ((0.0, 0.0, 0.0), (n * ROOM, n * ROOM, 1.5))
 
 
-def time_map(points: np.ndarray, area: tuple, resolution: float, cube) -> dict:
-    """Build time (ms) and memory (MB) of the sparse map of ``points`` at ``resolution``, beside
-    the hierarchy's cube ``cube`` (a VoxelGrid): its voxel side, the build time of its
-    OccupancyOctree and its size as dense bools."""
-    from genmos.global2d.chunkmap import ChunkedMap
-    from genmos.local3d.occupancy import OccupancyOctree
+def time_map(
+    points: np.ndarray, area: tuple, local_resolution: float, map_resolution: float
+) -> dict:
+    """Build time (ms) and memory (MB) of the hierarchy's map of ``points`` over ``area``
+    (:mod:`genmos.global2d.areamap`: its box of voxels at the local resolution, or at
+    ``map_resolution`` rounded up to the local voxels times a power of two): the chunks from
+    the points, then the dense box of occupancy the camera looks through."""
+    from genmos.global2d.areamap import AreaMap, map_grid
 
     t0 = time.perf_counter()
-    chunked = ChunkedMap(area[0], resolution)
-    chunked.add_points(points)
+    grid = map_grid(area[0], area[1], map_resolution, local_resolution)
+    occ = AreaMap(grid)
+    occ.add_points(points)
+    occ.dense(0)
     t1 = time.perf_counter()
-    OccupancyOctree(cube).add_points(points)
-    t2 = time.perf_counter()
     return {
-        "map_voxel_m": resolution,
+        "map_voxel_m": grid.resolution,
+        "map_shape": list(grid.shape),
         "map_build_ms": 1000 * (t1 - t0),
-        "map_mb": chunked.nbytes / 1e6,
-        "map_chunks": len(chunked.chunks),
-        "cube_voxel_m": cube.resolution,
-        "cube_build_ms": 1000 * (t2 - t1),
-        "cube_mb": cube.size**3 / 1e6,
+        "map_mb": occ.nbytes / 1e6,
+        "map_chunks": len(occ.chunks.chunks),
     }
 
 
@@ -115,7 +117,9 @@ def time_plans(n: int, plans: int = 5, spacing: float = 0.05, seed: int = 0) -> 
     points, area = tiled_lobby(n, spacing)
     cfg = replace(hier.config(seed), area_box=area, stay_cost=1e9)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
+    t0 = time.perf_counter()
     agent = HierarchicalSearch(cfg, points, pose)
+    build_ms = 1000 * (time.perf_counter() - t0)
     agent.update(Observation(pose, []))
     times = []
     for _ in range(plans + 1):
@@ -132,7 +136,10 @@ def time_plans(n: int, plans: int = 5, spacing: float = 0.05, seed: int = 0) -> 
         "next_plan_ms": median(times[1:]) if plans else float("nan"),
         "graph_samples": agent.graph_samples,
         "plans": plans + 1,
-        **time_map(points, area, cfg.local.resolution, agent.map_grid),
+        "search_build_ms": build_ms,
+        "record_mb": (agent.area_belief.nbytes + agent.columns.nbytes) / 1e6,
+        "search_map_voxel_m": agent.map_grid.resolution,
+        **time_map(points, area, cfg.local.resolution, cfg.map_resolution),
     }
 
 
@@ -158,8 +165,8 @@ def main(args) -> int:
         "first plan ms",
         "next plan ms (median)",
         "graph samples",
-        "sparse map: voxel m / build ms / MB",
-        "cube: voxel m / build ms / MB",
+        "map: voxel m / build ms / MB",
+        "search: build ms / belief of record MB",
     )
     for col in cols:
         t.add_column(col, justify="right")
@@ -170,7 +177,7 @@ def main(args) -> int:
             f"{r['next_plan_ms']:.0f}",
             f"{r['graph_samples']} / {r['plans']}",
             f"{r['map_voxel_m']:.2f} / {r['map_build_ms']:.0f} / {r['map_mb']:.1f}",
-            f"{r['cube_voxel_m']:.3f} / {r['cube_build_ms']:.0f} / {r['cube_mb']:.1f}",
+            f"{r['search_build_ms']:.0f} / {r['record_mb']:.1f}",
         )
     console.print(t)
     if args.json:

@@ -49,6 +49,11 @@ class AreaBelief:
             with np.errstate(divide="ignore"):
                 self.log3d[oid] = np.where(search, np.log(np.asarray(w, float)), -np.inf)
 
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the targets' 3D beliefs."""
+        return sum(v.nbytes for v in self.log3d.values())
+
     def marginal(self, object_id: str) -> GridBelief:
         """The 2D belief of one target: its 3D belief summed over each cell's columns."""
         log_cells = self.columns.cell_log_mass(self.log3d[object_id])

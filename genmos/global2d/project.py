@@ -42,6 +42,18 @@ class ColumnMap:
         self.valid_cell = self.voxel_cell.ravel()[self.valid_index]
         self.counts = np.bincount(self.valid_cell, minlength=self.n_cells).astype(float)
 
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the voxel-to-cell tables."""
+        arrays = (
+            self.mask,
+            self.cell_of_column,
+            self.voxel_cell,
+            self.valid_index,
+            self.valid_cell,
+        )
+        return sum(a.nbytes for a in arrays)
+
     def seen_fraction(self, coords: np.ndarray) -> np.ndarray:
         """Fraction (n_cells,) of each cell's column voxels among ground voxels ``coords`` (K, 3)."""
         coords = np.asarray(coords, dtype=np.int64).reshape(-1, 3)
