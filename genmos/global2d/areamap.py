@@ -25,7 +25,6 @@ import numpy as np
 from genmos.geometry import Pose
 from genmos.global2d.chunkmap import CHUNK, ChunkedMap
 from genmos.local3d.camera import FrustumCamera, VisibleVolume
-from genmos.local3d.occupancy import load_points
 from genmos.local3d.prior import prior_density, prior_values
 from genmos.local3d.visibility import frustum_boxes, frustum_mask
 
@@ -149,9 +148,9 @@ class AreaMap:
 
     def add_points(self, cloud, *, min_points: int = 1) -> int:
         """Mark the voxels hit by ``cloud`` occupied; points outside the box are cropped."""
-        points = load_points(cloud)
-        points = points[np.all((points >= self.grid.lo) & (points < self.grid.hi), axis=1)]
-        new = self.chunks.add_points(points, min_points=min_points)
+        new = self.chunks.add_points(
+            cloud, min_points=min_points, within=((0, 0, 0), self.grid.shape)
+        )
         if new:
             self._dense.clear()
         return new

@@ -57,12 +57,17 @@ class ChunkedMap:
         points = points[np.all(np.isfinite(points), axis=1)]
         return np.floor((points - self.anchor) / self.resolution).astype(np.int64)
 
-    def add_points(self, cloud, *, min_points: int = 1) -> int:
+    def add_points(self, cloud, *, min_points: int = 1, within=None) -> int:
         """Mark the voxels hit by ``cloud`` occupied (as OccupancyOctree.add_points, without a
-        bound): ``min_points`` per voxel in this cloud. Returns how many became occupied."""
+        bound, or cropped to the voxels ``within`` = (lo, shape), integer indices):
+        ``min_points`` per voxel in this cloud. Returns how many became occupied."""
         if not (isinstance(min_points, int | np.integer) and min_points >= 1):
             raise ValueError(f"min_points: expected an integer >= 1, got {min_points!r}")
         vox = self.voxels_of(load_points(cloud))
+        if within is not None:
+            lo = np.asarray(within[0], dtype=np.int64).reshape(3)
+            hi = lo + np.asarray(within[1], dtype=np.int64).reshape(3)
+            vox = vox[np.all((vox >= lo) & (vox < hi), axis=1)]
         if len(vox) == 0:
             return 0
         codes, lo, span = _pack(vox)

@@ -33,12 +33,14 @@ class ColumnMap:
             )
         )
         cells, inside = region.cell_of(xy[:, :2])
-        flat = np.where(inside, np.ravel_multi_index(tuple(cells.T), region.shape), -1)
-        self.cell_of_column = flat.reshape(nx, ny)
         self.n_cells = region.shape[0] * region.shape[1]
-        self.voxel_cell = np.where(self.mask, self.cell_of_column[:, :, None], -1)
+        # int32 tables (cells and voxels of any area fit): a 1,600 m^2 map has 2.8 M voxels
+        itype = np.int32 if max(self.n_cells, self.mask.size) < 2**31 else np.int64
+        flat = np.where(inside, np.ravel_multi_index(tuple(cells.T), region.shape), -1)
+        self.cell_of_column = flat.reshape(nx, ny).astype(itype)
+        self.voxel_cell = np.where(self.mask, self.cell_of_column[:, :, None], itype(-1))
         # the in-region voxels (flat C order) and their cells, once: every query reads them
-        self.valid_index = np.flatnonzero(self.voxel_cell >= 0)
+        self.valid_index = np.flatnonzero(self.voxel_cell >= 0).astype(itype)
         self.valid_cell = self.voxel_cell.ravel()[self.valid_index]
         self.counts = np.bincount(self.valid_cell, minlength=self.n_cells).astype(float)
 
