@@ -22,6 +22,7 @@ from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import Detection
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.prior import support_mask
+from genmos.scene import boxes_points
 
 LO, HI = np.array([-2.0, -1.0, -0.1]), np.array([4.0, 5.0, 1.4])
 
@@ -30,8 +31,10 @@ def box_and_cube(seed: int):
     """The area map of a scene and a 64^3 OccupancyOctree on the same corner, from the points
     the box holds."""
     grid = map_grid(LO, HI, 0.1, 0.1)
-    pts = scene_points(seed)
-    pts = pts[np.all((pts >= grid.lo) & (pts < grid.hi), axis=1)]
+    wall = boxes_points([((0.5, 2.0, -0.1), (2.5, 2.2, 2.6))], 0.04)  # above the box too
+    pts = np.concatenate([scene_points(seed), wall])
+    pts = pts[np.all((pts >= grid.lo) & (pts < grid.hi + [0, 0, 1.6]), axis=1)]
+    assert pts[:, 2].max() > grid.hi[2] + 0.5
     area = AreaMap(grid)
     area.add_points(pts)
     cube = OccupancyOctree(VoxelGrid(tuple(LO), 0.1, 64))
@@ -61,7 +64,11 @@ def test_the_box_holds_the_occupancy_of_a_cube_on_its_corner(seed):
         n = np.asarray(area.grid.shape) >> level
         want = cube.dense(level)[: n[0], : n[1], : n[2]]
         assert np.array_equal(area.dense(level), want)
-    assert not cube.dense(0)[:, :, 16:].any()  # nothing lost above the box
+    # the chunk over the box is kept for the lines of sight
+    assert (
+        np.array_equal(area.occlusion(), cube.dense(0)[:, :, :32])
+        and area.occlusion()[:, :, 16:].any()
+    )
     with pytest.raises(ValueError, match="level"):
         area.dense(5)
 
@@ -73,7 +80,7 @@ def test_a_camera_sees_the_same_voxels_in_the_box_as_in_the_cube(seed):
     nonempty = 0
     for _ in range(12):
         pose = yaw_pitch_pose(
-            rng.uniform(LO + [0.3, 0.3, 0.3], HI - [0.3, 0.3, 0.0]),
+            rng.uniform(LO + [0.3, 0.3, 0.3], HI + [-0.3, -0.3, 0.6]),  # some above the box
             rng.uniform(0, 2 * np.pi),
             rng.uniform(-0.2, 1.2),
         )

@@ -139,6 +139,6 @@ def test_bench_global_reports_the_maps_build_time_and_memory():
     m = AreaMap(map_grid(area[0], area[1], 0.1, 0.1))
     m.add_points(pts)
     m.dense(0)
-    assert row["map_voxel_m"] == 0.1 and row["map_shape"] == [64, 64, 16]
+    assert row["map_voxel_m"] == 0.1 and row["map_shape"] == [64, 64, 16]  # + a chunk over it
     assert row["map_mb"] == m.nbytes / 1e6 and row["map_chunks"] == len(m.chunks.chunks) > 0
-    assert m.nbytes == m.chunks.nbytes + 64 * 64 * 16 and row["map_build_ms"] > 0
+    assert m.nbytes == m.chunks.nbytes + 64 * 64 * 32 and row["map_build_ms"] > 0

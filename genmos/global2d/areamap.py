@@ -135,29 +135,50 @@ def map_grid(lo, hi, resolution: float, local: float) -> MapGrid:
 
 class AreaMap:
     """The occupancy of ``grid`` (a :class:`MapGrid`), stored in a :class:`ChunkedMap` on the
-    grid's anchor and resolution; :meth:`dense` is the box's bool array (cached per change)."""
+    grid's anchor and resolution; :meth:`dense` is the box's bool array (cached per change).
 
-    def __init__(self, grid: MapGrid):
+    Obstacles above the box still hide what lies in it from a camera higher up (a wall above a
+    1.5 m area seen from a 1.9 m view), so the map also keeps the ``above`` chunks over the box
+    (default one: 1.6 m at 0.1 m voxels) for :meth:`visible_volume`.
+    """
+
+    def __init__(self, grid: MapGrid, above: int = 1):
+        if not (isinstance(above, int) and 0 <= above <= 8):
+            raise ValueError(f"above: expected 0 to 8 chunks over the box, got {above!r}")
         self.grid = grid
         self.chunks = ChunkedMap(grid.anchor, grid.resolution)
+        nx, ny, nz = grid.shape
+        self.occlusion_shape = (nx, ny, nz + above * CHUNK)
         self._dense: dict[int, np.ndarray] = {}
+        self._occlusion: np.ndarray | None = None
 
     @property
     def version(self) -> int:
         return self.chunks.version
 
     def add_points(self, cloud, *, min_points: int = 1) -> int:
-        """Mark the voxels hit by ``cloud`` occupied; points outside the box are cropped."""
+        """Mark the voxels hit by ``cloud`` occupied; points outside the box (and the chunks
+        kept over it) are cropped."""
         new = self.chunks.add_points(
-            cloud, min_points=min_points, within=((0, 0, 0), self.grid.shape)
+            cloud, min_points=min_points, within=((0, 0, 0), self.occlusion_shape)
         )
         if new:
             self._dense.clear()
+            self._occlusion = None
         return new
 
+    def occlusion(self) -> np.ndarray:
+        """Bool occupancy [x, y, z] of the box and the chunks kept over it (read-only)."""
+        if self._occlusion is None:
+            occ = self.chunks.block((0, 0, 0), self.occlusion_shape)
+            occ.flags.writeable = False
+            self._occlusion = occ
+        return self._occlusion
+
     def dense(self, level: int = 0) -> np.ndarray:
-        """Occupancy of every node at ``level`` (2^level voxels a side) as a read-only bool
-        array [x, y, z]; levels up to a chunk's (the box is whole chunks a side)."""
+        """Occupancy of every node of the box at ``level`` (2^level voxels a side) as a
+        read-only bool array [x, y, z]; levels up to a chunk's (the box is whole chunks a
+        side)."""
         max_level = CHUNK.bit_length() - 1
         if not (isinstance(level, int | np.integer) and 0 <= level <= max_level):
             raise ValueError(
@@ -166,7 +187,7 @@ class AreaMap:
             )
         if level not in self._dense:
             if level == 0:
-                occ = self.chunks.block((0, 0, 0), self.grid.shape)
+                occ = self.occlusion()[:, :, : self.grid.shape[2]]  # a view: no copy
             else:
                 k = 1 << level
                 nx, ny, nz = (s // k for s in self.grid.shape)
@@ -183,17 +204,24 @@ class AreaMap:
 
     @property
     def nbytes(self) -> int:
-        """Memory held: the chunks and the cached dense arrays."""
-        return self.chunks.nbytes + sum(a.nbytes for a in self._dense.values())
+        """Memory held: the chunks and the cached dense arrays (level 0 is a view of the
+        occlusion box)."""
+        cached = [a for level, a in self._dense.items() if level > 0]
+        if self._occlusion is not None:
+            cached.append(self._occlusion)
+        return self.chunks.nbytes + sum(a.nbytes for a in cached)
 
     def visible_volume(
         self, camera: FrustumCamera, pose: Pose, surface: bool = False
     ) -> VisibleVolume:
         """Ground voxels of the box in ``camera``'s frustum from ``pose`` and in line of sight
-        (occluded by this map; ``surface``: as :meth:`FrustumCamera.visible_volume`)."""
-        occ = self.dense(0)
+        (occluded by this map, the chunks over the box included; ``surface``: as
+        :meth:`FrustumCamera.visible_volume`)."""
+        occ = self.occlusion()
         lo, vs = self.grid.lo, self.grid.resolution
-        (blo,), (bhi,) = frustum_boxes(camera.corners(pose)[None], lo, vs, np.asarray(occ.shape))
+        # the voxels tested are the box's; the lines of sight see the chunks over it too
+        shape = np.asarray(self.grid.shape)
+        (blo,), (bhi,) = frustum_boxes(camera.corners(pose)[None], lo, vs, shape)
         if np.any(bhi <= blo):
             return VisibleVolume(0, np.zeros((0, 3), dtype=np.int64), self.grid)
         mask = frustum_mask(
