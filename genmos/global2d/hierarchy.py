@@ -14,10 +14,11 @@ the routing of actions and frames between the levels; the local searches themsel
 
 Under the 2D belief lies the belief of record (:class:`~genmos.global2d.area_belief.AreaBelief`):
 one 3D belief per target over the whole area on the map (:mod:`genmos.global2d.areamap`: a box
-of voxels at the local search's 0.1 m, or the config's ``map_resolution``, at any area). The 2D belief is
-its column marginal; a local search's belief is a slice of it, taken at hand-over and again at
-every resume, and the frames the local search takes are written back into it, so the 2D and the
-local beliefs agree over the local box. Local octrees sit on the map grid by whole voxels.
+of voxels at the local search's 0.1 m, or the config's ``map_resolution``, at any area). The 2D
+belief is its column marginal; a local search's belief is a slice of it, taken at hand-over and
+again at every resume, and the frames the local search takes are written back into it, so the
+2D and the local beliefs agree over the local box. Local octrees sit on the map grid by whole
+voxels.
 
 The global planner's model is the 3D-MOS one in 2D, with three changes that made it work in
 the lobby (`genmos bench hier`): a view detects a target in a cell with the probability that it
