@@ -52,6 +52,9 @@ def test_the_map_box_is_whole_chunks_covering_the_area():
     assert inside.tolist() == [True, True, False]  # the upper faces are inside
     with pytest.raises(ValueError, match="area"):
         map_grid(HI, LO, 0.1, 0.1)
+    with pytest.raises(ValueError, match="map_resolution"):  # 500 x 500 m at 0.1 m: too many
+        map_grid([0, 0, 0], [500.0, 500.0, 1.5], 0.1, 0.1)
+    assert map_grid([0, 0, 0], [500.0, 500.0, 1.5], 0.4, 0.1).resolution == 0.4
     with pytest.raises(ValueError, match="shape"):
         MapGrid((0.0, 0.0, 0.0), 0.1, (4, 0, 4))
 

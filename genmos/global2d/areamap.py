@@ -3,7 +3,7 @@
 The belief of record and the map's occupancy are held over one box of voxels (nx, ny, nz, not a
 cube) of the local search's resolution (or the config's ``map_resolution``, rounded up to the
 local voxels times a power of two), whatever the area: a 40 x 40 x 1.5 m floor at 0.1 m is
-400 x 400 x 16 voxels, so memory and build time grow with the area and a table top stays
+416 x 416 x 16 voxels (whole chunks), so memory and build time grow with the area and a table top stays
 resolved (a cube capped at 128 voxels a side coarsened to 0.4 m there). The box's sides are
 whole chunks of :class:`~genmos.global2d.chunkmap.ChunkedMap`, which stores the occupied voxels;
 the dense occupancy is read from it, chunk by chunk.
@@ -27,6 +27,10 @@ from genmos.global2d.chunkmap import CHUNK, ChunkedMap
 from genmos.local3d.camera import FrustumCamera, VisibleVolume
 from genmos.local3d.prior import prior_density, prior_values
 from genmos.local3d.visibility import frustum_boxes, frustum_mask
+
+# at most this many map voxels (8 bytes each per target in the belief of record): 40,000 m^2 of
+# 1.6 m at 0.1 m voxels
+MAX_VOXELS = 64 * 2**20
 
 
 @dataclass(frozen=True)
@@ -130,6 +134,12 @@ def map_grid(lo, hi, resolution: float, local: float) -> MapGrid:
         res *= 2
     n = np.floor((hi - lo) / res).astype(np.int64) + 1
     n = -(-n // CHUNK) * CHUNK
+    if np.prod(n.astype(np.float64)) > MAX_VOXELS:
+        raise ValueError(
+            f"area: {(hi - lo).round(2).tolist()} m needs {' x '.join(map(str, n.tolist()))} map "
+            f"voxels of {res} m, more than {MAX_VOXELS:,}; raise "
+            "search.hierarchical.map_resolution (each doubling holds about 4 x the area) or search a smaller area"
+        )
     return MapGrid(tuple(lo), res, tuple(int(v) for v in n))
 
 
