@@ -271,6 +271,25 @@ def test_support_prior_raises_the_top_of_each_surface_and_the_voxels_above():
         builtin.SupportPrior({"level": 2})
 
 
+def test_support_prior_area_power_shares_the_surface_weight_between_surfaces():
+    occ = np.zeros((8, 8, 8), dtype=bool)
+    occ[:, :, 0] = True  # a floor of 64 top voxels...
+    occ[2, 3, 1:4] = True  # ...and a post (its top voxel (2, 3, 3) hides one of them)
+    ctx = context(occupancy=FakeOccupancy(occ))
+    values = builtin.SupportPrior({"weight": 30, "above": 0, "area_power": 0.0}).values(ctx)
+    floor = values[:, :, 0][values[:, :, 0] > 1].sum()
+    assert values[2, 3, 3] == pytest.approx(floor)  # two surfaces, equally likely
+    assert (values > 1).sum() == 64 and values[values > 1].sum() == pytest.approx(30 * 64)
+    same = builtin.SupportPrior({"weight": 30, "above": 0, "area_power": 1}).values(ctx)
+    np.testing.assert_array_equal(
+        same, builtin.SupportPrior({"weight": 30, "above": 0}).values(ctx)
+    )
+    with pytest.raises(ValueError, match="area_power must be in"):
+        builtin.SupportPrior({"area_power": 1.5})
+    with pytest.raises(ValueError, match="area_power must be >= 0"):
+        builtin.SupportPrior({"area_power": -0.1})
+
+
 def test_groundtruth_prior_puts_prob_on_the_true_voxel():
     mask = np.zeros((8, 8, 8), dtype=bool)
     mask[:, :, :4] = True

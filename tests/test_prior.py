@@ -16,6 +16,7 @@ from genmos.local3d.prior import (
     region_mask,
     support_mask,
     support_prior,
+    surface_weights,
 )
 
 
@@ -220,6 +221,69 @@ def test_support_prior_raises_surfaces_not_the_air_or_the_inside_of_things():
     assert dense[5, 5, 5] / unit == pytest.approx(1.0)  # inside the slab: not a surface
     assert dense[5, 5, 0] / unit == pytest.approx(100.0)  # the floor under the table
     assert dense[5, 5, 8] / unit == pytest.approx(1.0)  # two above the table top: air
+
+
+def _surface_reference(occ: np.ndarray, above: int, power: float) -> np.ndarray:
+    """Surfaces by a flood fill over 26 neighbours, then each one's n ** power over its voxels
+    (and the ones above), scaled to sum to the support mask's count."""
+    top = occ.copy()
+    top[:, :, :-1] &= ~occ[:, :, 1:]
+    label = -np.ones(occ.shape, int)
+    sizes = []
+    for start in map(tuple, np.argwhere(top)):
+        if label[start] >= 0:
+            continue
+        todo, label[start], n = [start], len(sizes), 0
+        while todo:
+            v = todo.pop()
+            n += 1
+            for d in np.ndindex(3, 3, 3):
+                w = tuple(np.add(v, d) - 1)
+                if all(0 <= c < s for c, s in zip(w, occ.shape)) and top[w] and label[w] < 0:
+                    label[w] = len(sizes)
+                    todo.append(w)
+        sizes.append(n)
+    out = np.zeros(occ.shape)
+    for v in map(tuple, np.argwhere(top)):
+        for dz in range(above + 1):
+            if v[2] + dz < occ.shape[2]:
+                w = (v[0], v[1], v[2] + dz)
+                out[w] = max(out[w], sizes[label[v]] ** (power - 1.0))
+    return out * (out > 0).sum() / out.sum() if out.any() else out
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    voxels=st.lists(st.tuples(*[st.integers(0, 7)] * 3), min_size=0, max_size=60),
+    above=st.integers(0, 2),
+    power=st.sampled_from([0.0, 0.25, 0.5, 1.0]),
+)
+def test_surface_weights_match_a_flood_fill_reference(voxels, above, power):
+    occ = np.zeros((8, 8, 8), bool)
+    for v in voxels:
+        occ[v] = True
+    w = surface_weights(occ, above, power)
+    np.testing.assert_allclose(w, _surface_reference(occ, above, power), rtol=1e-12)
+    np.testing.assert_array_equal(w > 0, support_mask(occ, above))
+    if power == 1.0:  # the support prior as it was: one weight on every support voxel
+        np.testing.assert_array_equal(w, support_mask(occ, above).astype(float))
+
+
+def test_surface_weights_give_a_small_table_its_share_of_the_mass():
+    """A 16 x 16 floor (256 top voxels) and a 2 x 2 table top on a post (4): with area_power
+    0.5 the two surfaces hold mass 16 : 2 (not 252 : 4, the table's post hides 1 floor voxel)."""
+    occ = np.zeros((16, 16, 8), bool)
+    occ[:, :, 0] = True
+    occ[7:9, 7:9, 1:5] = True  # the table: a 2 x 2 post whose top is the table top
+    w = surface_weights(occ, above=0, area_power=0.5)
+    floor, table = w[:, :, 0].sum(), w[7:9, 7:9, 4].sum()
+    assert table / floor == pytest.approx(np.sqrt(4) / np.sqrt(252))
+    assert w.sum() == pytest.approx(256.0)  # the support mass stays what it was
+    region = np.ones(occ.shape, bool)
+    region[:, :, 3:] = False  # the table top outside the region: the floor alone
+    w = surface_weights(occ, above=0, area_power=0.5, region=region)
+    assert w[7:9, 7:9, 4].sum() == 0.0
+    np.testing.assert_allclose(w[:, :, 0][w[:, :, 0] > 0], 1.0)
 
 
 # --------------------------------------------------------------------------- priors as plugins

@@ -108,6 +108,39 @@ def support_prior(occupancy: OccupancyOctree, weight: float = 100.0, above: int 
     return PriorValues(0, coords, np.full(len(coords), float(weight)))
 
 
+def surface_weights(
+    occ: np.ndarray, above: int = 1, area_power: float = 1.0, region: np.ndarray | None = None
+) -> np.ndarray:
+    """Float [x, y, z]: each voxel of :func:`support_mask`'s share of the support mass, when a
+    surface (a 26-connected patch of top voxels inside ``region``) of ``n`` top voxels holds
+    mass in proportion to ``n ** area_power``, spread evenly over its voxels; 0 elsewhere.
+
+    Scaled so that the voxels of the support mask sum to their count, as with equal weights:
+    ``area_power`` 1 gives 1 on every support voxel (the support prior as it is); below 1 a
+    surface's share grows more slowly than its area, so a small table top is not drowned by the
+    floor (0: every surface equally likely, whatever its size). The voxels ``above`` a top voxel
+    take its surface's weight (the largest, where two surfaces' columns meet)."""
+    from scipy import ndimage
+
+    occ = np.asarray(occ, dtype=bool)
+    top = occ.copy()
+    top[:, :, :-1] &= ~occ[:, :, 1:]
+    if region is not None:
+        top &= np.asarray(region, dtype=bool)
+    labels, n = ndimage.label(top, structure=np.ones((3, 3, 3), dtype=bool))
+    size = np.bincount(labels.ravel(), minlength=n + 1).astype(np.float64)
+    per_voxel = np.zeros(n + 1)
+    per_voxel[1:] = size[1:] ** (area_power - 1.0)  # a surface's n ** p over its n voxels
+    w = per_voxel[labels]
+    out = w.copy()
+    for dz in range(1, above + 1):
+        out[:, :, dz:] = np.maximum(out[:, :, dz:], w[:, :, :-dz])
+    support = out > 0
+    if support.any():
+        out *= support.sum() / out.sum()
+    return out
+
+
 def region_belief(mask: np.ndarray, priors: Sequence[PriorValues] = ()) -> OctreeBelief:
     """An OctreeBelief that is 1 per in-region voxel, 0 outside, with prior values applied.
 

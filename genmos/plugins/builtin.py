@@ -105,24 +105,39 @@ class OccupancyPrior(Prior):
 class SupportPrior(Prior):
     """Objects rest on surfaces: the top-surface voxels of the map (occupied, free above) and
     ``above`` (default 1) voxels over them are worth ``weight`` (default 100) ordinary ones
-    (:func:`genmos.local3d.prior.support_mask`)."""
+    (:func:`genmos.local3d.prior.support_mask`). ``area_power`` (default 1, in [0, 1]): a
+    surface holds support mass in proportion to its area to this power
+    (:func:`genmos.local3d.prior.surface_weights`); 1 spreads it evenly over all surface
+    voxels, below 1 small surfaces get more per voxel than the floor."""
 
     def __init__(self, params: Mapping[str, Any] | None = None):
         params = dict(params or {})
-        _check_keys("support", params, ("weight", "above"))
+        _check_keys("support", params, ("weight", "above", "area_power"))
         above = params.get("above", 1)
         if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= 64:
             raise ValueError(f"prior 'support': above must be an integer in [0, 64], got {above!r}")
         self.above = above
         self.weight = _number("support", "weight", params.get("weight", 100.0), low=0.0)
+        power = _number(
+            "support", "area_power", params.get("area_power", 1.0), low=0.0, low_ok=True
+        )
+        if power > 1.0:
+            raise ValueError(f"prior 'support': area_power must be in [0, 1], got {power!r}")
+        self.area_power = power
 
     def values(self, context: PriorContext) -> np.ndarray:
-        from genmos.local3d.prior import support_mask
+        from genmos.local3d.prior import support_mask, surface_weights
 
         out = np.ones(context.region_mask.shape, dtype=np.float64)
         if context.occupancy is None:
             return out
-        out[support_mask(context.occupancy.dense(0), self.above)] = self.weight
+        occ = context.occupancy.dense(0)
+        if self.area_power == 1.0:
+            out[support_mask(occ, self.above)] = self.weight
+            return out
+        w = surface_weights(occ, self.above, self.area_power, context.region_mask)
+        support = w > 0
+        out[support] = self.weight * w[support]
         return out
 
 
