@@ -1,10 +1,7 @@
 """What one robot's session holds: the planning tables as compact rows with the exact values
 of the float64 computation, the view rows as views of the visibility tables (not copies), and
-a local16 session (the `genmos bench server` agent) within its memory bound.
-
-Before, a session held the 401 x 401 view costs as Python lists of floats (5 MB), the view
-steps, node distances and best views as lists too, and a bytes copy of both visibility
-tables: 16.3 MB traced for this agent; now 7.5 MB.
+the view costs built only when a planner reads them (the same values as building them at
+once), and a local16 session (the `genmos bench server` agent) within its memory bound.
 """
 
 from __future__ import annotations
@@ -22,7 +19,7 @@ from genmos.agent import MoveAction, Observation  # noqa: E402
 from genmos.factory import agent_spec, local_config  # noqa: E402
 from genmos.geometry import look_at  # noqa: E402
 from genmos.local3d.agent import LocalSearchAgent  # noqa: E402
-from genmos.planning.tables import _view_cost  # noqa: E402
+from genmos.planning.tables import Tables, _view_cost  # noqa: E402
 from genmos.server.bench import local16_floor, local16_mission  # noqa: E402
 
 POSE = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
@@ -71,7 +68,48 @@ def test_tables_are_compact_rows_with_the_exact_float64_values():
     assert views.rows[v][int(np.argmax(views.visible[v]))] == 1
 
 
-def test_a_local16_session_holds_under_8_mb():
+def _tables(agent: LocalSearchAgent) -> Tables:
+    c = agent.config
+    return Tables(
+        agent._graph, agent._views, c.motion, len(agent.targets), agent._plan_centers,
+        turn_in_place=c.planner.turn_in_place, seconds_per_step=2.0,
+    )  # fmt: skip
+
+
+def test_view_costs_built_on_first_read_hold_what_an_eager_build_holds():
+    """Two tables of the same views, one read at once (what the tables did before: build the
+    costs in the constructor), one read only after the current view moved three times."""
+    agent = _agent(2)
+    _drive(agent, 1)
+    views = agent._views
+    eager, lazy = _tables(agent), _tables(agent)
+    assert eager.view_cost is not None and "view_cost" not in vars(lazy)
+    cur, d = views.current, 40
+    for v in (3, d + 7, 2 * d + 1):  # the camera takes the pose of node views
+        views.directions[cur] = views.directions[v]
+        views.node_of[cur] = views.node_of[v]
+        for t in (eager, lazy):
+            t.refresh_view(cur, agent._graph, views, agent.config.motion)
+    assert "view_cost" not in vars(lazy)
+    assert np.array(lazy.view_cost).tobytes() == np.array(eager.view_cost).tobytes()
+    assert np.array(lazy.view_steps).tobytes() == np.array(eager.view_steps).tobytes()
+    # after the build a refresh writes the row in place, as before
+    views.directions[cur] = views.directions[5]
+    for t in (eager, lazy):
+        t.refresh_view(cur, agent._graph, views, agent.config.motion)
+    assert np.array(lazy.view_cost).tobytes() == np.array(eager.view_cost).tobytes()
+    with pytest.raises(AttributeError, match="no_such_table"):
+        _ = lazy.no_such_table
+
+
+def test_greedy_and_random_sessions_never_build_the_view_costs():
+    for planner in (None, {"kind": "random"}):
+        agent = _agent(3, planner)
+        _drive(agent, 5)
+        assert "view_cost" not in vars(agent._tables) and "view_steps" not in vars(agent._tables)
+
+
+def test_a_local16_session_holds_under_6_mb():
     _drive(_agent(0), 3)  # imports, kernels and caches outside the measure
     gc.collect()
     tracemalloc.start()
@@ -84,5 +122,5 @@ def test_a_local16_session_holds_under_8_mb():
     finally:
         tracemalloc.stop()
     held = sum(d.size_diff for d in after.compare_to(before, "filename"))
-    assert held < 8 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
+    assert held < 6 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
     assert agent is not None

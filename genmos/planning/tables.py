@@ -30,9 +30,20 @@ def _view_cost(graph: Graph, views: Views, motion: Motion, rows) -> np.ndarray:
     return LOOK_COST + travel + np.arccos(cos) / motion.turn_speed
 
 
+class _ViewAxes:
+    """The views' axes and nodes as they are now (copies: the current view's change in place),
+    what :func:`_view_cost` reads of a view set."""
+
+    __slots__ = ("directions", "node_of")
+
+    def __init__(self, views: Views):
+        self.directions = np.array(views.directions, dtype=float, order="C")
+        self.node_of = np.array(views.node_of)
+
+
 def _rows(a: np.ndarray, code: str) -> list[array]:
     """The rows of a 2D array as compact ``array.array`` rows: indexed like lists of Python
-    numbers (the search model's scalar look-ups), 8 (``d``) or 4 (``i``) bytes an entry, not a
+    numbers (the search model's scalar look-ups), 8 (``d``), 4 (``i``) or 2 (``h``) bytes an entry, not a
     boxed object each (lists of lists of floats were most of a server session's memory)."""
     return [array(code, row.tobytes()) for row in np.ascontiguousarray(a)]
 
@@ -67,11 +78,16 @@ class Tables:
         # what Find counts from each view (in view and near its axis)
         self.find_rows = list(views.rows if views.find_rows is None else views.find_rows)
         self.node_of = views.node_of.tolist()
-        self.best_view = _rows(np.asarray(views.best_view, dtype=np.int32), "i")
+        best = np.asarray(views.best_view)
+        short = best.size == 0 or int(best.max()) < 2**15  # a view index fits 2 bytes
+        self.best_view = _rows(best.astype(np.int16 if short else np.int32), "h" if short else "i")
         self.neighbors = graph.neighbors
         self.moves = [Move(j) for j in range(len(graph))]
-        cost = _view_cost(graph, views, motion, slice(None))
-        self.view_cost = _rows(cost, "d")
+        # view_cost and view_steps (V x V) are built on first use (see __getattr__): the greedy
+        # and random planners never read them. What they are built from is kept as it is now
+        # (the views' axes and nodes, small), so they hold what building them now would.
+        self._cost_source = (graph, _ViewAxes(views), motion)
+        self._refreshed_costs: dict[int, np.ndarray] = {}
         # Distance from every node to every planning voxel (for "closer to a target").
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
         self.node_dist = _rows(d, "d")
@@ -94,14 +110,30 @@ class Tables:
         # is then discounted like the many steps it takes, not like one glance.
         self.seconds_per_step = seconds_per_step
         self.stay_steps = self.steps_for(stay_cost)
-        # steps_for of every view_cost, looked up rather than computed in each simulation
-        self.view_steps = self._steps_rows(cost) if seconds_per_step else None
+        if not seconds_per_step:
+            self.view_steps = None  # else steps_for of every view_cost, built with view_cost
         extra = (FIND, STAY) if local_rows is not None else (FIND,)
         here = [(self.moves[i],) if turn_in_place else () for i in range(len(graph))]
         self.actions = [
             tuple(self.moves[j] for j in graph.neighbors[i]) + here[i] + extra
             for i in range(len(graph))
         ]
+
+    def __getattr__(self, name: str):
+        """``view_cost`` (per view, the cost of going to every view: compact rows) and
+        ``view_steps`` (their ``steps_for``, looked up rather than computed in each simulation),
+        built the first time either is read."""
+        if name not in ("view_cost", "view_steps") or "_cost_source" not in self.__dict__:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        graph, axes, motion = self.__dict__.pop("_cost_source")
+        cost = _view_cost(graph, axes, motion, slice(None))
+        for v, row in self._refreshed_costs.items():
+            cost[v] = row
+        self._refreshed_costs = {}
+        self.view_cost = _rows(cost, "d")
+        if self.seconds_per_step:
+            self.view_steps = self._steps_rows(cost)
+        return getattr(self, name)
 
     def set_rollout_goals(self, samples: list[tuple[int, ...]]) -> None:
         """The belief samples the ``observed`` rollout heads for (one plan's), forgetting the
@@ -153,6 +185,9 @@ class Tables:
         self.find_rows[v] = (views.rows if views.find_rows is None else views.find_rows)[v]
         self.node_of[v] = int(views.node_of[v])
         cost = _view_cost(graph, views, motion, v)
+        if "_cost_source" in self.__dict__:  # not built yet: this row replaces the build's
+            self._refreshed_costs[v] = cost
+            return
         self.view_cost[v] = array("d", np.ascontiguousarray(cost).tobytes())
         if self.view_steps is not None:
             self.view_steps[v] = self._steps_rows(cost)
