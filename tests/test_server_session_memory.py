@@ -1,6 +1,7 @@
 """What one robot's session holds: the planning tables as compact rows with the exact values
 of the float64 computation, the view rows as views of the visibility tables (not copies), and
-the view costs built only when a planner reads them (the same values as building them at
+what Find counts as packed bits, the Find rows and the view costs built only when a planner
+reads them (the same values as building them at
 once), and a local16 session (the `genmos bench server` agent) within its memory bound.
 """
 
@@ -102,14 +103,40 @@ def test_view_costs_built_on_first_read_hold_what_an_eager_build_holds():
         _ = lazy.no_such_table
 
 
-def test_greedy_and_random_sessions_never_build_the_view_costs():
+def test_greedy_and_random_sessions_never_build_the_view_costs_or_find_rows():
     for planner in (None, {"kind": "random"}):
         agent = _agent(3, planner)
         _drive(agent, 5)
-        assert "view_cost" not in vars(agent._tables) and "view_steps" not in vars(agent._tables)
+        t = vars(agent._tables)
+        assert "view_cost" not in t and "view_steps" not in t and "find_rows" not in t
+        assert agent._views._find_rows is None  # only the packed bits
 
 
-def test_a_local16_session_holds_under_6_mb():
+def test_find_cells_are_packed_bits_read_as_the_same_rows():
+    agent = _agent(4, {"kind": "pouct", "num_sims": 30, "max_depth": 5})
+    _drive(agent, 3)  # the current view's Find row set a few times
+    views, t = agent._views, agent._tables
+    n = views.visible.shape[1]
+    assert views.find_bits.dtype == np.uint8 and views.find_bits.shape == (
+        len(views.poses),
+        -(-n // 8),
+    )
+    find = views.find_visible
+    assert find.dtype == bool and find.shape == views.visible.shape
+    assert not (find & ~views.visible).any() and find.any()  # Find cells are cells in view
+    with pytest.raises(ValueError):
+        find[0, 0] = True  # a copy: writing it must fail, not be lost
+    rows = np.array([np.frombuffer(bytes(r), np.uint8) for r in t.find_rows])
+    assert np.array_equal(rows, find.view(np.uint8)) and t.find_rows[0] is views.find_rows[0]
+    v = views.current
+    row = np.zeros(n, bool)
+    row[[0, 7, 8, n - 1]] = True
+    views.set_find_row(v, row)
+    assert np.array_equal(views.find_visible[v], row)
+    assert bytes(views.find_rows[v]) == bytes(row.view(np.uint8))
+
+
+def test_a_local16_session_holds_under_4_mb():
     _drive(_agent(0), 3)  # imports, kernels and caches outside the measure
     gc.collect()
     tracemalloc.start()
@@ -122,5 +149,5 @@ def test_a_local16_session_holds_under_6_mb():
     finally:
         tracemalloc.stop()
     held = sum(d.size_diff for d in after.compare_to(before, "filename"))
-    assert held < 6 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
+    assert held < 4 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
     assert agent is not None

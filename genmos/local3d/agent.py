@@ -493,8 +493,7 @@ class LocalSearchAgent(SearchAgent):
             self.config.find_angle_deg,
         )[0]
         centred = row & cone
-        self._views.find_visible[v] = centred
-        self._views.find_rows[v] = bytes(centred.astype(np.uint8))
+        self._views.set_find_row(v, centred)
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
 
     def _look_views(self, mass: np.ndarray) -> list[int]:

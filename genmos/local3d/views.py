@@ -10,7 +10,7 @@ The table is rebuilt only when the graph is resampled or the map changes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache, cached_property
 
 import numpy as np
@@ -68,8 +68,37 @@ class ViewSet(ViewTable):
     best_view: np.ndarray
     level: int
     grid: VoxelGrid
-    find_rows: list[bytes] | None = None  # visible and within the Find cone of the view axis
-    find_visible: np.ndarray | None = None  # the same as a bool (V, n_voxels) array
+    # visible and within the Find cone of the view axis, 8 cells a byte (np.packbits, little
+    # bit order): read as find_visible and find_rows, written with set_find_row
+    find_bits: np.ndarray | None = None
+    _find_rows: list | None = field(default=None, init=False, repr=False)
+
+    @property
+    def find_visible(self) -> np.ndarray | None:
+        """Bool (V, n_voxels): what each view holds within its Find cone (a read-only copy
+        unpacked from :attr:`find_bits`; :meth:`set_find_row` changes a row)."""
+        if self.find_bits is None:
+            return None
+        out = _unpack(self.find_bits, self.visible.shape[1]).view(bool)
+        out.flags.writeable = False
+        return out
+
+    @property
+    def find_rows(self) -> list | None:
+        """:attr:`find_visible` as byte rows (indexed like bytes: the search model's scalar
+        look-ups), made the first time they are read: a planner that never reads them (greedy,
+        random) never holds a byte per cell."""
+        if self._find_rows is None and self.find_bits is not None:
+            table = _unpack(self.find_bits, self.visible.shape[1])
+            self._find_rows = [memoryview(row).toreadonly() for row in table]
+        return self._find_rows
+
+    def set_find_row(self, v: int, row: np.ndarray) -> None:
+        """Set view ``v``'s Find cells (bool over the voxels)."""
+        row = np.asarray(row, dtype=bool)
+        self.find_bits[v] = np.packbits(row, bitorder="little")
+        if self._find_rows is not None:
+            self._find_rows[v] = bytes(row.view(np.uint8))
 
     # The node views' rows never change after the build (only the current view's row is
     # refreshed), so what is derived from them is computed once per ViewSet.
@@ -83,8 +112,9 @@ class ViewSet(ViewTable):
         vis = self.visible[:-1]
         rows, cols = np.nonzero(vis)
         data = np.ones(len(cols), dtype=np.float32)
-        if self.find_visible is not None:
-            data += self.find_visible[:-1][rows, cols]
+        find = self.find_visible
+        if find is not None:
+            data += find[:-1][rows, cols]
         indptr = np.zeros(len(vis) + 1, dtype=np.int64)
         np.cumsum(vis.sum(axis=1), out=indptr[1:])
         return scipy.sparse.csr_matrix((data, cols, indptr), shape=vis.shape)
@@ -236,8 +266,13 @@ def build_views(
         visible[-1], find_cone(dirs[-1:], cams[-1:], centers, find_angle_deg)[0],
         out=find_visible[-1],
     )  # fmt: skip
-    find_rows = [memoryview(row).toreadonly() for row in find_visible.view(np.uint8)]
-    return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
+    find_bits = np.packbits(find_visible, axis=1, bitorder="little")
+    return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_bits)
+
+
+def _unpack(bits: np.ndarray, n: int) -> np.ndarray:
+    """uint8 (V, n) 0/1 of packed rows (np.packbits, little bit order)."""
+    return np.unpackbits(bits, axis=1, count=n, bitorder="little")
 
 
 @njit(cache=True, parallel=True)

@@ -75,8 +75,7 @@ class Tables:
         self.rows = views.rows
         # rows hold detection probabilities x 255 (the 2D views: the seen share of a column)
         self.fractional = fractional_rows
-        # what Find counts from each view (in view and near its axis)
-        self.find_rows = list(views.rows if views.find_rows is None else views.find_rows)
+        self._views = views  # find_rows, what Find counts from each view, is read on first use
         self.node_of = views.node_of.tolist()
         best = np.asarray(views.best_view)
         short = best.size == 0 or int(best.max()) < 2**15  # a view index fits 2 bytes
@@ -120,9 +119,16 @@ class Tables:
         ]
 
     def __getattr__(self, name: str):
-        """``view_cost`` (per view, the cost of going to every view: compact rows) and
-        ``view_steps`` (their ``steps_for``, looked up rather than computed in each simulation),
-        built the first time either is read."""
+        """Tables made the first time they are read: ``find_rows`` (per view, what Find counts:
+        in view and near its axis), ``view_cost`` (per view, the cost of going to every view:
+        compact rows) and ``view_steps`` (their ``steps_for``, looked up rather than computed in
+        each simulation). The greedy and random planners read none of them."""
+        if name == "find_rows" and "_views" in self.__dict__:
+            views = self.__dict__["_views"]
+            # what Find counts from each view (in view and near its axis); read from the views
+            # the first time (the byte rows of a view set that packs them are made then)
+            self.find_rows = list(views.rows if views.find_rows is None else views.find_rows)
+            return self.find_rows
         if name not in ("view_cost", "view_steps") or "_cost_source" not in self.__dict__:
             raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
         graph, axes, motion = self.__dict__.pop("_cost_source")
@@ -182,7 +188,8 @@ class Tables:
     def refresh_view(self, v: int, graph: Graph, views: Views, motion: Motion) -> None:
         """Update what depends on view ``v`` (the current camera view) after it changed."""
         self.rows[v] = views.rows[v]
-        self.find_rows[v] = (views.rows if views.find_rows is None else views.find_rows)[v]
+        if "find_rows" in self.__dict__:  # else read from the views when first used
+            self.find_rows[v] = (views.rows if views.find_rows is None else views.find_rows)[v]
         self.node_of[v] = int(views.node_of[v])
         cost = _view_cost(graph, views, motion, v)
         if "_cost_source" in self.__dict__:  # not built yet: this row replaces the build's
