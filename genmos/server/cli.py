@@ -157,8 +157,10 @@ def _workers(n: int | None) -> int:
 
 def main(args: argparse.Namespace) -> int:
     from genmos.local3d import warmup
+    from genmos.server.malloc import limit_arenas
     from genmos.server.service import GenMOSServer
 
+    limit_arenas()  # before the RPC threads: robots' tables share a few arenas
     logs.configure(args.log_level, args.log_json)
     if not 0 <= args.port <= 65535:
         print(f"genmos serve: --port: expected 0..65535, got {args.port}", file=sys.stderr)

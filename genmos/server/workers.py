@@ -55,7 +55,9 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
     import queue
 
     from genmos.server.agents import BUILDERS
+    from genmos.server.malloc import limit_arenas
 
+    limit_arenas()  # as the main process (genmos.server.malloc)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process stops us (Ctrl-C hits both)
     builder = BUILDERS[builder_name](data_dir=None if data_dir is None else Path(data_dir))
     if builder_name != "echo":  # the kernels compiled (or loaded) before the first robot
