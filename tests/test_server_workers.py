@@ -157,3 +157,17 @@ def test_a_dead_worker_fails_only_its_robots_and_is_replaced(server):
         assert server.registry.get("a").agent.worker_pid != pid_a
         c.reset("a")
         c.reset("b")
+
+
+def test_a_reply_wakes_its_waiter_once_set_and_stays_set():
+    import threading
+
+    from genmos.server.workers import _Reply
+
+    reply = _Reply()
+    assert reply.wait(0.01) is False and reply.value is None  # nothing yet: the wait times out
+    t = threading.Timer(0.05, reply.set, args=(("ok", 1),))
+    t.start()
+    assert reply.wait(5.0) is True and reply.value == ("ok", 1)
+    assert reply.wait(0.0) is True  # a later look sees it at once
+    t.join()

@@ -7,6 +7,8 @@ packed little-endian bytes: points and centres float32 x, y, z triples, probabil
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from genmos.agent import Action, FindAction, FoundObject, MoveAction, RegionRequest
@@ -49,10 +51,10 @@ def pose_to_pb(pose: Pose) -> pb.Pose:
 
 
 def _check_coords(values, field: str, what: str) -> None:
-    arr = np.asarray(values, dtype=np.float64)
-    if not np.isfinite(arr).all():
+    # scalar math on a few floats: numpy's per-call overhead was a sixth of a relayed call's
+    if not all(math.isfinite(v) for v in values):
         raise WireError(f"{field}: {what} must be finite (no NaN or inf), got {values}")
-    if np.abs(arr).max(initial=0.0) > MAX_COORD_M:
+    if max((abs(v) for v in values), default=0.0) > MAX_COORD_M:
         raise WireError(
             f"{field}: {what} {values} is more than {MAX_COORD_M:g} m from the origin: send "
             "metres in the search area's world frame"
@@ -62,10 +64,11 @@ def _check_coords(values, field: str, what: str) -> None:
 def pose_from_pb(msg: pb.Pose, field: str = "camera_pose") -> Pose:
     q = msg.rotation
     _check_coords(vec3_from_pb(msg.position), field, "position")
-    quat = np.array([q.x, q.y, q.z, q.w], dtype=np.float64)
+    quat = (q.x, q.y, q.z, q.w)
     lo, hi = QUATERNION_NORM
-    with np.errstate(over="ignore", invalid="ignore"):
-        norm = float(np.sqrt(np.sum(quat * quat))) if np.isfinite(quat).all() else np.nan
+    # Python floats overflow to inf, never raise: a huge component fails the range check
+    finite = all(math.isfinite(c) for c in quat)
+    norm = math.sqrt(sum(c * c for c in quat)) if finite else math.nan
     if not lo <= norm <= hi:  # also false for NaN and inf
         raise WireError(
             f"{field}: rotation ({q.x:g}, {q.y:g}, {q.z:g}, {q.w:g}) is not a rotation quaternion "

@@ -19,6 +19,7 @@ frustum; :func:`agent_camera` says which, so CreateAgent's reply can tell the ro
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -55,14 +56,17 @@ def check_pose_near(pose, area: Box3D | None, field: str = "camera_pose") -> Non
     face of the box; without an area yet, only the wire's fixed bound applies."""
     if area is None:
         return
-    margin = max(10.0, float(np.max(area.size)))
-    position = np.asarray(pose.position, dtype=float)
-    outside = np.maximum(area.min - position, 0.0) + np.maximum(position - area.max, 0.0)
-    if np.linalg.norm(outside) > margin:
+    # scalar math on three floats (numpy's per-call overhead showed in every observation)
+    size, lo, hi = area.size.tolist(), area.min.tolist(), area.max.tolist()
+    margin = max(10.0, *size)
+    p = [float(c) for c in pose.position]
+    outside = [max(a - c, 0.0) + max(c - b, 0.0) for a, b, c in zip(lo, hi, p, strict=True)]
+    if math.hypot(*outside) > margin:
+        position = np.asarray(p)
         from genmos.proto.convert import WireError
 
         raise WireError(
-            f"{field}.position: {np.round(position, 3).tolist()} is {np.linalg.norm(outside):.1f} m "
+            f"{field}.position: {np.round(position, 3).tolist()} is {math.hypot(*outside):.1f} m "
             f"outside the search area {describe(area)} (at most {margin:g} m is accepted): send "
             "the pose in the world frame of the area, in metres"
         )

@@ -21,7 +21,8 @@ wall time from the barrier to the last robot's end, latency the per-step time (P
 ProcessObservation) of every robot. RSS per robot is the server's resident memory (its
 process and its worker processes) with the robots built and warm, less that before them (with
 one warm robot per worker process, which has compiled the kernels there), over the robot
-count. Calls that failed are counted
+count. The server's CPU per step (its processes' CPU seconds over the timed steps) is the
+figure to compare on a busy machine. Calls that failed are counted
 by gRPC code or reply status, never hidden.
 """
 
@@ -433,6 +434,11 @@ def run_server(
                 "rss_mb_per_robot": (rss1 - rss0) / n / MIB_BYTES,
                 "rss_mb": rss1 / MIB_BYTES,
                 "server_cores": (cpu1 - cpu0) / wall if wall > 0 else float("nan"),
+                # CPU of the server's processes per step: comparable on a busy machine, where
+                # the steps per second follow what the other processes leave
+                "server_cpu_ms_per_step": 1e3 * (cpu1 - cpu0) / len(times)
+                if times
+                else float("nan"),
                 "failed": dict(errors),
             }
         )
@@ -445,13 +451,14 @@ MIB_BYTES = 1 << 20
 def print_server_table(rows: list[dict]) -> None:
     print(
         f"{'robots':>6} {'workers':>7} {'steps/s':>8} {'p50 ms':>8} {'p99 ms':>8} {'MB/robot':>9} "
-        f"{'RSS MB':>7} {'cores':>6}  failed"
+        f"{'RSS MB':>7} {'cores':>6} {'cpu ms':>7}  failed"
     )
     for r in rows:
         failed = ", ".join(f"{k} {v}" for k, v in sorted(r["failed"].items())) or "-"
         print(
             f"{r['robots']:>6} {r['workers'] or 'default':>7} {r['steps_per_s']:>8.1f} {r['p50_ms']:>8.2f} {r['p99_ms']:>8.2f} "
-            f"{r['rss_mb_per_robot']:>9.2f} {r['rss_mb']:>7.1f} {r['server_cores']:>6.2f}  {failed}"
+            f"{r['rss_mb_per_robot']:>9.2f} {r['rss_mb']:>7.1f} {r['server_cores']:>6.2f} "
+            f"{r['server_cpu_ms_per_step']:>7.2f}  {failed}"
         )
 
 

@@ -132,11 +132,27 @@ def _portable(exc: BaseException) -> BaseException:
 
 
 class _Reply:
-    __slots__ = ("event", "value")
+    """One call's answer: a lock held until the reply reader sets it (a bare lock: an Event is
+    a Condition, a deque and two locks, made and signalled for every call)."""
+
+    __slots__ = ("_done", "value")
 
     def __init__(self):
-        self.event = threading.Event()
+        self._done = threading.Lock()
+        self._done.acquire()
         self.value: tuple | None = None
+
+    def set(self, value: tuple | None) -> None:
+        """Once per reply (the reader pops it from the pending calls first)."""
+        self.value = value
+        self._done.release()
+
+    def wait(self, timeout: float) -> bool:
+        """True once the reply is set (then at once on every later wait)."""
+        if self._done.acquire(timeout=timeout):
+            self._done.release()
+            return True
+        return False
 
 
 class Worker:
@@ -182,8 +198,7 @@ class Worker:
             with self._lock:
                 reply = self._pending.pop(msg[1], None)
             if reply is not None:
-                reply.value = msg
-                reply.event.set()
+                reply.set(msg)
         self.process.join(5)
         code = self.process.exitcode
         with self._lock:
@@ -194,7 +209,7 @@ class Worker:
                 )
             pending, self._pending = self._pending, {}
         for reply in pending.values():
-            reply.event.set()  # value None: the worker is gone
+            reply.set(None)  # the worker is gone
         self.on_death(self)
 
     def send(self, msg: tuple) -> None:
@@ -216,7 +231,7 @@ class Worker:
                 self._pending.pop(call_id, None)
             raise WorkerDied(self._lost()) from None
         cancel_sent = False
-        while not reply.event.wait(_POLL_S):
+        while not reply.wait(_POLL_S):
             if token.cancelled and not cancel_sent:
                 cancel_sent = True
                 with contextlib.suppress(OSError, ValueError):
