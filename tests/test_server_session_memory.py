@@ -39,7 +39,8 @@ def _drive(agent: LocalSearchAgent, steps: int) -> list:
         action = agent.plan()
         if isinstance(action, MoveAction):
             pose = action.viewpoint
-        trace.append((type(action).__name__, action.action_id))
+        where = pose.position.tolist() + pose.quaternion.tolist()
+        trace.append((type(action).__name__, action.action_id, where))
         agent.update(Observation(pose, [], action_id=action.action_id))
     return trace
 
@@ -151,3 +152,33 @@ def test_a_local16_session_holds_under_4_mb():
     held = sum(d.size_diff for d in after.compare_to(before, "filename"))
     assert held < 4 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
     assert agent is not None
+
+
+@pytest.mark.parametrize(
+    "planner",
+    [
+        {"kind": "pouct", "num_sims": 40, "max_depth": 6, "seconds_per_step": 2.0},
+        {
+            "kind": "pouct",
+            "num_sims": 40,
+            "max_depth": 6,
+            "rollout": "observed",
+            "reuse_tree": True,
+        },
+        None,  # greedy
+    ],
+)
+def test_seeded_searches_take_the_same_actions_with_tables_built_at_once(monkeypatch, planner):
+    """Tables that build everything in the constructor (as before) and tables that build on
+    first read: the same actions, step for step."""
+    lazy = _drive(_agent(6, planner), 8)
+    init = Tables.__init__
+
+    def eager(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        _ = self.view_cost, self.find_rows
+
+    monkeypatch.setattr(Tables, "__init__", eager)
+    agent = _agent(6, planner)
+    assert _drive(agent, 8) == lazy
+    assert "view_cost" in vars(agent._tables)  # the eager twin really was eager
