@@ -1,10 +1,8 @@
 """What one robot's session holds: the planning tables as compact rows with the exact values
 of the float64 computation, the view rows as views of the visibility tables (not copies), and
-a local16 session (the `genmos bench server` agent) within its memory bound.
-
-Before, a session held the 401 x 401 view costs as Python lists of floats (5 MB), the view
-steps, node distances and best views as lists too, and a bytes copy of both visibility
-tables: 16.3 MB traced for this agent; now 7.5 MB.
+what Find counts as packed bits, the Find rows and the view costs built only when a planner
+reads them (the same values as building them at
+once), and a local16 session (the `genmos bench server` agent) within its memory bound.
 """
 
 from __future__ import annotations
@@ -22,7 +20,7 @@ from genmos.agent import MoveAction, Observation  # noqa: E402
 from genmos.factory import agent_spec, local_config  # noqa: E402
 from genmos.geometry import look_at  # noqa: E402
 from genmos.local3d.agent import LocalSearchAgent  # noqa: E402
-from genmos.planning.tables import _view_cost  # noqa: E402
+from genmos.planning.tables import Tables, _view_cost  # noqa: E402
 from genmos.server.bench import local16_floor, local16_mission  # noqa: E402
 
 POSE = look_at([0.2, 0.2, 1.0], [1.6, 1.6, 0.5])
@@ -41,7 +39,8 @@ def _drive(agent: LocalSearchAgent, steps: int) -> list:
         action = agent.plan()
         if isinstance(action, MoveAction):
             pose = action.viewpoint
-        trace.append((type(action).__name__, action.action_id))
+        where = pose.position.tolist() + pose.quaternion.tolist()
+        trace.append((type(action).__name__, action.action_id, where))
         agent.update(Observation(pose, [], action_id=action.action_id))
     return trace
 
@@ -71,7 +70,74 @@ def test_tables_are_compact_rows_with_the_exact_float64_values():
     assert views.rows[v][int(np.argmax(views.visible[v]))] == 1
 
 
-def test_a_local16_session_holds_under_8_mb():
+def _tables(agent: LocalSearchAgent) -> Tables:
+    c = agent.config
+    return Tables(
+        agent._graph, agent._views, c.motion, len(agent.targets), agent._plan_centers,
+        turn_in_place=c.planner.turn_in_place, seconds_per_step=2.0,
+    )  # fmt: skip
+
+
+def test_view_costs_built_on_first_read_hold_what_an_eager_build_holds():
+    """Two tables of the same views, one read at once (what the tables did before: build the
+    costs in the constructor), one read only after the current view moved three times."""
+    agent = _agent(2)
+    _drive(agent, 1)
+    views = agent._views
+    eager, lazy = _tables(agent), _tables(agent)
+    assert eager.view_cost is not None and "view_cost" not in vars(lazy)
+    cur, d = views.current, 40
+    for v in (3, d + 7, 2 * d + 1):  # the camera takes the pose of node views
+        views.directions[cur] = views.directions[v]
+        views.node_of[cur] = views.node_of[v]
+        for t in (eager, lazy):
+            t.refresh_view(cur, agent._graph, views, agent.config.motion)
+    assert "view_cost" not in vars(lazy)
+    assert np.array(lazy.view_cost).tobytes() == np.array(eager.view_cost).tobytes()
+    assert np.array(lazy.view_steps).tobytes() == np.array(eager.view_steps).tobytes()
+    # after the build a refresh writes the row in place, as before
+    views.directions[cur] = views.directions[5]
+    for t in (eager, lazy):
+        t.refresh_view(cur, agent._graph, views, agent.config.motion)
+    assert np.array(lazy.view_cost).tobytes() == np.array(eager.view_cost).tobytes()
+    with pytest.raises(AttributeError, match="no_such_table"):
+        _ = lazy.no_such_table
+
+
+def test_greedy_and_random_sessions_never_build_the_view_costs_or_find_rows():
+    for planner in (None, {"kind": "random"}):
+        agent = _agent(3, planner)
+        _drive(agent, 5)
+        t = vars(agent._tables)
+        assert "view_cost" not in t and "view_steps" not in t and "find_rows" not in t
+        assert agent._views._find_rows is None  # only the packed bits
+
+
+def test_find_cells_are_packed_bits_read_as_the_same_rows():
+    agent = _agent(4, {"kind": "pouct", "num_sims": 30, "max_depth": 5})
+    _drive(agent, 3)  # the current view's Find row set a few times
+    views, t = agent._views, agent._tables
+    n = views.visible.shape[1]
+    assert views.find_bits.dtype == np.uint8 and views.find_bits.shape == (
+        len(views.poses),
+        -(-n // 8),
+    )
+    find = views.find_visible
+    assert find.dtype == bool and find.shape == views.visible.shape
+    assert not (find & ~views.visible).any() and find.any()  # Find cells are cells in view
+    with pytest.raises(ValueError):
+        find[0, 0] = True  # a copy: writing it must fail, not be lost
+    rows = np.array([np.frombuffer(bytes(r), np.uint8) for r in t.find_rows])
+    assert np.array_equal(rows, find.view(np.uint8)) and t.find_rows[0] is views.find_rows[0]
+    v = views.current
+    row = np.zeros(n, bool)
+    row[[0, 7, 8, n - 1]] = True
+    views.set_find_row(v, row)
+    assert np.array_equal(views.find_visible[v], row)
+    assert bytes(views.find_rows[v]) == bytes(row.view(np.uint8))
+
+
+def test_a_local16_session_holds_under_4_mb():
     _drive(_agent(0), 3)  # imports, kernels and caches outside the measure
     gc.collect()
     tracemalloc.start()
@@ -84,5 +150,35 @@ def test_a_local16_session_holds_under_8_mb():
     finally:
         tracemalloc.stop()
     held = sum(d.size_diff for d in after.compare_to(before, "filename"))
-    assert held < 8 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
+    assert held < 4 * 2**20, f"a local16 session holds {held / 2**20:.1f} MiB"
     assert agent is not None
+
+
+@pytest.mark.parametrize(
+    "planner",
+    [
+        {"kind": "pouct", "num_sims": 40, "max_depth": 6, "seconds_per_step": 2.0},
+        {
+            "kind": "pouct",
+            "num_sims": 40,
+            "max_depth": 6,
+            "rollout": "observed",
+            "reuse_tree": True,
+        },
+        None,  # greedy
+    ],
+)
+def test_seeded_searches_take_the_same_actions_with_tables_built_at_once(monkeypatch, planner):
+    """Tables that build everything in the constructor (as before) and tables that build on
+    first read: the same actions, step for step."""
+    lazy = _drive(_agent(6, planner), 8)
+    init = Tables.__init__
+
+    def eager(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        _ = self.view_cost, self.find_rows
+
+    monkeypatch.setattr(Tables, "__init__", eager)
+    agent = _agent(6, planner)
+    assert _drive(agent, 8) == lazy
+    assert "view_cost" in vars(agent._tables)  # the eager twin really was eager
