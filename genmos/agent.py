@@ -114,8 +114,9 @@ def check_action_id(pending: Action | None, observation: Observation) -> None:
 class SearchAgent(Protocol):
     """What every search agent offers; see the module docstring for the loop.
 
-    The last three members have defaults an agent inherits by subclassing ``SearchAgent``
-    (what a server needs beyond the loop: the belief levels, a planner change, a map piece).
+    The last four members have defaults an agent inherits by subclassing ``SearchAgent``
+    (whether anything is left to search, and what a server needs beyond the loop: the belief
+    levels, a planner change, a map piece).
     """
 
     def plan(self) -> Action:
@@ -136,6 +137,13 @@ class SearchAgent(Protocol):
     @property
     def done(self) -> bool:
         """True once every target is found."""
+
+    @property
+    def exhausted(self) -> bool:
+        """True when nothing is left to search while a target is unfound (frontier exploration
+        with every reachable frontier visited): a caller ends the search as *explored* instead
+        of calling plan(), which would raise. Agents that always have an action: False."""
+        return False
 
     def belief_grid(self) -> BeliefGrid | None:
         """The levels and voxel size of :meth:`object_belief` (None: not an octree)."""

@@ -285,5 +285,63 @@ def test_a_frontier_mission_runs_on_the_robot_and_ends_cleanly(registry, tmp_pat
         search={"mode": "hierarchical", "hierarchical": {"planner": {"kind": "frontier"}}},
     )
     result = run_mission(m, registry=registry, poll_s=0.01)
-    assert result.status == "failed" and "frontier exploration is complete" in result.message
+    assert result.status == "explored", result.message
+    assert result.message.startswith("explored: nothing left to search")
     assert 6 < result.stats.steps < 300 and ScriptedDriver.instances[0].closed == 1
+
+
+def test_a_frontier_mission_in_a_closed_room_ends_explored(registry, tmp_path):
+    # the scripted robot in a closed 3 x 3 m room (walls all round, a table), no mug to see:
+    # frontier exploration sees all of it and the run ends "explored", not "failed", with the
+    # robot released, its plan never called past the end, the report and step log saying so
+    from genmos.geometry import look_at
+    from genmos.mission import build
+    from genmos.mission.steplog import StepLog, read_steps
+    from genmos.scene import boxes_points
+
+    t, h = 0.1, 1.2
+    room = boxes_points(
+        [
+            ((-t, -t, 0.0), (3 + t, 0.0, h)),
+            ((-t, 3.0, 0.0), (3 + t, 3 + t, h)),
+            ((-t, 0.0, 0.0), (0.0, 3.0, h)),
+            ((3.0, 0.0, 0.0), (3 + t, 3.0, h)),
+            ((1.8, 1.8, 0.0), (2.4, 2.4, 0.7)),  # a table
+        ],
+        0.03,
+    )
+    plans = []
+
+    def factory(mission, registry, point_cloud, camera_pose, camera, seed):
+        # it starts inside the room (the scripted robot's first frame is after its first move)
+        start = look_at([0.8, 0.8, 1.0], [2.0, 1.0, 0.5])
+        agent = build.make_agent(mission, registry, room, start, camera, seed)
+        real_plan = agent.plan
+        agent.plan = lambda: plans.append(agent.exhausted) or real_plan()
+        return agent
+
+    m = mission(
+        budget={"steps": 400, "time_s": 10000},
+        targets=("mug",),  # the detector sees only the cup
+        robot={"plugin": "scripted", "call_timeout_s": 60},  # the planning is real here
+        search={"mode": "hierarchical", "hierarchical": {"planner": {"kind": "frontier"}}},
+    )
+    log = tmp_path / "steps.jsonl"
+    result = run_mission(
+        m, registry=registry, agent_factory=factory, poll_s=0.01, observers=[StepLog(log)]
+    )
+    assert result.status == "explored", result.message
+    assert result.message == (
+        "explored: nothing left to search (every reachable part of the area was seen); "
+        "0 of 1 targets found"
+    )
+    assert ScriptedDriver.instances[0].closed == 1
+    assert result.agent.exhausted and not result.agent.done
+    assert plans and not any(plans)  # plan() was never called on an exhausted agent
+    assert 3 < result.stats.steps < 400
+    write_report(result, tmp_path / "report")
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert report["status"] == "explored" and report["message"] == result.message
+    steps = read_steps(log)
+    assert len(steps) == result.stats.steps
+    assert [r["exhausted"] for r in steps] == [False] * (len(steps) - 1) + [True]

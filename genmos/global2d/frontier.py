@@ -5,7 +5,8 @@ cells the camera has seen, go to the nearest *frontier* (a reachable seen cell n
 unseen one; nearest by path length along the floor), look around there (turn in place through
 headings one horizontal field of view apart, a frame at each pitch), and repeat; a target the
 detector reports on the way is declared found (Find) at once. It ends when no reachable
-frontier is left (:attr:`FrontierSearch.exhausted`).
+frontier is left: :attr:`FrontierSearch.exhausted` says so before any plan() (a caller, the
+mission's behaviour tree, ends the search as *explored* then; a plan() past it raises).
 
 It drives the same robot, camera and detector as :class:`~genmos.global2d.hierarchy.
 HierarchicalSearch` and counts time the same way (robot time reported by the observations +
@@ -153,7 +154,7 @@ class FrontierSearch(SearchAgent):
         self.path_length = 0.0
         self.frontiers_visited = 0
         self.last_stats: dict = {}
-        self.exhausted = False
+        self._exhausted = False
         self._dirty = False
         if self.explore:
             # nothing is known but what the robot observes: the obstacles and occluders its
@@ -189,6 +190,21 @@ class FrontierSearch(SearchAgent):
 
     def found(self) -> dict[str, FoundObject]:
         return dict(self._found)
+
+    @property
+    def exhausted(self) -> bool:
+        """True once nothing is left to explore and no detection waits for its Find: every
+        reachable frontier was visited and a target is still unfound. Worked out here (the
+        next look-around planned, its time counted as planning), so it holds before plan()."""
+        if self.done or self._detected or self._pending is not None:
+            return False
+        if not self._queue and not self._exhausted:
+            t0 = time.perf_counter()
+            try:
+                self._fill_queue()
+            finally:
+                self._planning_s += time.perf_counter() - t0
+        return self._exhausted
 
     def _uniform_unseen(self) -> np.ndarray:
         """Exploration's implicit belief [ix, iy]: uniform over the cells not seen yet."""
@@ -258,21 +274,28 @@ class FrontierSearch(SearchAgent):
         self._pending = action
         return action
 
-    def _next_move(self) -> MoveAction:
+    def _fill_queue(self) -> None:
+        """Plan the look-around at the nearest frontier, if the last is used up; none left:
+        :attr:`exhausted`."""
         while not self._queue:
             if self.explore and self._dirty:  # the known region, once per frontier chosen
                 self._rebuild()
             goal = self._choose_frontier()
             if goal is None:
-                self.exhausted = True
-                raise RuntimeError(
-                    "frontier exploration is complete: no reachable frontier is left (every "
-                    "reachable part of the area was seen); check exhausted before plan()"
-                )
+                self._exhausted = True
+                return
             # a frontier from which no heading sees anything new is dropped (it is marked
             # visited), and the next one tried
             self._queue = self._look_around(goal)
             self.frontiers_visited += 1
+
+    def _next_move(self) -> MoveAction:
+        self._fill_queue()
+        if not self._queue:
+            raise RuntimeError(
+                "frontier exploration is complete: no reachable frontier is left (every "
+                "reachable part of the area was seen); check exhausted before plan()"
+            )
         pose = self._queue.pop(0)
         self.last_stats = {
             "level": "global",

@@ -72,6 +72,7 @@ class RunStats:
     )  # id -> BeliefSummary after the last update
     in_step: bool = False
     done: bool = False  # the agent reports every target found
+    exhausted: bool = False  # the agent has nothing left to search (agent.exhausted)
     finish_reason: str | None = None
     events: list[str] = field(default_factory=list)  # retries and other notable things
 
@@ -293,11 +294,21 @@ class CreateAgent(AsyncBehaviour):
         bb = self.bb
         args = (bb.mission, bb.registry, bb.point_cloud, bb.camera_pose, bb.camera, bb.seed)
         factory = bb.agent_factory
-        return lambda: factory(*args)
+
+        def call():
+            agent = factory(*args)
+            t0 = time.perf_counter()  # an agent may have nothing to search from the start
+            exhausted = not agent.done and bool(getattr(agent, "exhausted", False))
+            return agent, exhausted, time.perf_counter() - t0
+
+        return call
 
     def finish(self, value) -> Status:
-        self.bb.agent = value
-        self.bb.trace.started(self.bb.mission, value, self.bb.point_cloud, self.bb.camera)
+        agent, exhausted, exhausted_s = value
+        self.bb.agent = agent
+        self.bb.stats.exhausted = exhausted
+        self.bb.stats.planning_s += exhausted_s
+        self.bb.trace.started(self.bb.mission, agent, self.bb.point_cloud, self.bb.camera)
         return Status.SUCCESS
 
 
@@ -311,9 +322,13 @@ class Healthy(MissionBehaviour):
         return Status.SUCCESS if self.bb.fatal is None else Status.FAILURE
 
 
+EXPLORED = "explored: nothing left to search (every reachable part of the area was seen)"
+
+
 class SearchFinished(MissionBehaviour):
-    """SUCCESS when every target is found or the budget is spent (checked on every tick, so a
-    running step is preempted as soon as the time budget runs out)."""
+    """SUCCESS when every target is found, the agent has nothing left to search
+    (``agent.exhausted`` after an update: :data:`EXPLORED`) or the budget is spent (checked on
+    every tick, so a running step is preempted as soon as the time budget runs out)."""
 
     reads = ("mission", "stats")
 
@@ -321,6 +336,8 @@ class SearchFinished(MissionBehaviour):
         stats, budget = self.bb.stats, self.bb.mission.budget
         if stats.done:
             stats.finish_reason = "all targets found"
+        elif stats.exhausted:
+            stats.finish_reason = EXPLORED
         elif stats.used_s >= budget.time_s:
             stats.finish_reason = f"time budget of {budget.time_s:g} s used up"
         elif stats.steps >= budget.steps and not stats.in_step:
@@ -503,18 +520,24 @@ class _AgentUpdate(AsyncBehaviour):
             t0 = time.perf_counter()
             agent.update(obs)
             dt = time.perf_counter() - t0
-            return dt, agent.found(), agent.beliefs(), bool(agent.done)
+            done = bool(agent.done)
+            # whether anything is left to search is the next plan's work: its time is planning
+            t1 = time.perf_counter()
+            exhausted = not done and bool(getattr(agent, "exhausted", False))
+            return dt, agent.found(), agent.beliefs(), done, exhausted, time.perf_counter() - t1
 
         return call
 
     def finish(self, value) -> Status:
-        dt, found, beliefs, done = value
+        dt, found, beliefs, done, exhausted, exhausted_s = value
         stats = self.bb.stats
         stats.update_s += dt
+        stats.planning_s += exhausted_s
         for oid in found:
             stats.found_at.setdefault(oid, stats.used_s)
         stats.beliefs, stats.done, stats.in_step = beliefs, done, False
-        self.bb.trace.updated(dt, found, beliefs, stats.used_s)
+        stats.exhausted = exhausted
+        self.bb.trace.updated(dt, found, beliefs, stats.used_s, exhausted)
         return Status.SUCCESS
 
 

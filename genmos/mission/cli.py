@@ -14,8 +14,8 @@ search: run a mission file on its robot (or in simulation)
 Run a mission: connect the robot the mission names, search until every target is found or the
 budget ends, and write the report folder (report.json first, then the pictures). SIGINT (Ctrl-C),
 SIGTERM and SIGHUP stop the run cleanly: the report is written and the robot released. Exit status:
-0 every target found, 1 partial or failed, 2 invalid mission, 128 + the signal's number when
-stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
+0 every target found, 1 partial, explored or failed, 2 invalid mission, 128 + the signal's
+number when stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 
 examples:
   genmos run missions/lobby.yaml       the simulated lobby; report in reports/lobby

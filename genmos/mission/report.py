@@ -2,7 +2,7 @@
 
 ``report.json``::
 
-    {"status": "success" | "partial" | "failed" | "false find", "message": "...",
+    {"status": "success" | "partial" | "explored" | "failed" | "false find", "message": "...",
      "found": [{"id": .., "position": [x, y, z], "time_s": .., "error_m": .., "verdict": ..}],
      "path_length_m": .., "planning_s": .., "total_s": .., "steps": ..,
      "targets": [{"id": .., "found": bool, "position": [..] | null, "time_s": .. | null,

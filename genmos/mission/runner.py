@@ -2,9 +2,11 @@
 
 :func:`run_mission` is what ``genmos run`` calls. It never raises for a robot, detector or agent
 failure, nor for Ctrl-C: the outcome is a :class:`MissionResult` with a status (``success``: all
-targets found, ``partial``: some found when the budget ran out, ``failed``: none found, or the
-mission could not go on, ``false find``: the driver knows the truth and a target was declared
-found more than 0.2 m from it, :mod:`genmos.judging`) and a message; the caller writes the report from it. With a
+targets found, ``partial``: some found when the budget ran out, ``explored``: the agent had
+nothing left to search (``agent.exhausted``: frontier exploration saw every reachable part of
+the area) with a target unfound, ``failed``: none found, or the mission could not go on,
+``false find``: the driver knows the truth and a target was declared found more than 0.2 m
+from it, :mod:`genmos.judging`) and a message; the caller writes the report from it. With a
 :class:`~genmos.mission.stopping.StopRequest` (``genmos run`` installs one), SIGINT, SIGTERM and
 SIGHUP end the run the same way, between two ticks, with the driver closed.
 """
@@ -43,7 +45,7 @@ class MissionResult:
     """The outcome of a run (what the report is written from)."""
 
     mission: Mission
-    status: str  # "success" | "partial" | "failed" | "false find"
+    status: str  # "success" | "partial" | "explored" | "failed" | "false find"
     message: str
     stats: RunStats
     found: dict[str, FoundObject] = field(default_factory=dict)
@@ -230,13 +232,15 @@ def run_mission(
         status, message = "failed", f"{crash or fatal} ({n_found} of {n_all} targets found)"
     elif stats.finish_reason == "all targets found" or (n_all and n_found == n_all):
         status, message = "success", f"all {n_all} targets found"
+    elif stats.finish_reason == behaviours.EXPLORED:
+        status, message = "explored", f"{stats.finish_reason}; {n_found} of {n_all} targets found"
     elif stats.finish_reason:
         status = "partial" if n_found else "failed"
         message = f"{stats.finish_reason} with {n_found} of {n_all} targets found"
     else:
         status, message = "failed", f"the mission tree ended with {root.status.value} and no reason"
     wrong = false_finds(found, ground_truth)
-    if wrong and status in ("success", "partial"):
+    if wrong and status in ("success", "partial", "explored"):
         far = ", ".join(
             f"{oid} {find_error(found[oid].position, ground_truth[oid]):.2f} m" for oid in wrong
         )

@@ -16,7 +16,8 @@ each step ends, so a killed run keeps the steps it made. Its fields::
     moves [{status, reason, elapsed_s}] (one per attempt), camera {position, quaternion},
     detections [{object, score, box {center, size} | null}],
     beliefs {id: {peak_position, peak_prob, found}}, found [ids], planning_s, update_s,
-    verdicts {id: {position, error_m, verdict: found | false find}}
+    verdicts {id: {position, error_m, verdict: found | false find}},
+    exhausted (the agent has nothing left to search after this step: the run ends *explored*)
 
 ``verdicts`` judges the targets declared found at that step against the truth
 (:mod:`genmos.judging`); the truth is known only when the run ends (``driver.ground_truth()``,
@@ -40,7 +41,7 @@ from genmos.judging import find_error, judge_find
 
 STEP_FIELDS = (
     "step", "level", "time_s", "complete", "action", "moves", "camera", "detections", "beliefs",
-    "found", "planning_s", "update_s", "verdicts",
+    "found", "planning_s", "update_s", "verdicts", "exhausted",
 )  # fmt: skip
 
 
@@ -159,7 +160,7 @@ class StepTrace:
             "step": int(step), "level": level, "time_s": _r(time_s), "complete": True,
             "action": action_dict(action), "moves": [], "camera": None, "detections": [],
             "beliefs": {}, "found": [], "planning_s": _r(planning_s, 6), "update_s": 0.0,
-            "verdicts": {},
+            "verdicts": {}, "exhausted": False,
         }  # fmt: skip
         self._raw = StepData(self._open, action=action, agent=self._agent)
 
@@ -192,7 +193,9 @@ class StepTrace:
             self._open["camera"] = pose_dict(pose)
             self._raw.region_cloud = cloud
 
-    def updated(self, update_s: float, found, beliefs, time_s: float) -> None:
+    def updated(
+        self, update_s: float, found, beliefs, time_s: float, exhausted: bool = False
+    ) -> None:
         if self._open is None:
             return
         self._open.update(
@@ -200,6 +203,7 @@ class StepTrace:
             beliefs=belief_dict(beliefs),
             found=sorted(found),
             time_s=_r(time_s),
+            exhausted=bool(exhausted),
         )
         self._raw.found = dict(found) if isinstance(found, dict) else {}
         self._emit(complete=True)
