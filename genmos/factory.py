@@ -117,7 +117,8 @@ def agent_for(
 ) -> SearchAgent:
     """The in-process agent for validated agent sections and their :func:`local_config` (which
     the caller may have adjusted): LocalSearchAgent, HierarchicalSearch, or FrontierSearch
-    (hierarchical with ``planner.kind: frontier``). The targets' priors
+    (hierarchical with ``planner.kind: frontier``), exploring with ``area.point_cloud:
+    explore``. The targets' priors
     are looked up in ``registry`` (default: the installed plugins)."""
     if spec.search.mode == "hierarchical":
         try:
@@ -129,11 +130,14 @@ def agent_for(
                 ]
             ) from None
         h = hierarchical_config(spec, config, point_cloud)
+        explore = spec.area.point_cloud == "explore"  # the map grows from the frames' points
         if h.planner.kind == "frontier":
             from genmos.global2d.frontier import FrontierSearch
 
-            return FrontierSearch(h, point_cloud, camera_pose, registry=registry)
-        return hierarchy.HierarchicalSearch(h, point_cloud, camera_pose, registry=registry)
+            return FrontierSearch(h, point_cloud, camera_pose, registry=registry, explore=explore)
+        return hierarchy.HierarchicalSearch(
+            h, point_cloud, camera_pose, registry=registry, explore=explore
+        )
     from genmos.local3d.agent import LocalSearchAgent
 
     return LocalSearchAgent(config, point_cloud, camera_pose, registry=registry)

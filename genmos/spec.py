@@ -90,6 +90,11 @@ class Bounds(SpecSection):
         return self
 
 
+# area.point_cloud values that name no file: the driver's map, no map, or explore (no map: the
+# map grows from the points of the robot's frames)
+MAP_SOURCES = ("robot", "none", "explore")
+
+
 class Area(SpecSection):
     bounds: Bounds | None = Field(
         None, description="the search area box; default: the bounding box of the point cloud"
@@ -97,14 +102,18 @@ class Area(SpecSection):
     point_cloud: str = Field(
         "robot",
         description="where the map comes from: 'robot' (the driver's point_cloud()), 'none', "
-        "or a .npy/.pcd/.ply file (relative to the mission file)",
+        "'explore' (nothing known beforehand: the map grows from the points of the robot's "
+        "frames; hierarchical search only) or a .npy/.pcd/.ply file (relative to the mission "
+        "file)",
     )
 
     @model_validator(mode="after")
     def _has_extent(self):
-        if self.bounds is None and self.point_cloud == "none":
+        if self.bounds is None and self.point_cloud in ("none", "explore"):
             raise FieldProblem(
-                ("bounds",), "required when point_cloud is 'none' (the area comes from one of them)"
+                ("bounds",),
+                f"required when point_cloud is {self.point_cloud!r} (the area comes from one of "
+                "them)",
             )
         return self
 
@@ -258,6 +267,17 @@ class AgentSpec(SpecSection):
                     f"duplicate id {t.id!r} (also targets[{seen[t.id]}]); ids must be unique",
                 )
             seen[t.id] = i
+        return self
+
+    @model_validator(mode="after")
+    def _explore_is_hierarchical(self):
+        if self.area.point_cloud == "explore" and self.search.mode != "hierarchical":
+            raise FieldProblem(
+                ("area", "point_cloud"),
+                "'explore' needs search.mode: hierarchical (the map grows as the robot observes, "
+                f"and a {self.search.mode} search needs it beforehand); set search.mode: "
+                "hierarchical, or give the map (robot, none or a file)",
+            )
         return self
 
     @model_validator(mode="after")

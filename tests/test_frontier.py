@@ -291,7 +291,8 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
     assert row["total_s_failed_at_budget"] == pytest.approx(at_budget)
     assert trial["floor_m2"] == pytest.approx(50.0, rel=0.05)
     assert 0 < trial["area_covered_m2"] <= trial["floor_m2"]
-    assert main(["bench", "floor", "--map", "explore", "--trials", "1"]) == 2
+    with pytest.raises(SystemExit):  # not a --map choice
+        main(["bench", "floor", "--map", "guess", "--trials", "1"])
     assert main(["bench", "floor", "--area", "20", "--trials", "1"]) == 2  # below the generator's
     with pytest.raises(ValueError, match="--area: the generator makes floors of"):
         bench_floor.floor_for_trial(5000.0, 0)
@@ -362,13 +363,13 @@ def test_explore_finds_a_cat_in_the_other_room_and_is_deterministic():
     assert a["poses"] == b["poses"] and a["length_m"] == b["length_m"]
 
 
-def test_bench_floor_explore_runs_frontier_only():
+def test_bench_floor_explore_runs_frontier():
     result = bench_floor.run([50.0], ["frontier"], "explore", trials=1, seed=0, max_steps=20)
     (row,) = result["rows"]
     assert (row["map"], row["planner"]) == ("explore", "frontier")
     assert result["per_trial"][0]["error"] is None
-    with pytest.raises(ValueError, match="--map explore: not yet supported with --planner pouct"):
-        bench_floor.run([50.0], ["pouct", "frontier"], "explore", trials=1)
+    with pytest.raises(ValueError, match="--map: expected one of"):
+        bench_floor.run([50.0], ["pouct", "frontier"], "guess", trials=1)
 
 
 def test_speed_ratio_counts_a_miss_as_the_budget():

@@ -157,7 +157,7 @@ def test_check_mission_reports_plugins_and_params(registry, tmp_path):
     problems = check_mission(resolve_paths(m, tmp_path), registry)
     assert problems[0] == (
         f"area.point_cloud: {(tmp_path / 'map.pcd').resolve()}: no such file; "
-        "give a .npy/.pcd/.ply file, 'robot' or 'none'"
+        "give a .npy/.pcd/.ply file, 'robot', 'none' or 'explore'"
     )
     assert problems[1].startswith(
         "robot.plugin: no robot driver named 'spot' is installed; installed robot drivers: scripted"

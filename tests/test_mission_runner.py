@@ -345,3 +345,22 @@ def test_a_frontier_mission_in_a_closed_room_ends_explored(registry, tmp_path):
     steps = read_steps(log)
     assert len(steps) == result.stats.steps
     assert [r["exhausted"] for r in steps] == [False] * (len(steps) - 1) + [True]
+
+
+def test_an_explore_mission_builds_an_exploring_search_and_runs():
+    # area.point_cloud: explore: no map is asked of the robot; the hierarchical POUCT search
+    # starts knowing only the bounds and runs its steps
+    from genmos.plugins import builtin
+
+    registry = fake_registry(builtin)
+    m = mission(
+        budget={"steps": 3, "time_s": 10000},
+        area={"bounds": {"min": [0, 0, 0], "max": [3, 3, 1.5]}, "point_cloud": "explore"},
+        robot={"plugin": "scripted", "call_timeout_s": 60},
+        search={"mode": "hierarchical"},
+    )
+    result = run_mission(m, registry=registry, poll_s=0.01)
+    [driver] = ScriptedDriver.instances
+    assert "point_cloud" not in driver.calls and driver.closed == 1
+    assert result.agent.explore and result.stats.steps == 3, result.message
+    assert "step budget of 3 steps" in result.message

@@ -7,8 +7,9 @@ seed, the robot at the floor's start. ``pouct`` is the hierarchical search with 
 configuration (2D POUCT over a topological graph, 3D local searches); ``frontier`` is frontier
 exploration (:class:`~genmos.global2d.frontier.FrontierSearch`) with the same camera, detector
 and motion. ``--map prior``: both get the floor's point cloud (a map from an earlier mapping
-run); ``--map explore``: nothing is known beyond what the robot has seen (each frame brings
-the points its depth camera shows), for frontier exploration only so far.
+run); ``--map explore``: nothing is known beyond the floor's bounds and what the robot has seen
+(each frame brings the points its depth camera shows; a Stay's region request is answered with
+the points the frames showed in its box), for both planners.
 
 The world is simulated here, without pybullet: the detector is ``bench hier``'s (truthful: the
 cat's centre in the frustum and in line of sight on a 0.05 m map of the floor around it; it
@@ -34,8 +35,7 @@ import numpy as np
 
 from genmos.agent import MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D, Pose, yaw_pitch_pose
-from genmos.global2d.fov2d import fan_visible
-from genmos.global2d.frontier import heading
+from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import floor_distances
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.local3d.grid import VoxelGrid
@@ -153,6 +153,7 @@ class FloorWorld:
             pts, self.floor.start.position[:2], self.cell_size, (lo2, hi2)
         )
         self.seen = np.zeros(self.region.shape, bool)
+        self.shown = np.zeros(len(pts), bool)  # the points some frame showed (explore)
         self.length_m = 0.0
         self.look(self.floor.start)
 
@@ -184,8 +185,15 @@ class FloorWorld:
         ).ravel()
         cell = self._point_cell
         keep = (cell >= 0) & fan[np.maximum(cell, 0)]
-        pts = self.floor.points[keep]
-        return pts[np.linalg.norm(pts[:, :2] - pose.position[:2], axis=1) <= self.camera.far]
+        near = np.linalg.norm(self.floor.points[keep, :2] - pose.position[:2], axis=1)
+        keep[keep] = near <= self.camera.far
+        self.shown |= keep
+        return self.floor.points[keep]
+
+    def shown_points(self, box: Box3D) -> np.ndarray:
+        """The points the frames have shown so far within ``box`` (explore's map of a box)."""
+        pts = self.floor.points
+        return pts[self.shown & np.all((pts >= box.min) & (pts <= box.max), axis=1)]
 
     @property
     def covered_m2(self) -> float:
@@ -218,7 +226,7 @@ class FloorWorld:
 
 def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
     """The search agent of ``planner`` (pouct | frontier) for ``floor``: given the floor's
-    point cloud (``map_mode`` prior), or only what it observes (explore: frontier only)."""
+    point cloud (``map_mode`` prior), or only its bounds and what it observes (explore)."""
     check_map(map_mode, [planner])
     from genmos.bench import hier
     from genmos.local3d.config import PlannerConfig
@@ -227,6 +235,8 @@ def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
     if planner == "pouct":
         from genmos.global2d.hierarchy import HierarchicalSearch
 
+        if map_mode == "explore":
+            return HierarchicalSearch(cfg, None, floor.start, explore=True)
         return HierarchicalSearch(cfg, floor.points, floor.start)
     if planner == "frontier":
         from genmos.global2d.frontier import FrontierSearch
@@ -239,15 +249,9 @@ def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
 
 
 def check_map(map_mode: str, planners=PLANNERS) -> None:
-    """A ValueError naming ``--map`` unless ``map_mode`` is prior, or explore with frontier
-    exploration only (the hierarchical POUCT search builds its region from the prior map)."""
+    """A ValueError naming ``--map`` unless ``map_mode`` is prior or explore."""
     if map_mode not in MAPS:
         raise ValueError(f"--map: expected one of {list(MAPS)}, got {map_mode!r}")
-    if map_mode == "explore" and "pouct" in planners:
-        raise ValueError(
-            "--map explore: not yet supported with --planner pouct (the hierarchical search "
-            "builds its region from the prior map); use --planner frontier, or --map prior"
-        )
 
 
 def run_trial(
@@ -313,9 +317,12 @@ def search(
                 break
             raise
         if isinstance(action, RegionRequest):
-            pts = floor.points
-            inside = np.all((pts >= action.box.min) & (pts <= action.box.max), axis=1)
-            agent.update(Observation(pose, point_cloud=pts[inside], action_id=action.action_id))
+            if explore:  # the robot's map of the box: what its frames showed there
+                inside = world.shown_points(action.box)
+            else:
+                pts = floor.points
+                inside = pts[np.all((pts >= action.box.min) & (pts <= action.box.max), axis=1)]
+            agent.update(Observation(pose, point_cloud=inside, action_id=action.action_id))
             continue
         elapsed = 0.0
         if isinstance(action, MoveAction):

@@ -14,9 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from genmos.geometry import Pose
 from genmos.global2d.region2d import SearchRegion2D
 
 _EPS = 1e-9  # in cells: how close to a grid line a crossing point counts as on it
+
+
+def heading(pose: Pose) -> float:
+    """The heading (rad, from +x) of a camera pose's optical axis: its fan's ``yaw``."""
+    f = pose.rotation[:, 2]
+    return float(np.arctan2(f[1], f[0]))
 
 
 def fan_visible(

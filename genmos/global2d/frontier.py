@@ -28,7 +28,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.ndimage import binary_dilation, label
+from scipy.ndimage import binary_dilation
 
 from genmos.agent import (
     BeliefSummary,
@@ -42,8 +42,9 @@ from genmos.agent import (
 )
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
-from genmos.global2d.fov2d import fan_visible
+from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import floor_distances
+from genmos.global2d.known_floor import KnownFloor, near_cells
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import load_points
@@ -56,16 +57,6 @@ def frontier_mask(seen: np.ndarray, reachable: np.ndarray, unknown: np.ndarray) 
     cell not seen yet. All bool arrays of one shape."""
     unseen = unknown & ~seen
     return reachable & seen & binary_dilation(unseen, structure=_EIGHT)
-
-
-def near_cells(region: SearchRegion2D, points: np.ndarray, radius: float) -> np.ndarray:
-    """Bool mask of the cells whose centres lie within ``radius`` of any of ``points`` (K, 2)."""
-    points = np.asarray(points, float).reshape(-1, 2)
-    if not len(points):
-        return np.zeros(region.shape, bool)
-    c = region.centers().reshape(*region.shape, 1, 2)
-    d2 = ((c - points[None, None]) ** 2).sum(axis=-1)
-    return (d2 <= radius**2).any(axis=-1)
 
 
 def nearest_frontier(
@@ -81,12 +72,6 @@ def nearest_frontier(
     if not np.isfinite(d.ravel()[flat]):
         return None
     return np.array(np.unravel_index(flat, region.shape)), float(d.ravel()[flat])
-
-
-def heading(pose: Pose) -> float:
-    """The heading (rad, from +x) of a camera pose's optical axis."""
-    f = pose.rotation[:, 2]
-    return float(np.arctan2(f[1], f[0]))
 
 
 class FrontierSearch(SearchAgent):
@@ -159,12 +144,9 @@ class FrontierSearch(SearchAgent):
         if self.explore:
             # nothing is known but what the robot observes: the obstacles and occluders its
             # point clouds show, the cells it has seen, and the floor it stood on
-            shape = self.region.shape
-            self._known_points = np.zeros((0, 3))
-            self._occluders = np.zeros(shape, bool)
-            self._stood = np.zeros(shape, bool)
+            self.known = KnownFloor(config, self.area, self.region)
             self._add_points(points)
-            self._stand(camera_pose)
+            self.known.stand(camera_pose)
             self._rebuild()
             # it starts by looking around where it stands (all headings: nothing is seen yet)
             self._queue = self._look_around(camera_pose.position[:2].copy())
@@ -306,7 +288,7 @@ class FrontierSearch(SearchAgent):
         return MoveAction(f"f{self._step}-move", pose)
 
     def _frontier_candidates(self) -> np.ndarray:
-        known = self.seen | self._stood if self.explore else self.seen
+        known = self.seen | self.known.stood if self.explore else self.seen
         return frontier_mask(known, self.region.reachable, self.unknown) & ~self._visited
 
     def _choose_frontier(self) -> np.ndarray | None:
@@ -366,74 +348,17 @@ class FrontierSearch(SearchAgent):
         )
 
     # ----------------------------------------------------------------------------- explore
-    def _cells_of(self, points: np.ndarray) -> np.ndarray:
-        """Bool mask of the cells holding ``points`` (N, 3); points up to a cell outside the
-        area (a wall's far face) fall in its edge cells."""
-        out = np.zeros(self.region.shape, bool)
-        if len(points):
-            idx = np.floor((points[:, :2] - self.region.origin) / self.region.cell_size)
-            idx = idx.astype(np.int64)
-            n = np.array(self.region.shape)
-            ok = np.all((idx >= -1) & (idx <= n), axis=1)
-            idx = np.clip(idx[ok], 0, n - 1)
-            out[tuple(idx.T)] = True
-        return out
-
     def _add_points(self, points: np.ndarray) -> None:
-        """Fold an observed point cloud into the known map (explore): its points in the
-        obstacle and occlusion bands, kept once per 0.05 m voxel."""
-        points = np.asarray(points, float).reshape(-1, 3)
-        lo = min(self.config.obstacle_band[0], self.config.occlusion_band[0])
-        hi = max(self.config.obstacle_band[1], self.config.occlusion_band[1])
-        points = points[(points[:, 2] >= lo) & (points[:, 2] <= hi)]
-        if not len(points):
-            return
-        merged = np.concatenate([self._known_points, np.round(points / 0.05) * 0.05])
-        self._known_points = np.unique(merged, axis=0)
-        occl = self.config.occlusion_band
-        self._occluders |= self._cells_of(
-            points[(points[:, 2] >= occl[0]) & (points[:, 2] <= occl[1])]
-        )
-        self.region.occluders = self._occluders.copy()
-        self._dirty = True
-
-    def _stand(self, pose: Pose) -> None:
-        """The robot's footprint is free floor (explore): the cells within one and a half cells
-        of where it stands."""
-        foot = near_cells(self.region, pose.position[None, :2], 1.5 * self.config.cell_size)
-        if (foot & ~self._stood).any():
-            self._stood |= foot
-            self._dirty = True
+        """Fold an observed point cloud into the known map (explore)."""
+        self.known.add_points(points)
+        self.region.occluders = self.region.occluders | self.known.occluders
+        self._dirty |= self.known.dirty
 
     def _rebuild(self) -> None:
-        """The known region (explore): reachability from the points seen so far (obstacles
-        inflated by the robot's radius, as with a prior map), kept to the floor the robot has
-        seen or stood on and connected to it; what it has not seen to be a wall may hold the
-        target."""
-        c = self.config
-        region = SearchRegion2D.from_point_cloud(
-            self._known_points,
-            self.camera_pose.position[:2],
-            c.cell_size,
-            self.area,
-            c.floor_band,
-            c.obstacle_band,
-            c.occlusion_band,
-            c.robot_radius,
-        )
-        known = (self.seen | self._stood) & region.reachable
-        labels, _ = label(known, structure=_EIGHT)
-        cell, inside = region.cell_of(self.camera_pose.position[None])
-        at = labels[tuple(cell[0])] if inside[0] else 0
-        if at == 0 and known.any():  # standing just off the known floor: its nearest piece
-            cells = np.argwhere(known)
-            xy = self.camera_pose.position[:2]
-            near = cells[np.argmin(np.linalg.norm(region.centers(cells) - xy, axis=1))]
-            at = labels[tuple(near)]
-        region.reachable = labels == at if at else known
-        region.occluders = region.occluders | self._occluders
-        self.region = region
-        self.unknown = ~region.occluders
+        """The known region (explore, :meth:`KnownFloor.region`): what it has not seen to be a
+        wall may hold the target."""
+        self.region = self.known.region(self.seen, self.camera_pose.position[:2])
+        self.unknown = ~self.region.occluders
         self._dirty = False
 
     @property
@@ -453,7 +378,8 @@ class FrontierSearch(SearchAgent):
             if self.explore:
                 if observation.point_cloud is not None:
                     self._add_points(load_points(observation.point_cloud))
-                self._stand(pose)
+                self.known.stand(pose)
+                self._dirty |= self.known.dirty
                 before = int(self.seen.sum())
                 self._mark_seen(pose)
                 self._dirty |= int(self.seen.sum()) != before

@@ -18,6 +18,13 @@ its column marginal; a local search's belief is a slice of it, taken at hand-ove
 every resume, and the frames the local search takes are written back into it, so the 2D and the
 local beliefs agree over the local box. Local octrees sit on the map grid by whole voxels.
 
+In explore mode (``explore=True``) nothing is known beforehand but the area box: the belief of
+record still covers the whole area (unseen space keeps its belief), while the region's masks are
+those of :class:`~genmos.global2d.known_floor.KnownFloor` (the floor seen or stood on, clear of
+the obstacles seen); every frame grows what is known (:meth:`HierarchicalSearch.
+grow_known_region`), the next global plan takes the grown region and samples a fresh graph on
+it, and Stay boxes are placed by the mass over known cells only.
+
 The global planner's model is the 3D-MOS one in 2D, with three changes that made it work in
 the lobby (`genmos bench hier`): a view detects a target in a cell with the probability that it
 sees the cell's column mass (not a 2D fan that promises whole columns); time is discounted by
@@ -46,8 +53,10 @@ from genmos.geometry import Box3D, Pose
 from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
+from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
 from genmos.global2d.handover import LocalSearches
+from genmos.global2d.known_floor import KnownFloor
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
@@ -63,6 +72,8 @@ from genmos.planning.tables import Tables
 
 # global views look 20 deg down (furniture tops) and 50 deg down (the floor near the robot)
 GLOBAL_PITCHES = (np.radians(20.0), np.radians(50.0))
+# explore: the topological graph is sampled again once the known floor grew by this share
+GRAPH_REGROWTH = 0.2
 
 
 def _map_grid(lo: np.ndarray, hi: np.ndarray, resolution: float, local: float) -> VoxelGrid:
@@ -90,6 +101,9 @@ class HierarchicalSearch(SearchAgent):
         point_cloud: (N, 3) world points of the whole area (floor, furniture).
         camera_pose: the camera pose now.
         registry: where the targets' priors are looked up (default: the installed plugins).
+        explore: know nothing beyond the area box and what the observations show
+            (``point_cloud`` is then what is known at the start, if anything): see
+            :meth:`grow_known_region`.
     """
 
     def __init__(
@@ -99,6 +113,7 @@ class HierarchicalSearch(SearchAgent):
         camera_pose: Pose,
         *,
         registry=None,
+        explore: bool = False,
     ):
         if not config.targets:
             raise ValueError("targets: a search needs at least one target")
@@ -127,6 +142,9 @@ class HierarchicalSearch(SearchAgent):
             config.occlusion_band,
             config.robot_radius,
         )
+        self.explore = bool(explore)
+        if self.explore:
+            self._start_exploring()
         self.map_grid = _map_grid(lo, hi, config.map_resolution, config.local.resolution)
         self.map_occ = OccupancyOctree(self.map_grid)
         self.map_occ.add_points(self.points)
@@ -287,6 +305,8 @@ class HierarchicalSearch(SearchAgent):
             return action
         t0 = time.perf_counter()
         try:
+            if self.explore and self.known.dirty:
+                self._refresh_known_region()
             ctx = self._context()
             choice = self.planner.plan(ctx)
             self.last_stats = {"level": "global", **ctx.stats}
@@ -329,6 +349,8 @@ class HierarchicalSearch(SearchAgent):
         """Where a Stay at ``robot_xy`` puts its local box (for the unfound 2D ``mass``,
         default: now; ``box_mass``: its table, shared by calls for the same mass)."""
         mass = self._unfound_mass() if mass is None else mass
+        if self.explore and box_mass is None:  # local searches where the map is known
+            mass = mass * self.known_cells().ravel()
         return self.locals.box_center(robot_xy, mass, box_mass)
 
     def _context(self) -> PlanningContext:
@@ -376,6 +398,8 @@ class HierarchicalSearch(SearchAgent):
         hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
         extent = self.config.local.octree_size * self.config.local.resolution
         mass = self._unfound_mass()  # once for every node's Stay box
+        if self.explore:  # local searches where the map is known
+            mass = mass * self.known_cells().ravel()
         box_mass = self.locals.box_mass(mass)
         if self._node_views is None or self._node_views.graph is not self._graph:
             self._node_views = node_views_2d(
@@ -467,6 +491,62 @@ class HierarchicalSearch(SearchAgent):
         )
         return most_mass_views(self._fractions, mass, len(self._graph))
 
+    # ----------------------------------------------------------------------------- explore
+    def _start_exploring(self) -> None:
+        """Explore mode's start: the known floor (:class:`KnownFloor`) holds the points given,
+        if any, and the robot's footprint; the region of record is the area's whole grid (its
+        belief covers every cell, seen or not), its masks what is known."""
+        lo, hi = self.area
+        self.known = KnownFloor(self.config, self.area, self.region, keep=(lo[2] - 0.1, hi[2]))
+        self.known.add_points(self.points)
+        self.known.stand(self.camera_pose)
+        self.seen = np.zeros(self.region.shape, bool)
+        self._set_region(self.known.region(self.seen, self.camera_pose.position[:2]))
+        self._graph_known = 0  # reachable cells when the graph was last sampled
+
+    def known_cells(self) -> np.ndarray:
+        """Bool [ix, iy] of the cells the robot has seen or stood on (explore)."""
+        return self.seen | self.known.stood
+
+    def grow_known_region(self, points: np.ndarray | None, pose: Pose) -> None:
+        """Explore: fold what a frame at ``pose`` shows into what is known: its points (new
+        ones into the 3D map too, so the frame's visible volume stops at what it shows), the
+        robot's footprint and the cells of its 2D field of view. The region follows at the
+        next global plan (:meth:`_refresh_known_region`)."""
+        if points is not None and len(points):
+            new = self.known.add_points(points)
+            if len(new):
+                self.map_occ.add_points(new)
+                self.region.occluders = self.region.occluders | self.known.occluders
+        self.known.stand(pose)
+        cam = self.camera
+        hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
+        fan = fan_visible(self.region, pose.position[:2], heading(pose), hfov, cam.far, cam.near)
+        if (fan & ~self.seen).any():
+            self.seen |= fan
+            self.known.dirty = True
+
+    def _refresh_known_region(self) -> None:
+        """The region from what is known now, the local searches' map with it, and a fresh
+        topological graph over it once the known floor grew by :data:`GRAPH_REGROWTH` since the
+        graph was sampled, or a node of it is no longer on reachable floor."""
+        self._set_region(self.known.region(self.seen, self.camera_pose.position[:2]))
+        self.locals.points = self.known.points
+        reach = int(self.region.reachable.sum())
+        stale = self._graph is None or reach >= (1 + GRAPH_REGROWTH) * self._graph_known
+        if not stale:
+            cells, inside = self.region.cell_of(self._graph.positions)
+            stale = not (inside.all() and self.region.reachable[tuple(cells.T)].all())
+        if stale:
+            self._graph, self._graph_known = None, reach
+
+    def _set_region(self, region: SearchRegion2D) -> None:
+        """Make ``region`` (same grid, new masks) the region of record everywhere it is held."""
+        self.region = region
+        if hasattr(self, "columns"):
+            self.columns.region = region
+            self.locals.region = region
+
     # ----------------------------------------------------------------------------- local search
     def _local_mass(self, agent: LocalSearchAgent) -> float:
         unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
@@ -488,6 +568,8 @@ class HierarchicalSearch(SearchAgent):
             points = (
                 None if observation.point_cloud is None else load_points(observation.point_cloud)
             )
+            if self.explore and points is not None:
+                self.grow_known_region(points, observation.camera_pose)
             agent = self._create_local(pending.box, points)
             self._refresh_2d(self.locals.write_back(agent, self._found))
             self.locals.activate(
@@ -500,6 +582,9 @@ class HierarchicalSearch(SearchAgent):
         self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
+        if self.explore:  # what the frame shows is known before it is folded in
+            cloud = observation.point_cloud
+            self.grow_known_region(None if cloud is None else load_points(cloud), pose)
         report = UpdateReport()
         local_t = 0.0
         # the active local search hears its own actions' frames and unsolicited ones

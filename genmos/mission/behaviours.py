@@ -28,6 +28,7 @@ from genmos import interrupt
 from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
 from genmos.geometry import Box3D
 from genmos.plugins.interfaces import CameraFrame, MoveResult
+from genmos.spec import MAP_SOURCES
 from genmos.types import Detection
 
 # Blackboard keys (relative to the run's namespace) and what they hold.
@@ -248,7 +249,7 @@ class AcquireMap(AsyncBehaviour):
     def prepare(self):
         mission, driver = self.bb.mission, self.bb.driver
         plugin, source = mission.robot.plugin, mission.area.point_cloud
-        if source not in ("robot", "none"):
+        if source not in MAP_SOURCES:
             self.what = "reading area.point_cloud"  # its errors name the file, not the robot
 
         def call():
@@ -262,7 +263,7 @@ class AcquireMap(AsyncBehaviour):
                     else Box3D((np.add(b.min, b.max)) / 2, np.subtract(b.max, b.min))
                 )
                 cloud = clouds.from_driver(driver.point_cloud(box), plugin, require_points=True)
-            elif source == "none":
+            elif source in ("none", "explore"):  # explore: the frames bring the map
                 cloud = None
             else:
                 cloud = clouds.from_file(source)
@@ -545,10 +546,14 @@ class UpdateFromFrame(_AgentUpdate):
     reads = _reads("agent", "action", "frame", "detections", "move_elapsed")
 
     def observation(self) -> Observation:
+        from genmos.mission import clouds
+
         frame = self.bb.frame
+        explore = self.bb.mission.area.point_cloud == "explore"
         return Observation(
             camera_pose=frame.pose,
             detections=list(self.bb.detections),
+            point_cloud=clouds.from_frame(frame) if explore else None,
             action_id=self.bb.action.action_id,
             elapsed_s=float(self.bb.move_elapsed),
         )

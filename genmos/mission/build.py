@@ -31,6 +31,7 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import Camera, LocalSearchConfig
 from genmos.mission.schema import AgentSpec, Mission, MissionError, parse
 from genmos.plugins.manager import PluginError, PluginRegistry
+from genmos.spec import MAP_SOURCES
 
 
 def agent_spec_from_dict(d: Mapping[str, Any]) -> AgentSpec:
@@ -94,7 +95,7 @@ def resolve_paths(mission: Mission, base_dir: str | Path) -> Mission:
             raise MissionError([f"{where}: {exc}"]) from None
 
     area = mission.area
-    if area.point_cloud not in ("robot", "none"):
+    if area.point_cloud not in MAP_SOURCES:
         area = area.model_copy(
             update={"point_cloud": absolute(area.point_cloud, "area.point_cloud")}
         )
@@ -127,7 +128,7 @@ def check_mission(mission: Mission, registry: PluginRegistry) -> list[str]:
     Call after :func:`resolve_paths`. Plugin factories are called (they construct light)."""
     problems = []
     source = mission.area.point_cloud
-    if source not in ("robot", "none"):
+    if source not in MAP_SOURCES:
         from genmos.mission.clouds import check_file
 
         problem = check_file(source)

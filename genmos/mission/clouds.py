@@ -6,7 +6,8 @@ finite points", which would otherwise run silently with an empty map), a corrupt
 not blamed on the robot), and a driver that returns something other than points (a string is
 never taken for a path). ``genmos validate`` calls :func:`check_file`; the mission tree calls
 :func:`from_file` and :func:`from_driver`; :func:`checked_pose` and :func:`checked_camera` check
-the driver's other returns the same way.
+the driver's other returns the same way. :func:`from_frame` gives the points a camera frame's
+depth image shows (``area.point_cloud: explore``: the map grows from them).
 """
 
 from __future__ import annotations
@@ -25,6 +26,20 @@ from genmos.plugins.interfaces import RobotError
 SUFFIXES = (".npy", ".pcd", ".ply", ".xyz", ".xyzn", ".xyzrgb", ".pts")
 
 
+FRAME_VOXEL = 0.05  # m: a frame's points are kept once per voxel of this side
+
+
+def from_frame(frame, voxel: float = FRAME_VOXEL) -> np.ndarray | None:
+    """The world points (N, 3) a frame's depth image shows (one per ``voxel``), or None for a
+    frame without depth (a driver that sends none gives explore no map to grow)."""
+    from genmos.sim.render import backproject, voxel_downsample
+
+    depth = getattr(frame, "depth", None)
+    if depth is None:
+        return None
+    return voxel_downsample(backproject(depth, np.asarray(frame.intrinsics), frame.pose), voxel)
+
+
 def _no_points(n_read: int) -> str:
     what = f"{n_read} points read, none finite" if n_read else "no points in it"
     return f"the cloud has no finite points ({what}); give a point cloud of the area"
@@ -40,7 +55,7 @@ def from_file(path: str | os.PathLike) -> np.ndarray:
         raise PointCloudError(f"{path}: not a usable path: {exc}") from None
     if not is_file:
         raise PointCloudError(
-            f"{path}: no such file; give a .npy/.pcd/.ply file, 'robot' or 'none'"
+            f"{path}: no such file; give a .npy/.pcd/.ply file, 'robot', 'none' or 'explore'"
         )
     if path.suffix.lower() not in SUFFIXES:
         raise PointCloudError(
