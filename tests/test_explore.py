@@ -182,3 +182,30 @@ def test_a_frame_depth_image_gives_its_points():
     assert len(points) > 10
     np.testing.assert_allclose(points[:, 0], 3.0, atol=0.03)  # 2 m ahead
     assert from_frame(CameraFrame(None, None, k, pose)) is None
+
+
+def test_explore_region_is_taken_from_the_floor_nearest_a_camera_over_furniture():
+    # a local view may hold the camera over a table: the known floor is still the room's, taken
+    # from the reachable cell nearest the camera, and never an empty region
+    floor, world = two_rooms()
+    agent = HierarchicalSearch(fast_config(0, floor.area), None, floor.start, explore=True)
+    for yaw in np.radians([0, 90, 180, 270]):
+        pose = yaw_pitch_pose([0.8, 0.8, 1.0], yaw, np.radians(20))
+        agent.update(Observation(pose, [], world.frame_points(pose)))
+    agent._refresh_known_region()
+    before = agent.region.reachable.copy()
+    assert before.sum() > 20
+    over_table = yaw_pitch_pose([1.4, 2.6, 1.0], 0.0, np.radians(50))
+    agent.camera_pose = over_table
+    agent.update(Observation(over_table, [], world.frame_points(over_table)))
+    anchor = agent._floor_anchor()
+    a_cell, _ = agent.region.cell_of(anchor[None])
+    assert agent.region.reachable[tuple(a_cell[0])]
+    agent._refresh_known_region()
+    assert agent.region.reachable.sum() >= 0.9 * before.sum()
+    # a known region without a reachable cell is not taken: the region stays as it was
+    kept = agent.region
+    empty = replace(kept, reachable=np.zeros_like(kept.reachable))
+    agent.known.region = lambda seen, xy: empty
+    agent._refresh_known_region()
+    assert agent.region is kept and agent.region.reachable.any()

@@ -529,8 +529,13 @@ class HierarchicalSearch(SearchAgent):
     def _refresh_known_region(self) -> None:
         """The region from what is known now, the local searches' map with it, and a fresh
         topological graph over it once the known floor grew by :data:`GRAPH_REGROWTH` since the
-        graph was sampled, or a node of it is no longer on reachable floor."""
-        self._set_region(self.known.region(self.seen, self.camera_pose.position[:2]))
+        graph was sampled, or a node of it is no longer on reachable floor. The known floor is
+        taken from the reachable cell nearest the camera (a local view may hold the camera over
+        furniture, where no floor is); a region with no reachable cell is not taken."""
+        region = self.known.region(self.seen, self._floor_anchor())
+        if not region.reachable.any():
+            return
+        self._set_region(region)
         self.locals.points = self.known.points
         reach = int(self.region.reachable.sum())
         stale = self._graph is None or reach >= (1 + GRAPH_REGROWTH) * self._graph_known
@@ -539,6 +544,17 @@ class HierarchicalSearch(SearchAgent):
             stale = not (inside.all() and self.region.reachable[tuple(cells.T)].all())
         if stale:
             self._graph, self._graph_known = None, reach
+
+    def _floor_anchor(self) -> np.ndarray:
+        """(x, y) under the camera if the region holds it as reachable, else the centre of the
+        region's reachable cell nearest it."""
+        xy = self.camera_pose.position[:2]
+        cell, inside = self.region.cell_of(xy[None])
+        reach = self.region.reachable
+        if (inside[0] and reach[tuple(cell[0])]) or not reach.any():
+            return xy
+        centers = self.region.centers(np.argwhere(reach))
+        return centers[np.argmin(np.linalg.norm(centers - xy, axis=1))]
 
     def _set_region(self, region: SearchRegion2D) -> None:
         """Make ``region`` (same grid, new masks) the region of record everywhere it is held."""
