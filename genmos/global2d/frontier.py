@@ -17,8 +17,9 @@ shows is uniform over the cells it has not seen yet (exploration's implicit one)
 
 With ``explore=True`` nothing is known beforehand (no prior map): the obstacles and occluders
 are those of the point clouds the observations bring, the base may go only over floor it has
-seen (or stood on) clear of them, and the known region grows as the robot observes; frontier
-cells are then known floor next to cells not seen yet.
+seen (or stood on) clear of them, and the known region grows as the robot observes
+(:class:`~genmos.global2d.known_floor.KnownFloor`, shared with the hierarchical search's
+explore mode); frontier cells are then known floor next to cells not seen yet.
 
 Chosen with ``planner.kind: frontier`` in the hierarchical section (``genmos.factory``).
 """
