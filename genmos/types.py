@@ -16,11 +16,17 @@ from genmos.geometry import Box3D
 
 @dataclass(frozen=True)
 class Detection:
-    """A detector's claim that ``object_id`` is seen, inside ``box`` (None: label only)."""
+    """A detector's claim that ``object_id`` is seen, inside ``box`` (None: label only).
+
+    ``beyond_depth``: the object was seen in the image where the depth camera returns nothing
+    (beyond its range), and ``box`` is a stretch of the image box's rays at the distances the
+    object's known size allows. It is evidence of where the target is, for the belief, but no
+    position to declare it found at (a Find needs a box from depth)."""
 
     object_id: str
     box: Box3D | None = None
     score: float = 1.0
+    beyond_depth: bool = False
 
 
 @dataclass(frozen=True)

@@ -96,9 +96,10 @@ class AreaBelief:
                 else:
                     lab = np.zeros(shape, dtype=bool)
                     lab[tuple(self.grid.box_voxels(det.box.min, det.box.max).T)] = True
-                    lab &= seen
-                if (lab & finite).any():
-                    detected[oid] = det
+                    if not det.beyond_depth:  # beyond the depth range nothing is seen
+                        lab &= seen
+                if (lab & finite).any() and not det.beyond_depth:
+                    detected[oid] = det  # (beyond the depth range: no place to Find)
                 labelled |= lab
             if model.derived:  # alpha per frame (DetectorModel.alpha_for)
                 log_alpha = np.log(model.alpha_for(int(labelled.sum()), int(seen.sum())))

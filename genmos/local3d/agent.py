@@ -301,8 +301,8 @@ class LocalSearchAgent(SearchAgent):
         self._detected = {
             d.object_id: d
             for d in observation.detections
-            if d.object_id in unfound and id(d) not in ignored
-        }
+            if d.object_id in unfound and id(d) not in ignored and not d.beyond_depth
+        }  # a detection beyond the depth range moves the belief but gives no place to Find
         self._confirmed = {oid for oid, d in self._detected.items() if self._confident(oid, d)}
         self.robot_s += max(float(observation.elapsed_s), 0.0)
         self.update_s += time.perf_counter() - t0

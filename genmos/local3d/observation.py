@@ -192,7 +192,12 @@ def update_beliefs(
         if det.box is not None and box_codes(volume, det.box).size == 0:
             report.ignored.append((det, "its box lies outside the search region's octree"))
             continue
-        codes = labelled_codes(volume, det, model.box_labels)
+        # beyond the depth range nothing is seen: its box's voxels, seen or not, are labelled
+        codes = (
+            box_codes(volume, det.box)
+            if det.beyond_depth and det.box is not None
+            else labelled_codes(volume, det, model.box_labels)
+        )
         if codes.size == 0:
             report.ignored.append((det, "its box is not in view (no voxel of it was seen)"))
             continue

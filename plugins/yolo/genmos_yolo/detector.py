@@ -19,11 +19,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, ValidationError
 
 from genmos.plugins.interfaces import CameraFrame, Detector
 from genmos.types import Detection
-from genmos_yolo.lift import LiftParams, lift_box
+from genmos_yolo.lift import LiftParams, has_depth, lift_box, ray_boxes
 
 MODELS = Path(__file__).resolve().parent / "models"
 DEFAULT_MODEL = MODELS / "lobby_yolo.onnx"
@@ -51,6 +51,12 @@ class YoloParams(BaseModel):
     max_detections: int = Field(20, ge=1)
     label_only: bool = Field(False, description="report labels without 3D boxes")
     lift: LiftParams = Field(default_factory=LiftParams)
+    object_sizes: dict[str, tuple[PositiveFloat, PositiveFloat, PositiveFloat]] = Field(
+        default_factory=dict,
+        description="object_id -> its size (m): a 2D hit of it with no depth in its box (beyond "
+        "the depth camera's range) becomes a beyond-depth detection along the box's rays at the "
+        "distances this size allows (genmos_yolo.lift.ray_boxes); without a size it is dropped",
+    )
     threads: int = Field(1, ge=1, le=8, description="onnxruntime intra-op threads")
 
 
@@ -249,6 +255,13 @@ class YoloDetector(Detector):
                     "detector 'yolo': 3D boxes need the frame's depth image (or set label_only: true)"
                 )
             box = lift_box(frame.depth, frame.intrinsics, frame.pose, b.xyxy, p.lift)
-            if box is not None:  # no usable depth in the box: a 2D-only hit says nothing in 3D
+            if box is not None:
                 detections.append(Detection(oid, box, b.score))
+            elif oid in p.object_sizes and not has_depth(frame.depth, b.xyxy, p.lift):
+                # seen beyond the depth range: where its size says it can be along the rays
+                for piece in ray_boxes(
+                    frame.intrinsics, frame.pose, b.xyxy, p.object_sizes[oid], p.lift.shrink
+                ):
+                    detections.append(Detection(oid, piece, b.score, beyond_depth=True))
+            # else: depth in the box but no object layer, or no size: a 2D hit says nothing
         return detections

@@ -57,11 +57,8 @@ def foreground_mask(depths: np.ndarray, gap: float, min_fraction: float) -> np.n
     return mask
 
 
-def lift_box(
-    depth: np.ndarray, K: np.ndarray, pose: Pose, xyxy, params: LiftParams | None = None
-) -> Box3D | None:
-    """The world box of the object inside the 2D box ``xyxy`` (pixels), or None without depth."""
-    p = params or LiftParams()
+def _valid_patch(depth: np.ndarray, xyxy, p: LiftParams):
+    """(patch, rows, cols, u0, v0) of the valid depths inside the shrunk 2D box, or None."""
     depth = np.asarray(depth)
     h, w = depth.shape
     x1, y1, x2, y2 = map(float, xyxy)
@@ -72,6 +69,26 @@ def lift_box(
         return None
     patch = depth[v0:v1, u0:u1].astype(np.float64)
     vv, uu = np.nonzero(np.isfinite(patch) & (patch > 0) & (patch <= p.max_depth))
+    return patch, vv, uu, u0, v0
+
+
+def has_depth(depth: np.ndarray, xyxy, params: LiftParams | None = None) -> bool:
+    """Whether the shrunk 2D box holds at least ``min_points`` valid depths (else the object
+    is beyond the depth camera's range, or the box is empty)."""
+    p = params or LiftParams()
+    got = _valid_patch(depth, xyxy, p)
+    return got is not None and got[1].size >= p.min_points
+
+
+def lift_box(
+    depth: np.ndarray, K: np.ndarray, pose: Pose, xyxy, params: LiftParams | None = None
+) -> Box3D | None:
+    """The world box of the object inside the 2D box ``xyxy`` (pixels), or None without depth."""
+    p = params or LiftParams()
+    got = _valid_patch(depth, xyxy, p)
+    if got is None:
+        return None
+    patch, vv, uu, u0, v0 = got
     if vv.size < p.min_points:
         return None
     z = patch[vv, uu]
@@ -84,3 +101,42 @@ def lift_box(
     )
     lo, hi = np.percentile(pts, [p.trim, 100 - p.trim], axis=0)
     return Box3D((lo + hi) / 2, np.maximum(hi - lo, 1e-3) + 2 * p.pad)
+
+
+def ray_boxes(
+    K: np.ndarray,
+    pose: Pose,
+    xyxy,
+    size,
+    shrink: float = 0.15,
+) -> list[Box3D]:
+    """World boxes covering where an object of ``size`` (m, its three sides) seen in the 2D box
+    ``xyxy`` can be when the depth image has nothing there (beyond the depth camera's range).
+
+    The object's largest extent in the image, ``m`` pixels, is at least its smallest side and
+    at most its diagonal, so its distance lies in ``[f min(size) / m, f |size| / m]`` (``f``
+    the focal length in pixels). That stretch of the (shrunk) box's rays is cut into pieces as
+    long as the object's largest side; each piece's axis-aligned box is one box here, so
+    together they follow the rays without the one big box a slanted ray would need."""
+    size = np.asarray(size, dtype=np.float64)
+    x1, y1, x2, y2 = map(float, xyxy)
+    m = max(x2 - x1, y2 - y1)
+    if m <= 0 or size.shape != (3,) or np.any(size <= 0):
+        return []
+    f = float(K[0, 0] + K[1, 1]) / 2
+    z_lo, z_hi = f * float(size.min()) / m, f * float(np.linalg.norm(size)) / m
+    dx, dy = (x2 - x1) * shrink, (y2 - y1) * shrink
+    us = np.array([x1 + dx, x2 - dx, x2 - dx, x1 + dx])
+    vs = np.array([y1 + dy, y1 + dy, y2 - dy, y2 - dy])
+    pieces = max(1, int(np.ceil((z_hi - z_lo) / float(size.max()))))
+    edges = np.linspace(z_lo, z_hi, pieces + 1)
+    boxes = []
+    for za, zb in zip(edges[:-1], edges[1:], strict=True):
+        z = np.repeat([za, zb], 4)
+        u, v = np.tile(us, 2), np.tile(vs, 2)
+        pts = pose.transform(
+            np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z], axis=1)
+        )
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        boxes.append(Box3D((lo + hi) / 2, np.maximum(hi - lo, 1e-3)))
+    return boxes

@@ -16,7 +16,8 @@ robot:
     seed: 0
 detector:
   plugin: yolo
-  params: {objects: [cat]}
+  # a 2D hit beyond the depth range (1.5 m) is placed along its rays by the cat's size
+  params: {objects: [cat], object_sizes: {cat: [0.2, 0.2, 0.15]}}
 targets:
   - {id: cat, size: [0.2, 0.2, 0.15], prior: occupancy}
 area:
