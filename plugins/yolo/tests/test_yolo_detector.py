@@ -6,8 +6,8 @@ import importlib.metadata
 
 import numpy as np
 import pytest
-from genmos_yolo.detector import DEFAULT_MODEL, YoloDetector, decode, letterbox, nms
-from genmos_yolo.lift import LiftParams, foreground_mask, lift_box
+from genmos_yolo.detector import DEFAULT_MODEL, Box2D, YoloDetector, decode, letterbox, nms
+from genmos_yolo.lift import LiftParams, foreground_mask, lift_box, ray_boxes
 
 from genmos.geometry import Pose, look_at
 from genmos.plugins.interfaces import CameraFrame
@@ -122,3 +122,57 @@ def test_shipped_model_finds_the_cat_in_a_lobby_render():
     assert np.all(cat.min <= box.max + 0.05) and np.all(
         cat.max >= box.min - 0.05
     )  # overlaps the truth
+
+
+def projected_box(cam: Pose, centre, size) -> tuple[float, float, float, float]:
+    """The 2D box (pixels) of a box-shaped object's eight corners seen from ``cam``."""
+    corners = np.array(centre) + (np.indices((2, 2, 2)).reshape(3, -1).T - 0.5) * size
+    local = (corners - cam.position) @ cam.rotation  # optical frame: z ahead
+    u = K[0, 0] * local[:, 0] / local[:, 2] + K[0, 2]
+    v = K[1, 1] * local[:, 1] / local[:, 2] + K[1, 2]
+    return u.min(), v.min(), u.max(), v.max()
+
+
+@pytest.mark.parametrize("distance, yaw", [(1.8, 0.0), (2.6, 0.4), (4.0, -0.7)])
+def test_ray_boxes_cover_the_object_along_its_rays(distance, yaw):
+    size = np.array([0.2, 0.2, 0.15])
+    cam = look_at([0.3, -0.2, 1.1], [0.3 + np.cos(yaw), -0.2 + np.sin(yaw), 0.9])
+    centre = cam.position + distance * cam.rotation[:, 2] + cam.rotation[:, 0] * 0.1
+    boxes = ray_boxes(K, cam, projected_box(cam, centre, size), size)
+    assert boxes
+    inside = [np.all(b.min <= centre) and np.all(centre <= b.max) for b in boxes]
+    assert any(inside), "the object's centre lies in one of the pieces"
+    # every piece is a stretch of the rays: its centre projects into the 2D box, ahead
+    x1, y1, x2, y2 = projected_box(cam, centre, size)
+    for b in boxes:
+        local = (b.center - cam.position) @ cam.rotation
+        u = K[0, 0] * local[0] / local[2] + K[0, 2]
+        v = K[1, 1] * local[1] / local[2] + K[1, 2]
+        assert local[2] > 0 and x1 - 1 <= u <= x2 + 1 and y1 - 1 <= v <= y2 + 1
+    # pieces are at most about one object long along the ray, and they follow one another
+    depths = sorted(float((b.center - cam.position) @ cam.rotation[:, 2]) for b in boxes)
+    assert np.all(np.diff(depths) <= size.max() + 1e-9)
+    assert ray_boxes(K, cam, (10, 10, 10, 10), size) == []  # an empty 2D box
+
+
+def test_a_hit_without_depth_is_beyond_depth_evidence_only_with_a_size(monkeypatch):
+    cam = look_at([0, 0, 1.0], [1.0, 0, 1.0])
+    hit = Box2D(np.array([150.0, 110.0, 170.0, 126.0]), 0.7, 0)
+    no_depth = np.zeros((240, 320), np.float32)  # everything beyond the depth range
+    frame = CameraFrame(np.zeros((240, 320, 3), np.uint8), no_depth, K, cam)
+    plain = YoloDetector({"classes": ["cat"]})
+    sized = YoloDetector({"classes": ["cat"], "object_sizes": {"cat": [0.2, 0.2, 0.15]}})
+    for det in (plain, sized):
+        monkeypatch.setattr(det, "detect_2d", lambda rgb: [hit])
+    assert plain.detect(frame) == []  # a 2D-only hit says nothing without the object's size
+    far = sized.detect(frame)
+    assert far and all(d.beyond_depth and d.object_id == "cat" and d.score == 0.7 for d in far)
+    # 20 px wide at f = 200 px: a side of 0.15 m to a diagonal of 0.32 m is 1.5 m to 3.2 m
+    lo = 200 * 0.15 / 20
+    hi = 200 * float(np.linalg.norm([0.2, 0.2, 0.15])) / 20
+    assert min(d.box.min[0] for d in far) == pytest.approx(lo, abs=1e-3)
+    assert max(d.box.max[0] for d in far) == pytest.approx(hi, abs=1e-3)
+    near = CameraFrame(frame.rgb, scene_depth(obj_depth=1.0, box=(150, 110, 170, 126)), K, cam)
+    assert [d.beyond_depth for d in sized.detect(near)] == [False]  # depth there: lifted
+    with pytest.raises(ValueError, match=r"object_sizes"):
+        YoloDetector({"classes": ["cat"], "object_sizes": {"cat": [0.2, -1, 0.1]}})
