@@ -535,6 +535,15 @@ class UpdateFromFrame(_AgentUpdate):
         return super().finish(value)
 
 
+class UpdateFromFirstLook(UpdateFromFrame):
+    """The start pose's frame (mission ``look_first``): an observation with no action."""
+
+    reads = _reads("agent", "frame", "detections")
+
+    def observation(self) -> Observation:
+        return Observation(camera_pose=self.bb.frame.pose, detections=list(self.bb.detections))
+
+
 class FetchRegion(AsyncBehaviour):
     """Answer a RegionRequest: driver.point_cloud(box) and the camera pose."""
 
@@ -580,11 +589,14 @@ def _look(ns: str, label: str) -> list[py_trees.behaviour.Behaviour]:
     ]
 
 
-def build_tree(ns: str, move_retries: int) -> py_trees.behaviour.Behaviour:
+def build_tree(
+    ns: str, move_retries: int, look_first: bool = False
+) -> py_trees.behaviour.Behaviour:
     """The mission tree::
 
     mission (sequence)
       connect robot, set up detector, acquire map, create agent
+      [look first: capture -> detect -> update, with no action (mission look_first)]
       while healthy (guard re-checked every tick: no fatal error?)
       search (selector, re-checked every tick)
         finished?  all found / time budget / step budget
@@ -642,6 +654,15 @@ def build_tree(ns: str, move_retries: int) -> py_trees.behaviour.Behaviour:
             SetupDetector("set up detector", ns),
             AcquireMap("acquire map", ns),
             CreateAgent("create agent", ns),
+            *(
+                [
+                    Capture("capture (first look)", ns),
+                    Detect("detect (first look)", ns),
+                    UpdateFromFirstLook("update (first look)", ns),
+                ]
+                if look_first
+                else []
+            ),
             Seq("while healthy", memory=False, children=[Healthy("no fatal error?", ns), search]),
         ],
     )

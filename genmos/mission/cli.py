@@ -174,7 +174,11 @@ def run_command(args: argparse.Namespace) -> int:
     if args.show_tree:
         import py_trees
 
-        print(py_trees.display.unicode_tree(build_tree("/preview", mission.budget.move_retries)))
+        print(
+            py_trees.display.unicode_tree(
+                build_tree("/preview", mission.budget.move_retries, mission.look_first)
+            )
+        )
     out_dir = report_dir(mission.name, mission.output, args.report)
     progress = None
     if not args.quiet:

@@ -178,7 +178,7 @@ def run_mission(
     for key, value in values.items():
         board.set(key, value)
 
-    root = behaviours.build_tree(ns, mission.budget.move_retries)
+    root = behaviours.build_tree(ns, mission.budget.move_retries, mission.look_first)
     tree = py_trees.trees.BehaviourTree(root)
     interrupted, crash = False, None
     notes: list[str] = []

@@ -127,6 +127,11 @@ class Mission(AgentSpec):
         description="write search.rrd, the rerun recording of the run, into the report folder "
         "(view it with: genmos show REPORT_DIR); false, or genmos run --no-record, to skip it",
     )
+    look_first: Annotated[bool, Field(strict=True)] = Field(
+        False,
+        description="capture, detect and update once from the start pose before the first "
+        "plan (a detector that sees beyond the depth range can tell where to search first)",
+    )
 
 
 def parse(data: Any, model: type[BaseModel] = Mission, **where: Any) -> BaseModel:

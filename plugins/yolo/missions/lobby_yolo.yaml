@@ -37,3 +37,6 @@ search:
     local_octree_size: 32
     local_resolution: 0.1
 budget: {time_s: 300, steps: 150}
+# the start pose's frame before the first plan: the cat is often in sight there, beyond the
+# depth range, and its beyond-depth rays tell the search where to go first
+look_first: true
