@@ -298,11 +298,26 @@ class HierarchicalSearch(SearchAgent):
                 action = FindAction(f"g{self._step}-find")
             else:
                 view = ctx.stats.get("look_view", ctx.look_views[choice.node])
-                action = MoveAction(f"g{self._step}-move-{choice.node}", self._views.poses[view])
+                pose = self._views.poses[view]
+                if self._repeats_last_frame(pose):
+                    # the same image again folds in nothing (a real detector repeats itself),
+                    # so looking again from here can never confirm a detection: search here
+                    action, level = self._stay()
+                else:
+                    action = MoveAction(f"g{self._step}-move-{choice.node}", pose)
         finally:
             self._global_planning_s += time.perf_counter() - t0
         self._pending, self._pending_level = action, level
         return action
+
+    def _repeats_last_frame(self, pose: Pose) -> bool:
+        """Whether a frame from ``pose`` would be the last folded frame again, which a derived
+        detector model does not count twice (DetectorModel)."""
+        return (
+            self.detector.derived
+            and self._folded_pose is not None
+            and same_pose(pose, self._folded_pose)
+        )
 
     def _stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str]:
         """Start (or resume) a local search around the robot: the action and its level."""
