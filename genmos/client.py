@@ -316,7 +316,7 @@ class GenMOSClient:
         req = pb.ProcessObservationRequest(
             robot_id=robot_id,
             camera_pose=convert.pose_to_pb(observation.camera_pose),
-            detections=[convert.detection_to_pb(d) for d in observation.detections],
+            detections=convert.detections_to_pb(observation.detections),
             action_id=observation.action_id or "",
             action_finished=bool(observation.action_finished),
             elapsed_s=float(observation.elapsed_s),

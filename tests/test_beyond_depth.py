@@ -66,3 +66,12 @@ def test_the_local_belief_labels_a_beyond_depth_box_and_never_finds_it():
             Observation(pose, [Detection("target1", box, beyond_depth=True)], action.action_id)
         )
         assert a.found() == {}
+
+
+def test_beyond_depth_detections_are_not_sent_to_a_remote_agent():
+    from genmos.proto.convert import detection_from_pb, detections_to_pb
+
+    near = Detection("cat", Box3D([1.0, 2.0, 0.5], [0.2] * 3), 0.8)
+    far = Detection("cat", Box3D([3.0, 2.0, 0.5], [0.2] * 3), 0.6, beyond_depth=True)
+    sent = detections_to_pb([near, far, near])
+    assert [detection_from_pb(m, i) for i, m in enumerate(sent)] == [near, near]

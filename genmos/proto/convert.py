@@ -171,6 +171,12 @@ def detection_to_pb(det: Detection) -> pb.Detection:
     return msg
 
 
+def detections_to_pb(detections) -> list[pb.Detection]:
+    """The detections a remote agent is sent: all but the beyond-depth ones, which the wire
+    has no field for (sent as plain boxes they would count as boxes from depth, for Find)."""
+    return [detection_to_pb(d) for d in detections if not d.beyond_depth]
+
+
 def detection_from_pb(msg: pb.Detection, index: int) -> Detection:
     field = f"detections[{index}]"
     if not msg.object_id:
