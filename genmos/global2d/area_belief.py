@@ -90,18 +90,24 @@ class AreaBelief:
         log_beta, log_alpha = np.log(model.beta), np.log(model.alpha)
         if skip is not None:  # the seen voxels under the local octree keep their values
             map_sl, _ = self._slices(skip)
-            sx, sy, sz = np.unravel_index(seen, shape)
-            under = np.ones(len(seen), dtype=bool)
-            for axis, sl in zip((sx, sy, sz), map_sl, strict=True):
-                under &= (axis >= sl.start) & (axis < sl.stop)
-            free = seen[~under]
+
+            def outside(flat: np.ndarray) -> np.ndarray:
+                idx = np.unravel_index(flat, shape)
+                under = np.ones(len(flat), dtype=bool)
+                for axis, sl in zip(idx, map_sl, strict=True):
+                    under &= (axis >= sl.start) & (axis < sl.stop)
+                return ~under
+
+            keep_seen = outside(seen)
+            free = seen[keep_seen]
         else:
-            free = seen
-        boxes: dict[int, np.ndarray] = {}  # per detection with a box: its seen voxels (sorted)
+            keep_seen, free = None, seen
+        boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # per box: its voxels, its seen ones
         detected = {}
         for oid in object_ids:
             log3d = self.log3d[oid].reshape(-1)
             labelled = np.zeros(len(seen), dtype=bool)  # over ``seen``
+            beyond = []  # voxels of boxes beyond the depth range (labelled, seen or not)
             for k, det in enumerate(detections):
                 if det.object_id != oid:
                     continue
@@ -110,19 +116,33 @@ class AreaBelief:
                 else:
                     if k not in boxes:
                         in_box = self.grid.box_voxels(det.box.min, det.box.max)
-                        flat = np.ravel_multi_index(tuple(in_box.T), shape) if len(in_box) else []
-                        boxes[k] = np.isin(seen, flat)
-                    lab = boxes[k]
-                if np.isfinite(log3d[seen[lab]]).any():
-                    detected[oid] = det
+                        flat = (
+                            np.ravel_multi_index(tuple(in_box.T), shape)
+                            if len(in_box)
+                            else np.zeros(0, dtype=np.int64)
+                        )
+                        boxes[k] = (flat, np.isin(seen, flat))
+                    flat, lab = boxes[k]
+                    if det.beyond_depth:  # beyond the depth range nothing is seen
+                        beyond.append(flat)
+                if not det.beyond_depth and np.isfinite(log3d[seen[lab]]).any():
+                    detected[oid] = det  # (beyond the depth range: no place to Find)
                 labelled |= lab
+            unseen = np.zeros(0, dtype=np.int64)
+            if beyond:
+                unseen = np.setdiff1d(np.concatenate(beyond), seen)
             if model.derived:  # alpha per frame (DetectorModel.alpha_for)
-                log_alpha = np.log(model.alpha_for(int(labelled.sum()), len(seen)))
+                n_lab = int(labelled.sum()) + len(unseen)
+                log_alpha = np.log(model.alpha_for(n_lab, len(seen)))
             add = np.where(labelled, log_alpha, log_beta)
-            if skip is not None:
-                add = add[~under]
+            if keep_seen is not None:
+                add = add[keep_seen]
+                unseen = unseen[outside(unseen)]
             finite = np.isfinite(log3d[free])
             log3d[free[finite]] += add[finite]
+            if len(unseen):
+                unseen = unseen[np.isfinite(log3d[unseen])]
+                log3d[unseen] += log_alpha
         return detected
 
     # ----------------------------------------------------------------------------- local slices

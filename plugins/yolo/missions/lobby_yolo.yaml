@@ -16,7 +16,8 @@ robot:
     seed: 0
 detector:
   plugin: yolo
-  params: {objects: [cat]}
+  # a 2D hit beyond the depth range (1.5 m) is placed along its rays by the cat's size
+  params: {objects: [cat], object_sizes: {cat: [0.2, 0.2, 0.15]}}
 targets:
   - {id: cat, size: [0.2, 0.2, 0.15], prior: occupancy}
 area:
@@ -36,3 +37,6 @@ search:
     local_octree_size: 32
     local_resolution: 0.1
 budget: {time_s: 300, steps: 150}
+# the start pose's frame before the first plan: the cat is often in sight there, beyond the
+# depth range, and its beyond-depth rays tell the search where to go first
+look_first: true
