@@ -84,6 +84,7 @@ def local_config(
         planner=s.planner,
         motion=s.motion.model(),
         find_angle_deg=s.find_angle_deg,
+        line_of_sight=s.line_of_sight,
         seed=spec.seed if seed is None else int(seed),
     )
 

@@ -179,6 +179,7 @@ _LOCAL = fields_of(
     "origin",
     "occupancy_fill_height",
     "find_angle_deg",
+    "line_of_sight",
     octree_size="voxels a side of the 3D octree (a power of 2); local mode",
     resolution="side of a ground voxel (m); local mode",
 )
@@ -206,6 +207,7 @@ class Search(Section):
     planner: PlannerConfig = Field(default_factory=PlannerConfig, description="the 3D planner")
     motion: Motion = Field(default_factory=Motion, description="robot speeds")
     find_angle_deg: float = _LOCAL["find_angle_deg"][1]
+    line_of_sight: Literal["centre", "subrays"] = _LOCAL["line_of_sight"][1]
     hierarchical: Hierarchical | None = Field(
         None, description="2D + 3D parameters; only with mode: hierarchical"
     )

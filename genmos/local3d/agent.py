@@ -291,7 +291,14 @@ class LocalSearchAgent(SearchAgent):
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
         unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
-        volume = self.camera.visible_volume(pose, self.grid, self.occupancy, level=0, surface=True)
+        volume = self.camera.visible_volume(
+            pose,
+            self.grid,
+            self.occupancy,
+            level=0,
+            surface=True,
+            fractional=self.config.line_of_sight == "subrays",
+        )
         model = self.config.detector
         if model.derived and self._folded_pose is not None and same_pose(pose, self._folded_pose):
             model = UNCHANGED  # the same image again: a real detector repeats its errors

@@ -6,7 +6,9 @@ The camera looks along +z of its optical frame (see :mod:`genmos.geometry`).
 
 :meth:`FrustumCamera.visible_volume` returns a :class:`VisibleVolume`: the voxels at a chosen
 level whose centres are in the frustum and in line of sight (occluded voxels are left out, i.e.
-UNKNOWN). One volume per camera frame is shared by the belief updates of all targets.
+UNKNOWN). One volume per camera frame is shared by the belief updates of all targets. With
+``fractional=True`` each voxel is judged by the share of its sub-rays that are clear, kept in
+:attr:`VisibleVolume.fraction`.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from genmos.geometry import Pose
 from genmos.local3d import morton
 from genmos.local3d.grid import VoxelGrid
-from genmos.local3d.visibility import frustum_boxes, frustum_mask, lines_clear
+from genmos.local3d.visibility import frustum_boxes, frustum_mask, frustum_share, lines_clear
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,7 @@ class FrustumCamera:
         level: int = 0,
         occlusion: bool = True,
         surface: bool = False,
+        fractional: bool = False,
     ) -> VisibleVolume:
         """Voxels at ``level`` in the frustum and in line of sight from ``pose``.
 
@@ -115,6 +118,10 @@ class FrustumCamera:
             surface: also see occupied voxels hidden only by occupied voxels touching them (a
                 surface at a grazing angle; see :func:`genmos.local3d.visibility._clear`);
                 the result's ``grazing`` then marks the voxels seen only that way.
+            fractional: judge each voxel by the share of its sub-rays that are clear
+                (:func:`~genmos.local3d.visibility.frustum_share`) instead of the one line to
+                its centre: the result holds every voxel with a clear sub-ray, and its
+                ``fraction`` gives each one's share (with ``occlusion`` only).
         """
         if not 0 <= level <= grid.depth:
             raise ValueError(
@@ -138,6 +145,8 @@ class FrustumCamera:
         (blo,), (bhi,) = frustum_boxes(self.corners(pose)[None], grid.lo, vs, side)
         if np.any(bhi <= blo):
             return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
+        if fractional and occlusion:
+            return self._fractional_volume(pose, grid, occ, level, vs, blo, bhi, surface)
         mask = frustum_mask(
             occ,
             grid.lo,
@@ -157,6 +166,26 @@ class FrustumCamera:
         grazing = mask[tuple(coords.T)] == 2 if surface else None
         return VisibleVolume(level, coords + blo, grid, grazing)
 
+    def _fractional_volume(self, pose, grid, occ, level, vs, blo, bhi, surface) -> VisibleVolume:
+        share, graze = frustum_share(
+            occ,
+            grid.lo,
+            vs,
+            pose.position,
+            np.ascontiguousarray(pose.rotation.T),
+            self.tan_h,
+            self.tan_v,
+            self.near,
+            self.far,
+            blo,
+            bhi,
+            bool(surface),
+        )
+        coords = np.argwhere(share > 0)
+        at = tuple(coords.T)
+        grazing = graze[at] if surface else None
+        return VisibleVolume(level, coords + blo, grid, grazing, share[at].astype(np.float64))
+
 
 @dataclass(frozen=True)
 class VisibleVolume:
@@ -167,6 +196,9 @@ class VisibleVolume:
     grid: VoxelGrid
     # per voxel: seen only at a grazing angle, through the surface exemption (None: none are)
     grazing: np.ndarray | None = None
+    # per voxel: the share of its sub-rays that are clear, in (0, 1] (None: one line to the
+    # centre judged it, every voxel fully seen); see FrustumCamera.visible_volume(fractional=)
+    fraction: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.coords)
@@ -196,6 +228,14 @@ class VisibleVolume:
         if codes.size == 0:
             return np.zeros(len(q), dtype=bool)
         return codes[np.minimum(np.searchsorted(codes, q), codes.size - 1)] == q
+
+    @property
+    def fraction_by_code(self) -> np.ndarray | None:
+        """:attr:`fraction` in the order of :attr:`codes` (None when there is none)."""
+        if self.fraction is None:
+            return None
+        order = np.argsort(morton.encode_xyz(self.coords), kind="stable")
+        return self.fraction[order]
 
     def centers(self) -> np.ndarray:
         return self.grid.center(self.coords, self.level)

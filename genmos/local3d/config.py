@@ -227,4 +227,13 @@ class LocalSearchConfig:
     find_angle_deg: float = Field(
         30.0, gt=0, le=180, description="Find counts targets within this angle of view"
     )
+    # "centre": a voxel of a frame is seen or not by the one line to its centre; "subrays": by
+    # the share f of the lines to its eight octant centres that are clear, and a no-detection
+    # multiplies it by 1 - f (1 - beta) (a half-hidden small target is half seen, as by a
+    # detector at half the voxel's side). The belief update's; the planner's tables keep centres.
+    line_of_sight: Literal["centre", "subrays"] = Field(
+        "centre",
+        description="the belief update's line of sight: centre (one line per voxel) or subrays "
+        "(the share of 8 lines to a voxel's octants that are clear, a fractional beta)",
+    )
     seed: int = 0

@@ -4,7 +4,9 @@ The paper's observation model: within the visible volume V every voxel is labell
 object, FREE (free space or obstacle), or UNKNOWN (occluded, hence not in V). For target i,
 ``Val(v) *= alpha`` where v is labelled i and ``Val(v) *= beta`` where v is labelled FREE;
 UNKNOWN voxels keep their value; a voxel seen only at a grazing angle gets
-``beta ** grazing`` (see :class:`DetectorModel`). A detection with a 3D box labels the voxels of
+``beta ** grazing`` (see :class:`DetectorModel`). A volume of fractional line of sight (a share
+f of each voxel's sub-rays clear) makes a FREE voxel's factor ``1 - f * (1 - beta)``
+(:func:`free_share_factors`). A detection with a 3D box labels the voxels of
 V overlapping the box (the paper's rule: a voxel nobody saw is UNKNOWN, whatever the box says;
 ``DetectorModel.box_labels = "whole-box"`` labels the whole box, hidden voxels included); a
 label-only detection labels all of V; no detection leaves all of V FREE for that target. One
@@ -173,6 +175,22 @@ def labelled_codes(
     return codes[seen[np.minimum(np.searchsorted(seen, codes), seen.size - 1)] == codes]
 
 
+def free_share_factors(
+    factors: np.ndarray, codes: np.ndarray, volume: VisibleVolume, model: DetectorModel
+) -> None:
+    """The no-detection factor of a fractional line of sight (#18), in place over ``factors``
+    (one per code of ``codes``, which hold the volume's): a voxel of which a share f of the
+    sub-rays is clear is FREE with ``1 - f * (1 - beta)`` (the chance a target there is seen,
+    f times the recall, is what a miss rules out), raised to ``grazing`` where it was seen only
+    at a grazing angle. Labelled voxels are set after this, with alpha as before."""
+    at = np.searchsorted(codes, volume.codes)
+    share = volume.fraction_by_code
+    free = np.where(share >= 1.0, model.beta, 1.0 - share * (1.0 - model.beta))
+    if volume.grazing is not None and model.grazing != 1.0:
+        free[np.isin(volume.codes, volume.grazing_codes)] **= model.grazing
+    factors[at] = free
+
+
 def update_beliefs(
     beliefs: Mapping[str, OctreeBelief],
     volume: VisibleVolume,
@@ -212,6 +230,8 @@ def update_beliefs(
         factors = np.full(codes.size, model.beta)
         if grazing.size and model.grazing != 1.0:
             factors[np.searchsorted(codes, grazing)] = model.beta**model.grazing
+        if volume.fraction is not None:
+            free_share_factors(factors, codes, volume, model)
         factors[np.searchsorted(codes, labelled)] = model.alpha_for(
             labelled.size, volume.codes.size
         )

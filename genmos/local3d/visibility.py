@@ -4,7 +4,9 @@ For every voxel (at some level) whose centre lies in the frustum, a 3D DDA (Aman
 walks the voxels between the camera and that centre; the voxel is visible unless one of them is
 occupied. One line of sight per voxel makes the result deterministic and complete: no random
 rays, no holes at the far plane. The first occupied voxel on a line (a surface) is itself
-visible; the camera's own voxel never occludes.
+visible; the camera's own voxel never occludes. The fractional form (:func:`frustum_share`)
+walks the lines to the eight octant centres of each voxel instead and gives the share that
+are clear: a small target half hidden behind an edge is seen half.
 
 Walking a line per voxel is a loop that numpy cannot express, so this module is compiled with
 numba (``parallel=True`` over slabs of the frustum's bounding box). Keep it tiny; the only
@@ -19,7 +21,16 @@ from numba import njit, prange
 
 @njit(cache=True, inline="always")
 def _clear(occ, c0, c1, c2, i, j, k, surface):
-    """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k).
+    """True if no occupied voxel lies strictly between the camera at (c0, c1, c2) and voxel (i, j, k)
+    on the line to the voxel's centre (:func:`_clear_to` that centre).
+    """
+    return _clear_to(occ, c0, c1, c2, i + 0.5, j + 0.5, k + 0.5, i, j, k, surface)
+
+
+@njit(cache=True, inline="always")
+def _clear_to(occ, c0, c1, c2, e0, e1, e2, i, j, k, surface):
+    """True if no occupied voxel lies on the line from the camera at (c0, c1, c2) to the point
+    (e0, e1, e2) of voxel (i, j, k) (voxel units) before the line enters that voxel.
 
     With ``surface``, an occupied target voxel seen from a camera at or above its layer is also
     seen when the line is blocked only by occupied voxels touching it, or by *top-surface* voxels
@@ -37,7 +48,7 @@ def _clear(occ, c0, c1, c2, i, j, k, surface):
         surface and c2 >= k and 0 <= i < n0 and 0 <= j < n1 and 0 <= k < n2 and occ[i, j, k]
     )
     x, y, z = int(np.floor(c0)), int(np.floor(c1)), int(np.floor(c2))
-    d0, d1, d2 = i + 0.5 - c0, j + 0.5 - c1, k + 0.5 - c2
+    d0, d1, d2 = e0 - c0, e1 - c1, e2 - c2
     s0 = 1 if d0 > 0 else -1
     s1 = 1 if d1 > 0 else -1
     s2 = 1 if d2 > 0 else -1
@@ -153,6 +164,89 @@ def _frustum_mask_serial(
             out, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, occlusion, surface
         )
     return out
+
+
+# Where a voxel's sub-rays end (voxel units from its minimum corner): the centres of its eight
+# octants, a lattice at half the voxel's side. The fractional line of sight judges a voxel by
+# the share of these lines that are clear: a small target half hidden behind an edge is then
+# seen half, as a detector at that resolution would (one line to the centre says all or none).
+SUB_RAY_ENDS = np.array(
+    [[a, b, c] for a in (0.25, 0.75) for b in (0.25, 0.75) for c in (0.25, 0.75)]
+)
+
+
+def frustum_share(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, surface=False):
+    """The fractional form of :func:`frustum_mask` over the box [blo, bhi): per voxel whose
+    centre is in the frustum, the share (float32 in [0, 1]) of its :data:`SUB_RAY_ENDS` lines
+    that are clear (0 outside the frustum or hidden), and a bool per voxel: seen only through
+    the ``surface`` exemption of :func:`_clear_to` (no line is clear without it; its share is
+    then that of the lines clear with it). Same box rule and threading as :func:`frustum_mask`.
+    """
+    parallel = np.prod(bhi - blo) >= SERIAL_BELOW
+    kernel = _frustum_share_parallel if parallel else _frustum_share_serial
+    return kernel(
+        occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, surface, SUB_RAY_ENDS
+    )
+
+
+@njit(cache=True, inline="always")
+def _share_slab(
+    out, graze, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, surface, ends
+):
+    """Fill slab ``a`` (x = blo[0] + a) of :func:`frustum_share`'s outputs."""
+    ny, nz = out.shape[1], out.shape[2]
+    n = ends.shape[0]
+    c0, c1, c2 = (cam[0] - lo[0]) / vs, (cam[1] - lo[1]) / vs, (cam[2] - lo[2]) / vs
+    i = blo[0] + a
+    px = lo[0] + (i + 0.5) * vs - cam[0]
+    for b in range(ny):
+        j = blo[1] + b
+        py = lo[1] + (j + 0.5) * vs - cam[1]
+        for c in range(nz):
+            k = blo[2] + c
+            pz = lo[2] + (k + 0.5) * vs - cam[2]
+            if not _in_frustum(rot_wc, px, py, pz, tan_h, tan_v, near, far):
+                continue
+            clear = 0
+            for s in range(n):
+                e0, e1, e2 = i + ends[s, 0], j + ends[s, 1], k + ends[s, 2]
+                if _clear_to(occ, c0, c1, c2, e0, e1, e2, i, j, k, False):
+                    clear += 1
+            if clear == 0 and surface and c2 >= k and occ[i, j, k]:
+                for s in range(n):
+                    e0, e1, e2 = i + ends[s, 0], j + ends[s, 1], k + ends[s, 2]
+                    if _clear_to(occ, c0, c1, c2, e0, e1, e2, i, j, k, True):
+                        clear += 1
+                graze[a, b, c] = clear > 0
+            out[a, b, c] = clear / n
+
+
+@njit(cache=True, parallel=True)
+def _frustum_share_parallel(
+    occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, surface, ends
+):
+    shape = (bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2])
+    out = np.zeros(shape, dtype=np.float32)
+    graze = np.zeros(shape, dtype=np.bool_)
+    for a in prange(shape[0]):
+        _share_slab(
+            out, graze, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, surface, ends
+        )
+    return out, graze
+
+
+@njit(cache=True)
+def _frustum_share_serial(
+    occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, surface, ends
+):
+    shape = (bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2])
+    out = np.zeros(shape, dtype=np.float32)
+    graze = np.zeros(shape, dtype=np.bool_)
+    for a in range(shape[0]):
+        _share_slab(
+            out, graze, a, occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, surface, ends
+        )
+    return out, graze
 
 
 @njit(cache=True)
