@@ -52,6 +52,7 @@ from genmos.local3d.prior import prior_belief, region_mask
 from genmos.local3d.view_graph import ViewGraph, sample_view_graph
 from genmos.local3d.views import (
     ViewSet,
+    belief_look_directions,
     best_view_per_node,
     build_views,
     find_cone,
@@ -465,6 +466,7 @@ class LocalSearchAgent(SearchAgent):
             self.camera_pose,
             self.level,
             self.config.find_angle_deg,
+            looks=self._belief_looks(graph),
         )
         return views, Tables(
             graph,
@@ -474,6 +476,24 @@ class LocalSearchAgent(SearchAgent):
             self._plan_centers,
             turn_in_place=self.config.planner.turn_in_place,
             seconds_per_step=self.config.planner.seconds_per_step,
+        )
+
+    def _belief_looks(self, graph: ViewGraph) -> np.ndarray | None:
+        """The ``view_graph.belief_looks`` axes per node toward the unfound targets' belief."""
+        m = self.config.view_graph.belief_looks
+        if m == 0:
+            return None
+        unfound = [b for t, b in self.octree_beliefs.items() if t not in self._found]
+        mass = sum(b.dense(self.level).ravel() for b in unfound)
+        return belief_look_directions(
+            graph.positions,
+            self._plan_centers,
+            mass,
+            np.ascontiguousarray(self.occupancy.dense(self.level)),
+            self.grid.lo,
+            self.grid.voxel_size(self.level),
+            self.camera,
+            m,
         )
 
     def _refresh_current_view(self) -> None:

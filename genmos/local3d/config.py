@@ -80,6 +80,16 @@ class ViewGraphConfig(Section):
         description="visible: score a candidate by the belief in line of sight within "
         "score_radius; near: by all belief within it (the paper)",
     )
+    # Views per node beyond the fixed 8 headings x 5 tilts, aimed where the belief mass in line
+    # of sight of the node is when the views are built (genmos.local3d.views.belief_look_
+    # directions): the fixed views can split a small cluster of belief between two frustums,
+    # or hold it outside the Find cone.
+    belief_looks: int = Field(
+        0,
+        ge=0,
+        le=8,
+        description="views per node aimed at the belief mass (besides the fixed 40)",
+    )
 
 
 class PlannerConfig(Section):

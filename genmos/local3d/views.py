@@ -1,7 +1,8 @@
 """ViewSet: the discrete views at the view graph's nodes and what each one sees.
 
 A Move to a node is followed by an implicit Look (paper IV-C). Orientations are discretised
-per node (8 headings x 5 tilts); for each view the occlusion-aware visible volume is computed
+per node (8 headings x 5 tilts), optionally followed by a few *belief looks* per node: axes
+aimed where the belief mass in line of sight of that node is (:func:`belief_look_directions`); for each view the occlusion-aware visible volume is computed
 once, at a coarse *planning level*, and kept as a byte row over the voxels of that level. The
 planner's observation model is then a table look-up: cheap enough for thousands of POUCT
 simulations per second, yet it respects occlusion (the reference's planning model ignored it).
@@ -23,7 +24,7 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
-from genmos.local3d.visibility import frustum_boxes, view_table
+from genmos.local3d.visibility import frustum_boxes, lines_clear, view_table
 from genmos.planning.protocols import ViewTable
 
 YAWS = tuple(np.radians(np.arange(0, 360, 45)))
@@ -166,6 +167,61 @@ def find_cone(
     return (proj >= np.cos(np.radians(angle_deg)) * dist) & (dist > 1e-9)
 
 
+MAX_LOOK_PITCH = max(PITCHES)  # belief looks tilt no further than the fixed views
+
+
+def belief_look_directions(
+    positions: np.ndarray,
+    centers: np.ndarray,
+    mass: np.ndarray,
+    occ: np.ndarray,
+    lo: np.ndarray,
+    vs: float,
+    camera: FrustumCamera,
+    m: int,
+    candidates: int = 64,
+) -> np.ndarray:
+    """(K, m, 3) unit view axes per node, aimed where the belief mass is: greedily, the axis
+    (toward one of the ``candidates`` heaviest voxels) whose cone of the camera's half field of
+    view holds the most ``mass`` (flat over ``centers``, the voxels of the occupancy ``occ``)
+    among the voxels in range and in line of sight of the node not covered by an earlier look.
+    A node with no mass left repeats its last look (the first: straight ahead along +x). Tilts
+    are clipped to :data:`MAX_LOOK_PITCH`. Vectorised per node (a (candidates, voxels) cosine
+    matrix); the lines of sight come from the line-of-sight kernel."""
+    positions = np.asarray(positions, dtype=np.float64)
+    out = np.zeros((len(positions), m, 3))
+    out[..., 0] = 1.0
+    cos_half = np.cos(np.arctan(min(camera.tan_h, camera.tan_v)))
+    nonzero = np.flatnonzero(mass > 0)
+    side = occ.shape[0]
+    coords = np.stack(np.unravel_index(nonzero, (side,) * 3), axis=1).astype(np.int64)
+    for k, p in enumerate(positions):  # K ~ 12 nodes, each vectorised
+        offset = centers[nonzero] - p
+        dist = np.linalg.norm(offset, axis=1)
+        ok = (dist >= max(camera.near, 1e-9)) & (dist <= camera.far)
+        if ok.any():
+            ok[ok] = lines_clear(occ, lo, vs, p, np.ascontiguousarray(coords[ok]), True)
+        u, w = offset[ok] / dist[ok, None], mass[nonzero][ok].astype(np.float64)
+        last = out[k, 0].copy()
+        for j in range(m):
+            if not np.any(w > 0):
+                out[k, j] = last
+                continue
+            top = np.argsort(-w, kind="stable")[:candidates]
+            covered = (u[top] @ u.T) >= cos_half  # (candidates, voxels)
+            best = top[int(np.argmax(covered.astype(np.float64) @ w))]
+            axis = _clip_pitch(u[best])
+            w = np.where(u @ axis >= cos_half, 0.0, w)
+            out[k, j] = last = axis
+    return out
+
+
+def _clip_pitch(axis: np.ndarray) -> np.ndarray:
+    """The unit axis of the same heading tilted at most :data:`MAX_LOOK_PITCH`."""
+    pitch = float(np.clip(-np.arcsin(np.clip(axis[2], -1.0, 1.0)), -MAX_LOOK_PITCH, MAX_LOOK_PITCH))
+    return view_direction(float(np.arctan2(axis[1], axis[0])), pitch)
+
+
 @cache
 def node_orientations() -> tuple[np.ndarray, np.ndarray]:
     """Quaternions (D, 4) and unit directions (D, 3) of the views at a node, in view order
@@ -188,22 +244,29 @@ def build_views(
     current_pose: Pose,
     level: int,
     find_angle_deg: float = 90.0,
+    looks: np.ndarray | None = None,
 ) -> ViewSet:
-    """Compute every view's visible volume at ``level`` (occlusion-aware)."""
+    """Compute every view's visible volume at ``level`` (occlusion-aware).
+
+    ``looks`` (K, m, 3): unit axes of m more views at each node (after its fixed ones), e.g.
+    :func:`belief_look_directions`; every node then has ``DIRECTIONS_PER_NODE + m`` views."""
     side = grid.side(level)
     occ = occupancy.dense(level)
     quats, node_dirs = node_orientations()
     d = DIRECTIONS_PER_NODE
     poses = [Pose(p, q) for p in graph.positions for q in quats]
-    poses.append(current_pose)
-    node_of = np.append(np.repeat(np.arange(len(graph)), d), graph.nearest(current_pose.position))
-    dirs = np.vstack([np.tile(node_dirs, (len(graph), 1)), current_pose.rotation[:, 2]])
-    cams = np.array([p.position for p in poses])
+    node_of = np.repeat(np.arange(len(graph)), d)
+    dirs = np.tile(node_dirs, (len(graph), 1))
     # every node has the same d orientations: d rotation matrices, not one per view
     node_rots = Rotation.from_quat([p.quaternion for p in poses[:d]]).as_matrix()
-    rots = np.concatenate(
-        [np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1)), current_pose.rotation.T[None]]
-    )
+    rots = np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1))
+    if looks is not None and looks.shape[1] > 0:
+        poses, node_of, dirs, rots, d = _with_looks(graph, poses, dirs, rots, looks)
+    poses.append(current_pose)
+    node_of = np.append(node_of, graph.nearest(current_pose.position))
+    dirs = np.vstack([dirs, current_pose.rotation[:, 2]])
+    rots = np.concatenate([rots, current_pose.rotation.T[None]])
+    cams = np.array([p.position for p in poses])
     local = camera.corners(Pose(np.zeros(3)))  # the camera frame's corners
     world = np.einsum("cj,vjk->vck", local, rots) + cams[:, None, :]
     blo, bhi = frustum_boxes(world, grid.lo, grid.voxel_size(level), side)
@@ -238,6 +301,30 @@ def build_views(
     )  # fmt: skip
     find_rows = [memoryview(row).toreadonly() for row in find_visible.view(np.uint8)]
     return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_rows, find_visible)
+
+
+def _with_looks(graph, poses, dirs, rots, looks):
+    """The node views with ``looks`` (K, m, 3) appended to each node's block of fixed ones:
+    (poses, node_of, dirs, rots, views per node)."""
+    k, m = looks.shape[:2]
+    d = DIRECTIONS_PER_NODE
+    extra = [
+        yaw_pitch_pose(
+            graph.positions[n],
+            float(np.arctan2(a[1], a[0])),
+            float(-np.arcsin(np.clip(a[2], -1.0, 1.0))),
+        )
+        for n in range(k)
+        for a in looks[n]
+    ]  # K * m poses (a few dozen)
+    extra_rots = np.array([p.rotation.T for p in extra]).reshape(k, m, 3, 3)
+    extra_dirs = np.array([p.rotation[:, 2] for p in extra]).reshape(k, m, 3)
+    poses = [
+        q for n in range(k) for q in (*poses[n * d : (n + 1) * d], *extra[n * m : (n + 1) * m])
+    ]
+    dirs = np.concatenate([dirs.reshape(k, d, 3), extra_dirs], axis=1).reshape(-1, 3)
+    rots = np.concatenate([rots.reshape(k, d, 3, 3), extra_rots], axis=1).reshape(-1, 3, 3)
+    return poses, np.repeat(np.arange(k), d + m), dirs, rots, d + m
 
 
 @njit(cache=True, parallel=True)
