@@ -221,10 +221,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="paper: targets rest on surfaces (default) or float anywhere in free space",
     )
     from genmos.bench.executor import add_arguments
-    from genmos.bench.paper import add_noise_arguments
+    from genmos.bench.paper import add_noise_arguments, add_search_arguments
 
     add_arguments(bench)
     add_noise_arguments(bench)
+    add_search_arguments(bench)
 
     for register in _extra_commands():
         register(sub)

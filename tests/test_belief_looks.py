@@ -140,3 +140,25 @@ def test_the_agent_builds_its_views_with_the_configured_looks(m):
 def test_belief_looks_are_validated():
     with pytest.raises(ValueError, match="belief_looks"):
         ViewGraphConfig(belief_looks=9)
+
+
+def test_bench_paper_takes_the_search_options_and_leaves_the_rows_alone_without_them():
+    import argparse
+
+    from genmos.bench import paper
+
+    parser = argparse.ArgumentParser()
+    paper.add_search_arguments(parser)
+    args = parser.parse_args(["--line-of-sight", "subrays", "--belief-looks", "3"])
+    search = paper.search_overrides(args)
+    assert search == {"line_of_sight": "subrays", "belief_looks": 3}
+    targets = {"t": np.array([1.0, 1.0, 0.06])}
+    setting = paper.BY_NAME["occupancy-32-pouct"]
+    on = paper.agent_config(setting, targets, 1, search=search)
+    assert on.line_of_sight == "subrays" and on.view_graph.belief_looks == 3
+    off = paper.agent_config(setting, targets, 1)
+    assert off == paper.agent_config(setting, targets, 1, search={})
+    assert off.line_of_sight == "centre" and off.view_graph.belief_looks == 0
+    assert paper.search_overrides(parser.parse_args([])) == {}
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--belief-looks", "9"])

@@ -85,7 +85,11 @@ def agent_config(
     targets: dict[str, np.ndarray],
     seed: int,
     noise: DetectorNoise | None = None,
+    search: dict | None = None,
 ) -> LocalSearchConfig:
+    """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
+    local search's options under trial (``line_of_sight``, ``belief_looks``)."""
+    search = search or {}
     specs = []
     for oid, center in targets.items():
         params = {"position": center.tolist()} if setting.prior == "groundtruth" else {}
@@ -99,8 +103,13 @@ def agent_config(
         camera=CAMERA,
         detector=detector_model(noise),
         view_graph=ViewGraphConfig(
-            num_nodes=12, height_range=(0.3, 2.2), inflation=0.1, resample_threshold=0.6
+            num_nodes=12,
+            height_range=(0.3, 2.2),
+            inflation=0.1,
+            resample_threshold=0.6,
+            **({"belief_looks": search["belief_looks"]} if "belief_looks" in search else {}),
         ),
+        **({"line_of_sight": search["line_of_sight"]} if "line_of_sight" in search else {}),
         # 2000 simulations (the reference used 200): our simulations are ~30x cheaper, and
         # more of them steady the choice between similar nodes. Depth 12 (the reference: 8):
         # with time discounting a step is 2 s, and 8 of them did not reach the far side of
@@ -163,10 +172,12 @@ def run_trial(
     placement: str = "resting",
     max_steps: int = MAX_STEPS,
     noise: DetectorNoise | None = None,
+    search: dict | None = None,
 ) -> dict:
     """One seeded search; returns its figures (success, length, planning, total, steps).
 
-    ``noise`` replaces the setting's detector noise. A pure function of its arguments but for
+    ``noise`` replaces the setting's detector noise; ``search`` sets local search options
+    (:func:`agent_config`). A pure function of its arguments but for
     wall time: ``planning_s`` and ``total_s`` are measured, and a trial near its time budget
     may stop a step earlier or later."""
     noise = noise if noise is not None else setting.noise
@@ -185,7 +196,7 @@ def run_trial(
     pose = start_pose(seed, room)
     reported, detections = observe(pose)
     agent = LocalSearchAgent(
-        agent_config(setting, room.targets, seed, noise), room.points, reported
+        agent_config(setting, room.targets, seed, noise, search), room.points, reported
     )
     agent.update(Observation(reported, detections))
     steps, sims = 0, []
@@ -263,6 +274,38 @@ def add_noise_arguments(parser) -> None:
     )  # fmt: skip
 
 
+def add_search_arguments(parser) -> None:
+    """``genmos bench paper``'s local search options under trial (#18; off unless given)."""
+
+    def looks(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = -1
+        if not 0 <= v <= 8:
+            raise argparse.ArgumentTypeError(f"--belief-looks: expected 0 to 8, got {text!r}")
+        return v
+
+    group = parser.add_argument_group("local search options (paper; every row)")
+    group.add_argument(
+        "--line-of-sight", choices=["centre", "subrays"],
+        help="the belief update's line of sight (search.line_of_sight; default centre)",
+    )  # fmt: skip
+    group.add_argument(
+        "--belief-looks", type=looks, metavar="M",
+        help="views per node aimed at the belief (search.view_graph.belief_looks; default 0)",
+    )  # fmt: skip
+
+
+def search_overrides(args) -> dict:
+    """The local search options given on the command line (:func:`agent_config`'s ``search``)."""
+    fields = {
+        "line_of_sight": getattr(args, "line_of_sight", None),
+        "belief_looks": getattr(args, "belief_looks", None),
+    }
+    return {k: v for k, v in fields.items() if v is not None}
+
+
 def noise_overrides(args) -> dict:
     """The noise options given on the command line, as DetectorNoise fields."""
     fields = {
@@ -285,10 +328,12 @@ def run(
     max_steps: int = MAX_STEPS,
     progress: bool = False,
     noise: dict | None = None,
+    search: dict | None = None,
 ) -> dict:
     """Every setting's ``trials`` trials through the executor; the table's rows, the trials
     (their figures and where they ran) and the run's execution facts (trials at once).
-    ``noise``: DetectorNoise fields that replace those of every row's detector."""
+    ``noise``: DetectorNoise fields that replace those of every row's detector; ``search``:
+    local search options of every row (:func:`agent_config`)."""
     from genmos.bench.executor import run_trials
 
     names = only or [s.name for s in SETTINGS]
@@ -302,7 +347,7 @@ def run(
         return replace(setting.noise or TRUTHFUL, **noise)
 
     jobs = [
-        (BY_NAME[n], seed + i, placement, max_steps, noise_of(BY_NAME[n]))
+        (BY_NAME[n], seed + i, placement, max_steps, noise_of(BY_NAME[n]), search or None)
         for n in names
         for i in range(trials)
     ]
@@ -394,6 +439,7 @@ def main(args) -> int:
         address=args.ray,
         progress=True,
         noise=noise_overrides(args),
+        search=search_overrides(args),
     )
     print_table(result, console)
     console.print(f"target placement: {args.placement}")
