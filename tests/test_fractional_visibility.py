@@ -46,7 +46,7 @@ def brute_share(occ, cam, target, surface):
     is clear when no occupied voxel (not the target, not the camera's own) holds a stretch of it
     before it enters the target voxel; with the surface exemption (camera at or above the
     target's layer, the target occupied) the voxels touching the target and the top-surface
-    voxels of its layer are passed, and used only when no sub-ray is clear without it."""
+    voxels of its layer are passed (grazing: no sub-ray is clear without that)."""
     own = np.floor(cam).astype(int)
     boxes = np.argwhere(occ)
     boxes = boxes[np.any(boxes != target, axis=1) & np.any(boxes != own, axis=1)]
@@ -67,8 +67,8 @@ def brute_share(occ, cam, target, surface):
     ambiguous = bool(np.any(np.abs(ov) < TOUCH))
     plain = int((~np.any(ov > 0, axis=1)).sum())
     relaxed = int((~np.any(ov[:, ~exempt] > 0, axis=1)).sum())
-    if plain == 0 and applies and relaxed > 0:
-        return relaxed / 8, True, ambiguous
+    if applies:
+        return relaxed / 8, plain == 0 and relaxed > 0, ambiguous
     return plain / 8, False, ambiguous
 
 

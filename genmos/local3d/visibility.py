@@ -179,8 +179,9 @@ def frustum_share(occ, lo, vs, cam, rot_wc, tan_h, tan_v, near, far, blo, bhi, s
     """The fractional form of :func:`frustum_mask` over the box [blo, bhi): per voxel whose
     centre is in the frustum, the share (float32 in [0, 1]) of its :data:`SUB_RAY_ENDS` lines
     that are clear (0 outside the frustum or hidden), and a bool per voxel: seen only through
-    the ``surface`` exemption of :func:`_clear_to` (no line is clear without it; its share is
-    then that of the lines clear with it). Same box rule and threading as :func:`frustum_mask`.
+    the ``surface`` exemption of :func:`_clear_to` (no line is clear without it). With
+    ``surface``, a voxel the exemption applies to counts the lines clear with it. Same box rule
+    and threading as :func:`frustum_mask`.
     """
     parallel = np.prod(bhi - blo) >= SERIAL_BELOW
     kernel = _frustum_share_parallel if parallel else _frustum_share_serial
@@ -212,12 +213,17 @@ def _share_slab(
                 e0, e1, e2 = i + ends[s, 0], j + ends[s, 1], k + ends[s, 2]
                 if _clear_to(occ, c0, c1, c2, e0, e1, e2, i, j, k, False):
                     clear += 1
-            if clear == 0 and surface and c2 >= k and occ[i, j, k]:
+            if surface and c2 >= k and occ[i, j, k]:
+                # a surface voxel: its lower octants lie in the surface's own layer, so the
+                # exemption counts for every line (as it does for the centre's); seen only
+                # through it, the voxel is grazing
+                relaxed = 0
                 for s in range(n):
                     e0, e1, e2 = i + ends[s, 0], j + ends[s, 1], k + ends[s, 2]
                     if _clear_to(occ, c0, c1, c2, e0, e1, e2, i, j, k, True):
-                        clear += 1
-                graze[a, b, c] = clear > 0
+                        relaxed += 1
+                graze[a, b, c] = clear == 0 and relaxed > 0
+                clear = relaxed
             out[a, b, c] = clear / n
 
 
