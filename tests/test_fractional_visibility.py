@@ -209,3 +209,20 @@ def test_without_obstacles_fractional_and_centre_updates_are_bit_identical():
 def test_line_of_sight_is_validated():
     with pytest.raises(ValueError, match="line_of_sight"):
         LocalSearchConfig(targets=(TargetSpec("cup"),), line_of_sight="rays")
+
+
+def test_grazing_voxels_take_their_fractional_factor_to_the_grazing_power():
+    occ = np.zeros((16,) * 3, bool)
+    occ[:, :, 0] = True  # a floor seen at a low angle: its far voxels only through the exemption
+    pose = look_at([0.05, 0.8, 0.12], [1.5, 0.8, 0.05])
+    volume, _ = shares(WIDE, pose, occ, surface=True)
+    assert volume.grazing.any() and not volume.grazing.all()
+    model = DetectorModel(alpha=1e8, beta=0.1, grazing=0.5)
+    belief = OctreeBelief(16)
+    before = belief.dense_log_value(0)
+    update_beliefs({"cup": belief}, volume, [], model)
+    got = (belief.dense_log_value(0) - before)[tuple(volume.coords.T)]
+    f = volume.fraction
+    free = np.where(f == 1, 0.1, 1 - f * 0.9)
+    want = np.log(np.where(volume.grazing, free**0.5, free))
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
