@@ -112,7 +112,8 @@ def test_bad_agent_config_raises_with_path():
     assert err.value.errors == [
         "targets[0].size: expected 3 positive numbers in metres, got [1, 1, -1]",
         "search.resolutoin: unknown key; did you mean 'resolution'? allowed keys here: camera, detector_model, "
-        "find_angle_deg, hierarchical, mode, motion, occupancy_fill_height, octree_size, origin, planner, "
+        "find_angle_deg, hierarchical, line_of_sight, mode, motion, occupancy_fill_height, octree_size, "
+        "origin, planner, "
         "resolution, view_graph",
     ]
     with pytest.raises(MissionError, match="robot: required key is missing"):
