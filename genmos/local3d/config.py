@@ -80,6 +80,16 @@ class ViewGraphConfig(Section):
         description="visible: score a candidate by the belief in line of sight within "
         "score_radius; near: by all belief within it (the paper)",
     )
+    # Views per node beyond the fixed 8 headings x 5 tilts, aimed where the belief mass in line
+    # of sight of the node is when the views are built (genmos.local3d.views.belief_look_
+    # directions): the fixed views can split a small cluster of belief between two frustums,
+    # or hold it outside the Find cone.
+    belief_looks: int = Field(
+        0,
+        ge=0,
+        le=8,
+        description="views per node aimed at the belief mass (besides the fixed 40)",
+    )
 
 
 class PlannerConfig(Section):
@@ -226,5 +236,14 @@ class LocalSearchConfig:
     motion: MotionModel = field(default_factory=MotionModel)
     find_angle_deg: float = Field(
         30.0, gt=0, le=180, description="Find counts targets within this angle of view"
+    )
+    # "centre": a voxel of a frame is seen or not by the one line to its centre; "subrays": by
+    # the share f of the lines to its eight octant centres that are clear, and a no-detection
+    # multiplies it by 1 - f (1 - beta) (a half-hidden small target is half seen, as by a
+    # detector at half the voxel's side). The belief update's; the planner's tables keep centres.
+    line_of_sight: Literal["centre", "subrays"] = Field(
+        "centre",
+        description="the belief update's line of sight: centre (one line per voxel) or subrays "
+        "(the share of 8 lines to a voxel's octants that are clear, a fractional beta)",
     )
     seed: int = 0
