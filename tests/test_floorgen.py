@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from genmos import cli
@@ -105,6 +105,7 @@ def test_the_same_seed_gives_the_same_bytes_and_another_seed_another_floor(floor
 
 @settings(max_examples=6, deadline=None)
 @given(area=st.floats(50, 250), seed=st.integers(0, 10_000))
+@example(area=85.0, seed=0)  # one band would have been 16.05 x 5.3 m
 def test_the_area_is_the_one_asked_for(area, seed):
     floor = floorgen.generate_floor(area, seed)
     (x0, y0), (x1, y1) = floor.world["floor"]["min"], floor.world["floor"]["max"]

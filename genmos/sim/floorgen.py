@@ -173,7 +173,9 @@ def _partition(rng: np.random.Generator, a: float, b: float, mean: float) -> lis
 def _layout(rng: np.random.Generator, area: float, style: str) -> _Layout:
     corridor = _r(rng.uniform(1.6, 2.2), 0.05)
     depth = _r(rng.uniform(3.5, 5.0), 0.05)
-    single = area < 90
+    # one band of rooms along a corridor for a small floor, unless it would be a long strip
+    # (more than 2.9 times as long as deep): then two bands back to back, as on larger floors
+    single = area < 90 and area < 2.9 * (depth + corridor) ** 2
     band = depth + corridor if single else 2 * depth + corridor
     n_bands = 1 if single else max(1, int(round(math.sqrt(area) / band)))  # about square
     height = _r(n_bands * band)
