@@ -25,6 +25,7 @@ import numpy as np
 from genmos.geometry import Pose
 from genmos.global2d.chunkmap import CHUNK, ChunkedMap
 from genmos.local3d.camera import FrustumCamera, VisibleVolume
+from genmos.local3d.grid import check_placement
 from genmos.local3d.prior import prior_density, prior_values
 from genmos.local3d.visibility import frustum_boxes, frustum_mask
 
@@ -44,13 +45,7 @@ class MapGrid:
     shape: tuple[int, int, int]
 
     def __post_init__(self):
-        origin = tuple(float(v) for v in np.asarray(self.origin, dtype=np.float64).reshape(-1))
-        if len(origin) != 3 or not all(np.isfinite(origin)):
-            raise ValueError(f"origin: expected 3 finite numbers in metres, got {self.origin!r}")
-        if not (np.isfinite(self.resolution) and self.resolution > 0):
-            raise ValueError(
-                f"resolution: expected a positive number of metres, got {self.resolution!r}"
-            )
+        origin = check_placement(self.origin, self.resolution)
         shape = tuple(int(v) for v in np.asarray(self.shape).reshape(-1))
         if len(shape) != 3 or min(shape) < 1:
             raise ValueError(f"shape: expected 3 voxel counts >= 1, got {self.shape!r}")

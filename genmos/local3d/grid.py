@@ -21,6 +21,17 @@ import numpy as np
 from genmos.local3d.octree import check_size
 
 
+def check_placement(origin, resolution) -> tuple[float, float, float]:
+    """A grid's ``origin`` as 3 floats, after checking it is finite and ``resolution`` is a
+    positive number of metres (the checks every grid of voxels makes, cube or box)."""
+    point = tuple(float(v) for v in np.asarray(origin, dtype=np.float64).reshape(-1))
+    if len(point) != 3 or not all(np.isfinite(point)):
+        raise ValueError(f"origin: expected 3 finite numbers in metres, got {origin!r}")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise ValueError(f"resolution: expected a positive number of metres, got {resolution!r}")
+    return point
+
+
 @dataclass(frozen=True)
 class VoxelGrid:
     """The world placement of an octree: ``size`` voxels a side of ``resolution`` metres."""
@@ -34,13 +45,7 @@ class VoxelGrid:
 
     def __post_init__(self):
         check_size(self.size)
-        origin = tuple(float(v) for v in np.asarray(self.origin, dtype=np.float64).reshape(-1))
-        if len(origin) != 3 or not all(np.isfinite(origin)):
-            raise ValueError(f"origin: expected 3 finite numbers in metres, got {self.origin!r}")
-        if not (np.isfinite(self.resolution) and self.resolution > 0):
-            raise ValueError(
-                f"resolution: expected a positive number of metres, got {self.resolution!r}"
-            )
+        origin = check_placement(self.origin, self.resolution)
         res = float(self.resolution)
         if self.anchor is None:
             anchor, offset = origin, (0, 0, 0)
