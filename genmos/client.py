@@ -59,9 +59,12 @@ class CreationStatus:
 
 @dataclass(frozen=True)
 class ObservationResult:
+    """``exhausted``: nothing is left to search while a target is unfound (do not plan)."""
+
     report: UpdateReport
     found: dict[str, FoundObject]
     done: bool
+    exhausted: bool = False
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,7 @@ class RobotBelief:
     found: dict[str, FoundObject]
     done: bool
     pending_action_id: str | None
+    exhausted: bool = False
 
 
 @dataclass(frozen=True)
@@ -325,7 +329,7 @@ class GenMOSClient:
             req.point_cloud.xyz = convert.points_to_bytes(observation.point_cloud)
         reply = self._call("ProcessObservation", req)
         found = {f.object_id: convert.found_from_pb(f) for f in reply.found}
-        return ObservationResult(convert.report_from_pb(reply), found, reply.done)
+        return ObservationResult(convert.report_from_pb(reply), found, reply.done, reply.exhausted)
 
     def object_beliefs(
         self,
@@ -362,7 +366,9 @@ class GenMOSClient:
         reply = self._call("GetRobotBelief", pb.GetRobotBeliefRequest(robot_id=robot_id))
         pose = convert.pose_from_pb(reply.camera_pose) if reply.HasField("camera_pose") else None
         found = {f.object_id: convert.found_from_pb(f) for f in reply.found}
-        return RobotBelief(pose, found, reply.done, reply.pending_action_id or None)
+        return RobotBelief(
+            pose, found, reply.done, reply.pending_action_id or None, reply.exhausted
+        )
 
     def create_planner(self, robot_id: str, config: Mapping[str, Any] | str | bytes) -> str:
         req = pb.CreatePlannerRequest(robot_id=robot_id, config=_config_bytes(config, "planner"))
@@ -419,6 +425,7 @@ class RemoteSearchAgent(SearchAgent):
         )
         self.robot_id = robot_id
         self._done: bool | None = None
+        self._exhausted: bool | None = None  # None: ask the server
         try:
             if replace:
                 try:
@@ -438,18 +445,19 @@ class RemoteSearchAgent(SearchAgent):
         self.last_planning_time_s = 0.0
 
     def plan(self) -> Action:
+        self._exhausted = None
         result = self.client.plan_action(self.robot_id)
         self.last_planning_time_s = result.planning_time_s
         return result.action
 
     def update(self, observation: Observation) -> UpdateReport:
         result = self.client.process_observation(self.robot_id, observation)
-        self._done = result.done
+        self._done, self._exhausted = result.done, result.exhausted
         return result.report
 
     def answer_region(self, action_id: str, point_cloud: np.ndarray, camera_pose: Pose) -> int:
         """Answer a RegionRequest with the point cloud of its box."""
-        self._done = None
+        self._done = self._exhausted = None
         return self.client.update_search_region(
             self.robot_id, point_cloud, camera_pose, action_id=action_id
         )
@@ -470,6 +478,14 @@ class RemoteSearchAgent(SearchAgent):
         if self._done is None:
             self._done = self.client.robot_belief(self.robot_id).done
         return self._done
+
+    @property
+    def exhausted(self) -> bool:
+        """The server agent's ``exhausted``: from the last ProcessObservation reply, else
+        asked with GetRobotBelief (after the agent is built, a plan or a region answer)."""
+        if self._exhausted is None:
+            self._exhausted = self.client.robot_belief(self.robot_id).exhausted
+        return self._exhausted
 
     def close(self, reset: bool = True) -> None:
         """Drop the server-side session (``reset``) and close the channel if this agent opened it."""

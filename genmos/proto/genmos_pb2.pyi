@@ -203,7 +203,7 @@ class FoundObject(_message.Message):
     def __init__(self, object_id: _Optional[str] = ..., position: _Optional[_Union[Vec3, _Mapping]] = ..., time_s: _Optional[float] = ...) -> None: ...
 
 class ProcessObservationReply(_message.Message):
-    __slots__ = ("status", "message", "robot_id", "visible", "labelled", "ignored", "found", "done", "points_dropped")
+    __slots__ = ("status", "message", "robot_id", "visible", "labelled", "ignored", "found", "done", "points_dropped", "exhausted")
     class LabelledEntry(_message.Message):
         __slots__ = ("key", "value")
         KEY_FIELD_NUMBER: _ClassVar[int]
@@ -220,6 +220,7 @@ class ProcessObservationReply(_message.Message):
     FOUND_FIELD_NUMBER: _ClassVar[int]
     DONE_FIELD_NUMBER: _ClassVar[int]
     POINTS_DROPPED_FIELD_NUMBER: _ClassVar[int]
+    EXHAUSTED_FIELD_NUMBER: _ClassVar[int]
     status: Status
     message: str
     robot_id: str
@@ -229,7 +230,8 @@ class ProcessObservationReply(_message.Message):
     found: _containers.RepeatedCompositeFieldContainer[FoundObject]
     done: bool
     points_dropped: int
-    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., visible: _Optional[int] = ..., labelled: _Optional[_Mapping[str, int]] = ..., ignored: _Optional[_Iterable[_Union[IgnoredDetection, _Mapping]]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ..., points_dropped: _Optional[int] = ...) -> None: ...
+    exhausted: bool
+    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., visible: _Optional[int] = ..., labelled: _Optional[_Mapping[str, int]] = ..., ignored: _Optional[_Iterable[_Union[IgnoredDetection, _Mapping]]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ..., points_dropped: _Optional[int] = ..., exhausted: _Optional[bool] = ...) -> None: ...
 
 class GetObjectBeliefsRequest(_message.Message):
     __slots__ = ("robot_id", "object_ids", "level", "summary_only")
@@ -282,7 +284,7 @@ class GetRobotBeliefRequest(_message.Message):
     def __init__(self, robot_id: _Optional[str] = ...) -> None: ...
 
 class GetRobotBeliefReply(_message.Message):
-    __slots__ = ("status", "message", "robot_id", "camera_pose", "found", "done", "pending_action_id")
+    __slots__ = ("status", "message", "robot_id", "camera_pose", "found", "done", "pending_action_id", "exhausted")
     STATUS_FIELD_NUMBER: _ClassVar[int]
     MESSAGE_FIELD_NUMBER: _ClassVar[int]
     ROBOT_ID_FIELD_NUMBER: _ClassVar[int]
@@ -290,6 +292,7 @@ class GetRobotBeliefReply(_message.Message):
     FOUND_FIELD_NUMBER: _ClassVar[int]
     DONE_FIELD_NUMBER: _ClassVar[int]
     PENDING_ACTION_ID_FIELD_NUMBER: _ClassVar[int]
+    EXHAUSTED_FIELD_NUMBER: _ClassVar[int]
     status: Status
     message: str
     robot_id: str
@@ -297,7 +300,8 @@ class GetRobotBeliefReply(_message.Message):
     found: _containers.RepeatedCompositeFieldContainer[FoundObject]
     done: bool
     pending_action_id: str
-    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., camera_pose: _Optional[_Union[Pose, _Mapping]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ..., pending_action_id: _Optional[str] = ...) -> None: ...
+    exhausted: bool
+    def __init__(self, status: _Optional[_Union[Status, str]] = ..., message: _Optional[str] = ..., robot_id: _Optional[str] = ..., camera_pose: _Optional[_Union[Pose, _Mapping]] = ..., found: _Optional[_Iterable[_Union[FoundObject, _Mapping]]] = ..., done: _Optional[bool] = ..., pending_action_id: _Optional[str] = ..., exhausted: _Optional[bool] = ...) -> None: ...
 
 class CreatePlannerRequest(_message.Message):
     __slots__ = ("robot_id", "config")

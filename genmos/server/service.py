@@ -96,6 +96,12 @@ def _dropped_text(dropped: int) -> str:
     return f"; {dropped} points outside the search area dropped" if dropped else ""
 
 
+def _exhausted(agent) -> bool:
+    """The agent's ``exhausted`` (nothing left to search, a target unfound) as the replies
+    carry it: a robot then ends its search *explored* instead of asking PlanAction."""
+    return not agent.done and bool(getattr(agent, "exhausted", False))
+
+
 def _action_kind(action) -> str:
     return {MoveAction: "move", FindAction: "find", RegionRequest: "region"}.get(
         type(action), "action"
@@ -330,7 +336,10 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 session.pending = None
             found = self._announce_found(session)
             reply = pb.ProcessObservationReply(
-                visible=int(report.visible), done=bool(agent.done), points_dropped=dropped
+                visible=int(report.visible),
+                done=bool(agent.done),
+                points_dropped=dropped,
+                exhausted=_exhausted(agent),
             )
             for oid, count in report.labelled.items():
                 reply.labelled[oid] = int(count)
@@ -397,7 +406,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     @_rpc(pb.GetRobotBeliefReply)
     def GetRobotBelief(self, request, context):
         with self._agent_session(request, context) as (session, agent):
-            reply = pb.GetRobotBeliefReply(done=bool(agent.done))
+            reply = pb.GetRobotBeliefReply(done=bool(agent.done), exhausted=_exhausted(agent))
             if session.pose is not None:
                 reply.camera_pose.CopyFrom(convert.pose_to_pb(session.pose))
             reply.found.extend(convert.found_to_pb(f) for f in agent.found().values())

@@ -100,13 +100,23 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
                 if method == "build":
                     agents[key] = builder.build(*args)
                     result = None
+                elif method == "exhausted":  # a property of the facade, not a method
+                    result = bool(getattr(agents[key], "exhausted", False))
                 else:
                     agent = agents[key]
                     result = getattr(agent, method)(*args)
             agent = agents[key]
-            reply = ("ok", call_id, result, agent.found(), bool(agent.done))
+            done = bool(agent.done)
+            # after an update the runner asks whether anything is left to search: answered
+            # here, so ProcessObservation needs no second round trip for it
+            exhausted = (
+                not done and bool(getattr(agent, "exhausted", False))
+                if method == "update"
+                else None
+            )
+            reply = ("ok", call_id, result, agent.found(), done, exhausted)
         except BaseException as exc:  # every error goes back to the call that caused it
-            reply = ("error", call_id, _portable(exc), None, None)
+            reply = ("error", call_id, _portable(exc), None, None, None)
         finally:
             tokens.pop(call_id, None)
         try:
@@ -114,7 +124,7 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
         except (OSError, ValueError):
             return
         except Exception as exc:  # a result that cannot be pickled: say so to the caller
-            conn.send(("error", call_id, RuntimeError(f"{method}: {exc}"), None, None))
+            conn.send(("error", call_id, RuntimeError(f"{method}: {exc}"), None, None, None))
 
 
 def _portable(exc: BaseException) -> BaseException:
@@ -217,7 +227,8 @@ class Worker:
             self._conn.send(msg)
 
     def call(self, call_id: int, key: int, method: str, args: tuple) -> tuple:
-        """Run ``method`` on the agent ``key`` (``build``: make it); (result, found, done)."""
+        """Run ``method`` on the agent ``key`` (``build``: make it); (result, found, done,
+        exhausted), exhausted None unless ``method`` is ``update``."""
         token = interrupt.current()
         reply = _Reply()
         with self._lock:
@@ -238,10 +249,10 @@ class Worker:
                     self.send(("cancel", call_id, token.reason))
         if reply.value is None:
             raise WorkerDied(self._lost())
-        kind, _, result, found, done = reply.value
+        kind, _, result, found, done, exhausted = reply.value
         if kind == "error":
             raise result
-        return result, found, done
+        return result, found, done, exhausted
 
     def drop(self, key: int) -> None:
         if self.alive:
@@ -272,12 +283,14 @@ class Worker:
 
 class WorkerAgent:
     """A robot's agent in a worker process (the SearchAgent facade, one message a call);
-    ``found()`` and ``done`` are the worker's answers of the last call (no round trip)."""
+    ``found()`` and ``done`` are the worker's answers of the last call, ``exhausted`` that of
+    the last ``update`` (no round trip; after any other call it asks the worker)."""
 
     def __init__(self, pool: WorkerPool, worker: Worker, key: int):
         self._pool, self._worker, self._key = pool, worker, key
         self._found: dict = {}
         self._done = False
+        self._exhausted: bool | None = None
         self._release = weakref.finalize(self, pool.release, worker, key)
 
     def release(self) -> None:
@@ -285,7 +298,7 @@ class WorkerAgent:
         self._release()
 
     def _call(self, method: str, *args):
-        result, self._found, self._done = self._worker.call(
+        result, self._found, self._done, self._exhausted = self._worker.call(
             next(self._pool.ids), self._key, method, args
         )
         return result
@@ -312,6 +325,12 @@ class WorkerAgent:
     @property
     def done(self) -> bool:
         return self._done
+
+    @property
+    def exhausted(self) -> bool:
+        if self._exhausted is None:
+            return self._call("exhausted")
+        return self._exhausted
 
     def beliefs(self) -> dict:
         return self._call("beliefs")
