@@ -27,7 +27,6 @@ from genmos.global2d.chunkmap import CHUNK, ChunkedMap
 from genmos.local3d.camera import FrustumCamera, VisibleVolume
 from genmos.local3d.grid import check_placement
 from genmos.local3d.prior import prior_density, prior_values
-from genmos.local3d.visibility import frustum_boxes, frustum_mask
 
 # at most this many map voxels (8 bytes each per target in the belief of record): 40,000 m^2 of
 # 1.6 m at 0.1 m voxels
@@ -222,31 +221,7 @@ class AreaMap:
         """Ground voxels of the box in ``camera``'s frustum from ``pose`` and in line of sight
         (occluded by this map, the chunks over the box included; ``surface``: as
         :meth:`FrustumCamera.visible_volume`)."""
-        occ = self.occlusion()
-        lo, vs = self.grid.lo, self.grid.resolution
-        # the voxels tested are the box's; the lines of sight see the chunks over it too
-        shape = np.asarray(self.grid.shape)
-        (blo,), (bhi,) = frustum_boxes(camera.corners(pose)[None], lo, vs, shape)
-        if np.any(bhi <= blo):
-            return VisibleVolume(0, np.zeros((0, 3), dtype=np.int64), self.grid)
-        mask = frustum_mask(
-            occ,
-            lo,
-            vs,
-            pose.position,
-            np.ascontiguousarray(pose.rotation.T),
-            camera.tan_h,
-            camera.tan_v,
-            camera.near,
-            camera.far,
-            blo,
-            bhi,
-            True,
-            bool(surface),
-        )
-        coords = np.argwhere(mask)
-        grazing = mask[tuple(coords.T)] == 2 if surface else None
-        return VisibleVolume(0, coords + blo, self.grid, grazing)
+        return camera.visible_volume(pose, self.grid, self.occlusion(), surface=surface)
 
 
 def prior_weights(target, mask: np.ndarray, grid: MapGrid, occupancy: AreaMap, registry=None):

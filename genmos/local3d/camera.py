@@ -19,7 +19,7 @@ import numpy as np
 
 from genmos.geometry import Pose
 from genmos.local3d import morton
-from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.grid import BoxGrid, VoxelGrid
 from genmos.local3d.visibility import frustum_boxes, frustum_mask, frustum_share, lines_clear
 
 
@@ -99,7 +99,7 @@ class FrustumCamera:
     def visible_volume(
         self,
         pose: Pose,
-        grid: VoxelGrid,
+        grid: BoxGrid,
         occupancy=None,
         level: int = 0,
         occlusion: bool = True,
@@ -110,9 +110,12 @@ class FrustumCamera:
 
         Args:
             pose: camera pose (optical frame) in the world.
-            grid: where the octree sits.
+            grid: where the voxels sit: an octree's :class:`VoxelGrid`, or any box of voxels
+                (:class:`~genmos.local3d.grid.BoxGrid`: origin, resolution, shape).
             occupancy: an :class:`~genmos.local3d.occupancy.OccupancyOctree` (or a dense bool
-                array at ``level``); ``None`` means nothing occludes.
+                array at ``level`` from the grid's origin: the grid's shape, or taller, since
+                what stands over the box occludes lines of sight into it too); ``None`` means
+                nothing occludes.
             level: resolution level of the returned voxels (0 = ground).
             occlusion: set False to ignore occupancy (the reference's planning model did).
             surface: also see occupied voxels hidden only by occupied voxels touching them (a
@@ -123,12 +126,7 @@ class FrustumCamera:
                 its centre: the result holds every voxel with a clear sub-ray, and its
                 ``fraction`` gives each one's share (with ``occlusion`` only).
         """
-        if not 0 <= level <= grid.depth:
-            raise ValueError(
-                f"level: expected 0..{grid.depth} for a grid of {grid.size}, got {level}"
-            )
-        side = grid.side(level)
-        vs = grid.voxel_size(level)
+        lo, vs, shape = level_box(grid, level)
         if occupancy is None:
             occ = np.zeros((1, 1, 1), dtype=np.bool_)
             occlusion = False
@@ -136,20 +134,22 @@ class FrustumCamera:
             occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
         else:
             occ = occupancy.dense(level)
-        if occupancy is not None and occ.shape != (side,) * 3:
+        if occupancy is not None and not (
+            occ.ndim == 3 and occ.shape[:2] == shape[:2] and occ.shape[2] >= shape[2]
+        ):
             # a map of another grid would be indexed out of place and silently ignored
             raise ValueError(
-                f"occupancy: expected a {side}^3 grid at level {level} (the grid's size "
-                f"{grid.size} >> level), got shape {occ.shape}"
+                f"occupancy: expected a {_shape_text(shape)} grid at level {level} (the "
+                f"grid's shape >> level; it may be taller), got shape {occ.shape}"
             )
-        (blo,), (bhi,) = frustum_boxes(self.corners(pose)[None], grid.lo, vs, side)
+        (blo,), (bhi,) = frustum_boxes(self.corners(pose)[None], lo, vs, np.asarray(shape))
         if np.any(bhi <= blo):
             return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
         if fractional and occlusion:
-            return self._fractional_volume(pose, grid, occ, level, vs, blo, bhi, surface)
+            return self._fractional_volume(pose, grid, occ, level, lo, vs, blo, bhi, surface)
         mask = frustum_mask(
             occ,
-            grid.lo,
+            lo,
             vs,
             pose.position,
             np.ascontiguousarray(pose.rotation.T),
@@ -166,10 +166,12 @@ class FrustumCamera:
         grazing = mask[tuple(coords.T)] == 2 if surface else None
         return VisibleVolume(level, coords + blo, grid, grazing)
 
-    def _fractional_volume(self, pose, grid, occ, level, vs, blo, bhi, surface) -> VisibleVolume:
+    def _fractional_volume(
+        self, pose, grid, occ, level, lo, vs, blo, bhi, surface
+    ) -> VisibleVolume:
         share, graze = frustum_share(
             occ,
-            grid.lo,
+            lo,
             vs,
             pose.position,
             np.ascontiguousarray(pose.rotation.T),
@@ -185,6 +187,26 @@ class FrustumCamera:
         at = tuple(coords.T)
         grazing = graze[at] if surface else None
         return VisibleVolume(level, coords + blo, grid, grazing, share[at].astype(np.float64))
+
+
+def level_box(grid: BoxGrid, level: int) -> tuple[np.ndarray, float, tuple[int, int, int]]:
+    """The grid at ``level``: its minimum corner, voxel size (m) and voxel counts; raises
+    ValueError naming ``level`` when the grid's sides do not halve that many times."""
+    shape = tuple(int(v) for v in grid.shape)
+    top = min((v & -v).bit_length() - 1 for v in shape)  # the coarsest level each side halves to
+    if not 0 <= level <= top:
+        raise ValueError(
+            f"level: expected 0..{top} for a grid of {_shape_text(shape, cube='')}, got {level}"
+        )
+    lo = np.asarray(grid.origin, dtype=np.float64)
+    return lo, float(grid.resolution) * (1 << level), tuple(v >> level for v in shape)
+
+
+def _shape_text(shape: tuple[int, ...], cube: str = "^3") -> str:
+    """``32^3`` for a cube (``cube``: its suffix), ``64 x 48 x 16`` for a box."""
+    if len(set(shape)) == 1:
+        return f"{shape[0]}{cube}"
+    return " x ".join(str(v) for v in shape)
 
 
 @dataclass(frozen=True)

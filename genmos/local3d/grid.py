@@ -15,6 +15,7 @@ the same voxel of both grids even exactly on a voxel face (origins computed in f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -30,6 +31,21 @@ def check_placement(origin, resolution) -> tuple[float, float, float]:
     if not (np.isfinite(resolution) and resolution > 0):
         raise ValueError(f"resolution: expected a positive number of metres, got {resolution!r}")
     return point
+
+
+class BoxGrid(Protocol):
+    """What seeing into a box of ground voxels needs of its grid: the minimum corner
+    ``origin``, the voxel side ``resolution`` (m) and the voxel counts ``shape`` (x, y, z).
+    :class:`VoxelGrid` (a cube) is one; the area map's box of voxels another."""
+
+    @property
+    def origin(self) -> tuple[float, float, float]: ...
+
+    @property
+    def resolution(self) -> float: ...
+
+    @property
+    def shape(self) -> tuple[int, int, int]: ...
 
 
 @dataclass(frozen=True)
@@ -98,6 +114,11 @@ class VoxelGrid:
     def extent(self) -> float:
         """Side of the cube in metres."""
         return self.size * self.resolution
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Voxels on x, y and z (a cube: ``size`` each)."""
+        return (self.size,) * 3
 
     @property
     def lo(self) -> np.ndarray:
