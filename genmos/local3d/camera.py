@@ -148,40 +148,23 @@ class FrustumCamera:
         if fractional and occlusion:
             return self._fractional_volume(pose, grid, occ, level, lo, vs, blo, bhi, surface)
         mask = frustum_mask(
-            occ,
-            lo,
-            vs,
-            pose.position,
-            np.ascontiguousarray(pose.rotation.T),
-            self.tan_h,
-            self.tan_v,
-            self.near,
-            self.far,
-            blo,
-            bhi,
-            bool(occlusion),
-            bool(surface),
+            occ, lo, vs, *self._kernel_frustum(pose), blo, bhi, bool(occlusion), bool(surface)
         )
         coords = np.argwhere(mask)
         grazing = mask[tuple(coords.T)] == 2 if surface else None
         return VisibleVolume(level, coords + blo, grid, grazing)
 
+    def _kernel_frustum(self, pose: Pose) -> tuple:
+        """The frustum from ``pose`` as the visibility kernels take it: the camera's position,
+        the world-to-camera rotation (C order), tan_h, tan_v, near, far."""
+        rot_wc = np.ascontiguousarray(pose.rotation.T)
+        return pose.position, rot_wc, self.tan_h, self.tan_v, self.near, self.far
+
     def _fractional_volume(
         self, pose, grid, occ, level, lo, vs, blo, bhi, surface
     ) -> VisibleVolume:
         share, graze = frustum_share(
-            occ,
-            lo,
-            vs,
-            pose.position,
-            np.ascontiguousarray(pose.rotation.T),
-            self.tan_h,
-            self.tan_v,
-            self.near,
-            self.far,
-            blo,
-            bhi,
-            bool(surface),
+            occ, lo, vs, *self._kernel_frustum(pose), blo, bhi, bool(surface)
         )
         coords = np.argwhere(share > 0)
         at = tuple(coords.T)
