@@ -222,6 +222,22 @@ def fake_mission(name: str, robot_params=None, budget=None, targets=("cup",), **
     return parse(data, Mission)
 
 
+def closed_room(spacing: float = 0.03) -> np.ndarray:
+    """The points of a closed 3 x 3 m room (walls 1.2 m high all round) with a table: one a
+    frontier search explores completely."""
+    from genmos.scene import boxes_points
+
+    t, h = 0.1, 1.2
+    walls = [
+        ((-t, -t, 0.0), (3 + t, 0.0, h)),
+        ((-t, 3.0, 0.0), (3 + t, 3 + t, h)),
+        ((-t, 0.0, 0.0), (0.0, 3.0, h)),
+        ((3.0, 0.0, 0.0), (3 + t, 3.0, h)),
+        ((1.8, 1.8, 0.0), (2.4, 2.4, 0.7)),  # a table
+    ]
+    return boxes_points(walls, spacing)
+
+
 def fake_registry(*more) -> PluginRegistry:
     """The fakes' plugins (and ``more``, e.g. the built-in priors), no installed ones; forgets
     the scripted drivers made before."""

@@ -121,21 +121,10 @@ def before(camera, pose, occ, lo, vs, shape, surface, grid, level=0) -> VisibleV
     (blo,), (bhi,) = frustum_boxes(camera.corners(pose)[None], lo, vs, shape)
     if np.any(bhi <= blo):
         return VisibleVolume(level, np.zeros((0, 3), dtype=np.int64), grid)
-    mask = frustum_mask(
-        np.ascontiguousarray(occ, dtype=np.bool_),
-        lo,
-        vs,
-        pose.position,
-        np.ascontiguousarray(pose.rotation.T),
-        camera.tan_h,
-        camera.tan_v,
-        camera.near,
-        camera.far,
-        blo,
-        bhi,
-        True,
-        bool(surface),
-    )
+    c, rot = camera, np.ascontiguousarray(pose.rotation.T)
+    frustum = (pose.position, rot, c.tan_h, c.tan_v, c.near, c.far)
+    occ = np.ascontiguousarray(occ, dtype=np.bool_)
+    mask = frustum_mask(occ, lo, vs, *frustum, blo, bhi, True, bool(surface))
     coords = np.argwhere(mask)
     grazing = mask[tuple(coords.T)] == 2 if surface else None
     return VisibleVolume(level, coords + blo, grid, grazing)

@@ -7,7 +7,16 @@ import time
 
 import numpy as np
 import pytest
-from mission_fakes import CUP, START, VIEWS, FakeAgent, ScriptedDriver, fake_mission, fake_registry
+from mission_fakes import (
+    CUP,
+    START,
+    VIEWS,
+    FakeAgent,
+    ScriptedDriver,
+    closed_room,
+    fake_mission,
+    fake_registry,
+)
 
 from genmos.mission.report import report_dict, write_report
 from genmos.mission.runner import run_mission
@@ -297,19 +306,8 @@ def test_a_frontier_mission_in_a_closed_room_ends_explored(registry, tmp_path):
     from genmos.geometry import look_at
     from genmos.mission import build
     from genmos.mission.steplog import StepLog, read_steps
-    from genmos.scene import boxes_points
 
-    t, h = 0.1, 1.2
-    room = boxes_points(
-        [
-            ((-t, -t, 0.0), (3 + t, 0.0, h)),
-            ((-t, 3.0, 0.0), (3 + t, 3 + t, h)),
-            ((-t, 0.0, 0.0), (0.0, 3.0, h)),
-            ((3.0, 0.0, 0.0), (3 + t, 3.0, h)),
-            ((1.8, 1.8, 0.0), (2.4, 2.4, 0.7)),  # a table
-        ],
-        0.03,
-    )
+    room = closed_room()
     plans = []
 
     def factory(mission, registry, point_cloud, camera_pose, camera, seed):

@@ -6,27 +6,16 @@ GetRobotBelief replies) say what the server agent says."""
 from __future__ import annotations
 
 import pytest
-from mission_fakes import ScriptedDriver, fake_mission, fake_registry
+from mission_fakes import ScriptedDriver, closed_room, fake_mission, fake_registry
 
 from genmos.client import GenMOSClient, RemoteSearchAgent
 from genmos.geometry import look_at
 from genmos.mission import build
 from genmos.mission.runner import run_mission
 from genmos.mission.steplog import StepLog, read_steps
-from genmos.scene import boxes_points
 from genmos.server.service import GenMOSServer
 
-T, H = 0.1, 1.2
-ROOM = boxes_points(
-    [
-        ((-T, -T, 0.0), (3 + T, 0.0, H)),
-        ((-T, 3.0, 0.0), (3 + T, 3 + T, H)),
-        ((-T, 0.0, 0.0), (0.0, 3.0, H)),
-        ((3.0, 0.0, 0.0), (3 + T, 3.0, H)),
-        ((1.8, 1.8, 0.0), (2.4, 2.4, 0.7)),  # a table
-    ],
-    0.03,
-)
+ROOM = closed_room()
 START = look_at([0.8, 0.8, 1.0], [2.0, 1.0, 0.5])
 FRONTIER = {"mode": "hierarchical", "hierarchical": {"planner": {"kind": "frontier"}}}
 
