@@ -45,7 +45,7 @@ from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import floor_distances
-from genmos.global2d.known_floor import KnownFloor, near_cells
+from genmos.global2d.known_floor import KnownFloor, area_bounds, near_cells, region_from_points
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.local3d.observation import UpdateReport
 from genmos.local3d.occupancy import load_points
@@ -104,24 +104,10 @@ class FrontierSearch(SearchAgent):
         self.camera = config.local.camera
         self.camera_pose = camera_pose
         points = load_points(point_cloud) if point_cloud is not None else np.zeros((0, 3))
-        if config.area_box is not None:
-            lo, hi = np.asarray(config.area_box[0], float), np.asarray(config.area_box[1], float)
-        elif len(points):
-            lo, hi = points.min(axis=0), points.max(axis=0)
-        else:
-            raise ValueError("area_box: needed when no point cloud of the area is given")
+        lo, hi = area_bounds(config, points)
         self.area = (lo, hi)
         self.explore = bool(explore)
-        self.region = SearchRegion2D.from_point_cloud(
-            points,
-            camera_pose.position[:2],
-            config.cell_size,
-            (lo, hi),
-            config.floor_band,
-            config.obstacle_band,
-            config.occlusion_band,
-            config.robot_radius,
-        )
+        self.region = region_from_points(config, points, camera_pose.position[:2], (lo, hi))
         # what there is to see: every cell a camera could look into (not inside a wall)
         self.unknown = self.region.search & ~self.region.occluders
         self.seen = np.zeros(self.region.shape, bool)

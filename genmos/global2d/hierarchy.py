@@ -59,7 +59,7 @@ from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
 from genmos.global2d.handover import LocalSearches
-from genmos.global2d.known_floor import KnownFloor
+from genmos.global2d.known_floor import KnownFloor, area_bounds, region_from_points
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
@@ -109,23 +109,9 @@ class HierarchicalSearch(SearchAgent):
         self._folded_pose: Pose | None = None  # the pose of the last frame folded in
         self.camera_pose = camera_pose
         self.points = load_points(point_cloud) if point_cloud is not None else np.zeros((0, 3))
-        if config.area_box is not None:
-            lo, hi = np.asarray(config.area_box[0], float), np.asarray(config.area_box[1], float)
-        elif len(self.points):
-            lo, hi = self.points.min(axis=0), self.points.max(axis=0)
-        else:
-            raise ValueError("area_box: needed when no point cloud of the area is given")
+        lo, hi = area_bounds(config, self.points)
         self.area = (lo, hi)
-        self.region = SearchRegion2D.from_point_cloud(
-            self.points,
-            camera_pose.position[:2],
-            config.cell_size,
-            (lo, hi),
-            config.floor_band,
-            config.obstacle_band,
-            config.occlusion_band,
-            config.robot_radius,
-        )
+        self.region = region_from_points(config, self.points, camera_pose.position[:2], (lo, hi))
         self.explore = bool(explore)
         if self.explore:
             self._start_exploring()

@@ -35,6 +35,16 @@ def near_cells(region: SearchRegion2D, points: np.ndarray, radius: float) -> np.
     return (d2 <= radius**2).any(axis=-1)
 
 
+def area_bounds(config: HierarchicalConfig, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The area [lo, hi] of a global search: ``config.area_box``, else the bounds of
+    ``points``; ValueError naming area_box when there is neither."""
+    if config.area_box is not None:
+        return np.asarray(config.area_box[0], float), np.asarray(config.area_box[1], float)
+    if len(points):
+        return points.min(axis=0), points.max(axis=0)
+    raise ValueError("area_box: needed when no point cloud of the area is given")
+
+
 def region_from_points(
     config: HierarchicalConfig, points: np.ndarray, robot_xy, area
 ) -> SearchRegion2D:
