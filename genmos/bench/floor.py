@@ -224,6 +224,21 @@ class FloorWorld:
         return dist / SPEED + 2 * np.arccos(min(dot, 1.0)) / TURN_SPEED
 
 
+# The hierarchical search's policy across rooms (on top of bench hier's configuration): graph
+# nodes spread over the belief by greedy coverage, so that every room of mass has a node to
+# go to and stay at; local searches that end once their last steps clear less than this share
+# of what their first steps cleared. None / "score": bench hier's policy.
+GRAPH_SELECTION = "coverage"
+LEAVE_SHARE: float | None = 0.5
+
+
+def floor_policy(cfg):
+    """``cfg`` (a HierarchicalConfig) with the floor's policy across rooms (see
+    :data:`GRAPH_SELECTION` and :data:`LEAVE_SHARE`)."""
+    graph = cfg.graph.model_copy(update={"selection": GRAPH_SELECTION})
+    return replace(cfg, graph=graph, local_leave_share=LEAVE_SHARE)
+
+
 def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
     """The search agent of ``planner`` (pouct | frontier) for ``floor``: given the floor's
     point cloud (``map_mode`` prior), or only its bounds and what it observes (explore)."""
@@ -233,6 +248,7 @@ def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
 
     cfg = replace(hier.config(seed), area_box=floor.area)
     if planner == "pouct":
+        cfg = floor_policy(cfg)
         from genmos.global2d.hierarchy import HierarchicalSearch
 
         if map_mode == "explore":

@@ -9,6 +9,7 @@ the mission's ``search.hierarchical`` section (built from them by :mod:`genmos.s
 from __future__ import annotations
 
 from dataclasses import field
+from typing import Literal
 
 import pydantic
 from pydantic import ConfigDict, Field, field_validator
@@ -21,7 +22,14 @@ class GraphConfig2D(Section):
     """Topological graph of 2D view positions (like the 3D view graph, on reachable floor).
 
     ``resample_threshold``: the graph is resampled when the unfound belief its views see (or its
-    Stays search) falls below this fraction of what they covered when it was sampled."""
+    Stays search) falls below this fraction of what they covered when it was sampled.
+
+    ``selection``: how the nodes are picked from the scored candidates. ``score``: the best
+    scores first (each the mass within ``score_radius``), which puts every node around the few
+    places of most mass. ``coverage``: each next node the candidate whose disc holds the most
+    mass that no node picked so far holds (greedy coverage), so the nodes spread over all the
+    belief; on a floor of many rooms a room of mass then always has a node to go to and stay
+    at."""
 
     num_nodes: int = Field(12, ge=2, description="view positions in the 2D graph")
     num_candidates: int = Field(500, ge=1, description="positions sampled to pick the nodes from")
@@ -36,6 +44,11 @@ class GraphConfig2D(Section):
     )
     score_radius: float = Field(
         1.5, gt=0, description="radius around a position that scores it (m)"
+    )
+    selection: Literal["score", "coverage"] = Field(
+        "score",
+        description="pick nodes by their scores (score) or by the mass no picked node covers "
+        "yet (coverage)",
     )
 
 
@@ -101,6 +114,11 @@ class HierarchicalConfig:
         local_mass_threshold: a local search ends when the 2D belief mass of its region (over
             unfound targets, averaged) drops below this fraction of what it was at hand-over.
         local_max_steps: ... or after this many local steps.
+        local_leave_share: ... or (None: never) once its last steps clear less than this share
+            of what its first steps cleared (each step's yield: how much the 2D share of its
+            region dropped; :data:`~genmos.global2d.handover.LEAVE_WINDOW` steps each, after at
+            least twice that many): a search whose box is nearly done hands the time to fresh
+            boxes rather than to the last few voxels of this one.
         max_local_searches: at most this many local searches are kept (their octrees, views and
             planners); past it the least recently used is dropped. Its beliefs are in the
             record already (every frame it took was written back, and the 2D belief is the
@@ -153,6 +171,13 @@ class HierarchicalConfig:
         description="a local search ends when its region keeps less than this share of its mass",
     )
     local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
+    local_leave_share: float | None = Field(
+        None,
+        gt=0,
+        le=1,
+        description="... or once its last steps clear less than this share of what its first "
+        "ones cleared (null: never)",
+    )
     # a lobby search (300 s, local searches of 30-45 s) makes fewer than 16: unchanged there
     max_local_searches: int = Field(
         16, ge=1, description="local searches kept; past it the least recently used is dropped"

@@ -234,6 +234,34 @@ def mass_within(region: SearchRegion2D, xy: np.ndarray, mass: np.ndarray, radius
     return np.where(near, np.asarray(mass, float).ravel()[flat], 0.0).sum(axis=1)
 
 
+def disc_cells(region: SearchRegion2D, xy, radius: float) -> np.ndarray:
+    """Bool [ix, iy]: the cells whose centres lie within ``radius`` of ``xy`` (as
+    :func:`mass_within` counts them)."""
+    c = region.centers().reshape(region.shape + (2,))
+    return ((c - np.asarray(xy, float)[:2]) ** 2).sum(axis=2) <= radius**2
+
+
+def coverage_nodes(
+    region: SearchRegion2D, cand: np.ndarray, mass: np.ndarray, start, config: GraphConfig2D
+) -> np.ndarray:
+    """Node positions by greedy coverage: ``start`` first, then, up to ``config.num_nodes``,
+    the candidate (N, 2) at least ``min_separation`` from every node whose disc of
+    ``score_radius`` holds the most ``mass`` no node's disc holds yet (ties: the first; once
+    everything is covered, the first candidate far enough from the nodes)."""
+    left = np.asarray(mass, float).reshape(region.shape).copy()
+    r, sep = config.score_radius, config.min_separation
+    chosen = [np.asarray(start, float)[:2]]
+    left[disc_cells(region, chosen[0], r)] = 0.0
+    ok = np.linalg.norm(cand - chosen[0], axis=1) >= sep
+    while len(chosen) < config.num_nodes and ok.any():
+        gain = np.where(ok, mass_within(region, cand, left, r), -1.0)
+        i = int(np.argmax(gain))
+        chosen.append(cand[i])
+        left[disc_cells(region, cand[i], r)] = 0.0
+        ok &= np.linalg.norm(cand - cand[i], axis=1) >= sep
+    return np.array(chosen)
+
+
 def sample_topo_graph(
     region: SearchRegion2D,
     mass: np.ndarray,
@@ -254,13 +282,16 @@ def sample_topo_graph(
         start = region.centers(
             cells[np.argmin(np.linalg.norm(region.centers(cells) - start, axis=1))][None]
         )[0]
-    chosen = [start]
-    for i in np.argsort(-scores, kind="stable"):
-        if len(chosen) >= config.num_nodes:
-            break
-        if min(np.linalg.norm(cand[i] - c) for c in chosen) >= config.min_separation:
-            chosen.append(cand[i])
-    positions = np.array(chosen)
+    if config.selection == "coverage":
+        positions = coverage_nodes(region, cand, mass, start, config)
+    else:
+        chosen = [start]
+        for i in np.argsort(-scores, kind="stable"):
+            if len(chosen) >= config.num_nodes:
+                break
+            if min(np.linalg.norm(cand[i] - c) for c in chosen) >= config.min_separation:
+                chosen.append(cand[i])
+        positions = np.array(chosen)
     node_cells, _ = region.cell_of(positions)
     dist = node_distances(region, node_cells)
     dist = np.where(np.isfinite(dist), dist, 1e6)

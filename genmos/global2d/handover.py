@@ -10,7 +10,8 @@ resumes one through :meth:`LocalSearchAgent.resume` with fresh slices; past
 ``max_local_searches`` the least recently used is dropped (:meth:`LocalSearches.activate`), its
 time kept in the totals. The active search ends
 when its region's mass drops below a share of what it held, its targets are found, its step
-budget is spent, or it saw a target beyond its box.
+budget is spent, it saw a target beyond its box, or (``local_leave_share``) its last steps
+clear much less than its first ones did (:func:`yield_dropped`).
 """
 
 from __future__ import annotations
@@ -35,8 +36,22 @@ from genmos.local3d.prior import region_belief, region_mask
 
 BOX_MARGIN = 0.3  # a local box holds the robot at least this far (m) from its edges
 REUSE_SHARE = 0.9  # a kept local region is resumed if it holds this share of the best box's mass
+LEAVE_WINDOW = 3  # local_leave_share compares the mean yield of this many last and first steps
 
 Key = tuple[int, int]
+
+
+def yield_dropped(shares: list[float], leave_share: float, window: int = LEAVE_WINDOW) -> bool:
+    """Whether a local search whose region held the 2D ``shares`` (at its start, then after
+    each step) has stopped paying: its mean yield (the drop of the share in a step) over the
+    last ``window`` steps is below ``leave_share`` times its mean yield over the first
+    ``window``. Needs at least ``2 * window`` steps; a search whose first steps cleared
+    nothing has nothing to compare with and goes on."""
+    drops = -np.diff(np.asarray(shares, float))
+    if len(drops) < 2 * window:
+        return False
+    first = float(drops[:window].mean())
+    return first > 0.0 and float(drops[-window:].mean()) < leave_share * first
 
 
 class LocalSearches:
@@ -61,6 +76,7 @@ class LocalSearches:
         self.steps = 0  # local steps of the active search since it was (re)started
         self.exit_requested = False  # end the active search at the next plan
         self._mass0 = 1.0
+        self.shares: list[float] = []  # the active search's region mass, at start and per step
         # planning and update seconds of the searches dropped past max_local_searches
         self.dropped_planning_s = 0.0
         self.dropped_update_s = 0.0
@@ -188,6 +204,7 @@ class LocalSearches:
         self._last_use[key] = self._uses
         self.active, self.active_key = agent, key
         self._mass0, self.steps = max(mass, 1e-12), steps
+        self.shares = [float(mass)]
         self._drop_least_recent()
 
     def _drop_least_recent(self) -> None:
@@ -228,4 +245,10 @@ class LocalSearches:
             return True
         if self.steps >= self.config.local_max_steps:
             return True
-        return self.mass(agent, beliefs2d, unfound) < self.config.local_mass_threshold * self._mass0
+        mass = self.mass(agent, beliefs2d, unfound)
+        if self.steps > 0:  # a fresh search's first call comes before its first frame
+            self.shares.append(mass)
+        leave = self.config.local_leave_share
+        if leave is not None and yield_dropped(self.shares, leave):
+            return True
+        return mass < self.config.local_mass_threshold * self._mass0
