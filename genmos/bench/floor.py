@@ -4,7 +4,8 @@ exploration.
 For each floor area and planner, ``trials`` seeded trials, each on its own generated floor
 (:func:`floor_for_trial`) with one cat (a 0.1 m cube) at one of its spots drawn by the trial's
 seed, the robot at the floor's start. ``pouct`` is the hierarchical search with ``bench hier``'s
-configuration (2D POUCT over a topological graph, 3D local searches); ``frontier`` is frontier
+configuration (2D POUCT over a topological graph, 3D local searches) and the policy across
+rooms of :func:`floor_policy`; ``frontier`` is frontier
 exploration (:class:`~genmos.global2d.frontier.FrontierSearch`) with the same camera, detector
 and motion. ``--map prior``: both get the floor's point cloud (a map from an earlier mapping
 run); ``--map explore``: nothing is known beyond the floor's bounds and what the robot has seen
