@@ -35,6 +35,7 @@ MAX_STEPS = 200
 SIDE = 0.1
 CAMERA = FrustumCamera(fov=53.0, aspect=0.7, near=0.2, far=1.5)
 AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
+BELIEF_LOOKS = 2  # search.view_graph.belief_looks of the local searches
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -102,7 +103,12 @@ def config(seed: int) -> HierarchicalConfig:
         resolution=0.1,
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
-        view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
+        # two views per node aimed where the belief in line of sight is, besides the fixed 40:
+        # once a box's first looks have cleared the open floor, what is left are patches (a
+        # table top, floor behind furniture) that the fixed headings and tilts split or miss
+        view_graph=ViewGraphConfig(
+            height_range=(0.3, 1.2), inflation=0.1, belief_looks=BELIEF_LOOKS
+        ),
         # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
     )
