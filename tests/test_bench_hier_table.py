@@ -39,10 +39,7 @@ def test_a_bad_seed_range_is_a_clear_error(text, capsys):
 def test_the_lobby_searches_take_belief_looks_and_bench_paper_keeps_none():
     from genmos.bench import paper
     from genmos.bench.hier import BELIEF_LOOKS, config
-    from genmos.local3d.config import ViewGraphConfig
 
-    local = config(0).local.view_graph
-    assert BELIEF_LOOKS == 2 and local.belief_looks == BELIEF_LOOKS
-    assert local.look_aim == ViewGraphConfig().look_aim == "mass"
+    assert BELIEF_LOOKS == 2 and config(0).local.view_graph.belief_looks == BELIEF_LOOKS
     setting = paper.BY_NAME["occupancy-32-pouct"]
     assert paper.agent_config(setting, {"t": (1.0, 1.0, 0.06)}, 1).view_graph.belief_looks == 0

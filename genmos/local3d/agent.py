@@ -494,7 +494,6 @@ class LocalSearchAgent(SearchAgent):
             self.grid.voxel_size(self.level),
             self.camera,
             m,
-            aim=self.config.view_graph.look_aim,
         )
 
     def _refresh_current_view(self) -> None:

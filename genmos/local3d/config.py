@@ -90,14 +90,6 @@ class ViewGraphConfig(Section):
         le=8,
         description="views per node aimed at the belief mass (besides the fixed 40)",
     )
-    # What the belief looks aim at: "mass", all of the belief; "surfaces", only the belief on
-    # raised surfaces (genmos.local3d.views.raised_surfaces: table tops, seats, boards), whose
-    # few voxels no fixed view frames and no mass-greedy look picks against the floor.
-    look_aim: Literal["mass", "surfaces"] = Field(
-        "mass",
-        description="belief_looks aim at: mass (all of the belief) or surfaces (the belief on "
-        "raised surfaces: table tops, seats, boards; not the floor)",
-    )
 
 
 class PlannerConfig(Section):

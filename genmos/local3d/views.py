@@ -210,7 +210,6 @@ def belief_look_directions(
     camera: FrustumCamera,
     m: int,
     candidates: int = 64,
-    aim: str = "mass",
 ) -> np.ndarray:
     """(K, m, 3) unit view axes per node, aimed where the belief mass is: greedily, the axis
     (toward one of the ``candidates`` heaviest voxels) whose cone of the camera's half field of
@@ -218,16 +217,8 @@ def belief_look_directions(
     among the voxels in range and in line of sight of the node not covered by an earlier look.
     A node with no mass left repeats its last look (the first: straight ahead along +x). Tilts
     are clipped to :data:`MAX_LOOK_PITCH`. Vectorised per node (a (candidates, voxels) cosine
-    matrix); the lines of sight come from the line-of-sight kernel.
-
-    ``aim`` "surfaces" aims only at the mass on raised surfaces (:func:`raised_surfaces`: the
-    table tops, seats and boards, not the floor), which the fixed tilts sweep already: a
-    small table top holds too little mass to win a look of its own against the floor."""
+    matrix); the lines of sight come from the line-of-sight kernel."""
     positions = np.asarray(positions, dtype=np.float64)
-    if aim == "surfaces":
-        mass = np.where(raised_surfaces(occ).ravel(), mass, 0.0)
-    elif aim != "mass":
-        raise ValueError(f"view_graph.look_aim: expected 'mass' or 'surfaces', got {aim!r}")
     out = np.zeros((len(positions), m, 3))
     out[..., 0] = 1.0
     cos_half = np.cos(np.arctan(min(camera.tan_h, camera.tan_v)))
@@ -252,25 +243,6 @@ def belief_look_directions(
             axis = _clip_pitch(u[best])
             w = np.where(u @ axis >= cos_half, 0.0, w)
             out[k, j] = last = axis
-    return out
-
-
-def raised_surfaces(occ: np.ndarray) -> np.ndarray:
-    """Bool [x, y, z] like ``occ``: the support voxels (a top voxel and the one above it, as in
-    :func:`~genmos.local3d.prior.support_mask`) of every surface but the largest, a surface
-    being a 26-connected patch of top voxels. The largest is the floor in a room's box; what is
-    left are table tops, seats and boards (nothing when there is only one surface)."""
-    from scipy import ndimage
-
-    from genmos.local3d.prior import support_mask
-
-    top = support_mask(occ, above=0)
-    labels, n = ndimage.label(top, structure=np.ones((3, 3, 3), dtype=bool))
-    size = np.bincount(labels.ravel(), minlength=n + 1)
-    size[0] = 0
-    top &= labels != int(np.argmax(size))
-    out = top.copy()
-    out[:, :, 1:] |= top[:, :, :-1]
     return out
 
 
