@@ -36,10 +36,26 @@ def test_a_bad_seed_range_is_a_clear_error(text, capsys):
     assert "seed" in capsys.readouterr().err
 
 
-def test_the_lobby_searches_take_belief_looks_and_bench_paper_keeps_none():
-    from genmos.bench import paper
-    from genmos.bench.hier import BELIEF_LOOKS, config
+def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(monkeypatch):
+    from dataclasses import replace
 
-    assert BELIEF_LOOKS == 2 and config(0).local.view_graph.belief_looks == BELIEF_LOOKS
+    from genmos.bench import hier, paper
+
+    made = []
+
+    class Recording(hier.HierarchicalSearch):
+        def __init__(self, cfg, *args, **kwargs):
+            made.append(cfg)
+            super().__init__(cfg, *args, **kwargs)
+
+    monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    hier.run_trial(0, max_steps=0)
+    assert hier.BELIEF_LOOKS == 2
+    assert [c.local.view_graph.belief_looks for c in made] == [hier.BELIEF_LOOKS]
+    # bench floor and bench global borrow config(seed): their local searches are unchanged
+    assert hier.config(0).local.view_graph.belief_looks == 0
+    plain, looks = hier.config(0), hier.config(0, 2)
+    assert looks.local.view_graph == plain.local.view_graph.model_copy(update={"belief_looks": 2})
+    assert replace(looks, local=replace(looks.local, view_graph=plain.local.view_graph)) == plain
     setting = paper.BY_NAME["occupancy-32-pouct"]
     assert paper.agent_config(setting, {"t": (1.0, 1.0, 0.06)}, 1).view_graph.belief_looks == 0

@@ -35,7 +35,11 @@ MAX_STEPS = 200
 SIDE = 0.1
 CAMERA = FrustumCamera(fov=53.0, aspect=0.7, near=0.2, far=1.5)
 AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
-BELIEF_LOOKS = 2  # search.view_graph.belief_looks of the local searches
+# Views per node aimed where the belief in line of sight is, besides the fixed 40, in the
+# lobby trials' local searches: once a box's first looks have cleared the open floor, what is
+# left are patches (a table top, floor behind furniture) that the fixed headings and tilts
+# split or miss.
+BELIEF_LOOKS = 2
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -96,18 +100,18 @@ def make_lobby(seed: int) -> Lobby:
     )
 
 
-def config(seed: int) -> HierarchicalConfig:
+def config(seed: int, belief_looks: int = 0) -> HierarchicalConfig:
+    """The lobby search's configuration; ``belief_looks``: its local searches'
+    ``view_graph.belief_looks`` (the lobby trials take :data:`BELIEF_LOOKS`; the benches that
+    borrow this configuration, floor and global, keep 0, the default, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
         resolution=0.1,
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
-        # two views per node aimed where the belief in line of sight is, besides the fixed 40:
-        # once a box's first looks have cleared the open floor, what is left are patches (a
-        # table top, floor behind furniture) that the fixed headings and tilts split or miss
         view_graph=ViewGraphConfig(
-            height_range=(0.3, 1.2), inflation=0.1, belief_looks=BELIEF_LOOKS
+            height_range=(0.3, 1.2), inflation=0.1, belief_looks=belief_looks
         ),
         # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
@@ -122,7 +126,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-    agent = HierarchicalSearch(config(seed), world.points, pose)
+    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS), world.points, pose)
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0
