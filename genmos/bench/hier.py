@@ -35,6 +35,11 @@ MAX_STEPS = 200
 SIDE = 0.1
 CAMERA = FrustumCamera(fov=53.0, aspect=0.7, near=0.2, far=1.5)
 AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
+# Views per node aimed where the belief in line of sight is, besides the fixed 40, in the
+# lobby trials' local searches: once a box's first looks have cleared the open floor, the
+# belief left lies in patches (a table top, floor behind furniture) that the fixed headings and
+# tilts can split or miss.
+BELIEF_LOOKS = 2
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -95,14 +100,19 @@ def make_lobby(seed: int) -> Lobby:
     )
 
 
-def config(seed: int) -> HierarchicalConfig:
+def config(seed: int, belief_looks: int = 0) -> HierarchicalConfig:
+    """The lobby search's configuration; ``belief_looks``: its local searches'
+    ``view_graph.belief_looks`` (the lobby trials take :data:`BELIEF_LOOKS`; the benches that
+    borrow this configuration, floor and global, keep 0, the default, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
         resolution=0.1,
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
-        view_graph=ViewGraphConfig(height_range=(0.3, 1.2), inflation=0.1),
+        view_graph=ViewGraphConfig(
+            height_range=(0.3, 1.2), inflation=0.1, belief_looks=belief_looks
+        ),
         # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
     )
@@ -116,7 +126,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-    agent = HierarchicalSearch(config(seed), world.points, pose)
+    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS), world.points, pose)
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0
