@@ -88,7 +88,8 @@ def agent_config(
     search: dict | None = None,
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
-    local search's options under trial (``line_of_sight``, ``belief_looks``)."""
+    local search's options under trial (``line_of_sight``, ``belief_looks``,
+    ``cover_peak``)."""
     search = search or {}
     specs = []
     for oid, center in targets.items():
@@ -108,6 +109,7 @@ def agent_config(
             inflation=0.1,
             resample_threshold=0.6,
             **({"belief_looks": search["belief_looks"]} if "belief_looks" in search else {}),
+            **({"cover_peak": search["cover_peak"]} if "cover_peak" in search else {}),
         ),
         **({"line_of_sight": search["line_of_sight"]} if "line_of_sight" in search else {}),
         # 2000 simulations (the reference used 200): our simulations are ~30x cheaper, and
@@ -286,6 +288,15 @@ def add_search_arguments(parser) -> None:
             raise argparse.ArgumentTypeError(f"--belief-looks: expected 0 to 8, got {text!r}")
         return v
 
+    def peak_nodes(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = -1
+        if not 0 <= v <= 4:
+            raise argparse.ArgumentTypeError(f"--cover-peak: expected 0 to 4, got {text!r}")
+        return v
+
     group = parser.add_argument_group("local search options (paper; every row)")
     group.add_argument(
         "--line-of-sight", choices=["centre", "subrays"],
@@ -295,6 +306,11 @@ def add_search_arguments(parser) -> None:
         "--belief-looks", type=looks, metavar="M",
         help="views per node aimed at the belief (search.view_graph.belief_looks; default 0)",
     )  # fmt: skip
+    group.add_argument(
+        "--cover-peak", type=peak_nodes, metavar="N",
+        help="nodes added to each sampled view graph to see the belief peak no view sees "
+        "(search.view_graph.cover_peak)",
+    )  # fmt: skip
 
 
 def search_overrides(args) -> dict:
@@ -302,6 +318,7 @@ def search_overrides(args) -> dict:
     fields = {
         "line_of_sight": getattr(args, "line_of_sight", None),
         "belief_looks": getattr(args, "belief_looks", None),
+        "cover_peak": getattr(args, "cover_peak", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

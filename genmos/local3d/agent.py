@@ -48,8 +48,9 @@ from genmos.local3d.observation import (
 )
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.octree_belief import OctreeBelief
+from genmos.local3d.peak_cover import peak_node
 from genmos.local3d.prior import prior_belief, region_mask
-from genmos.local3d.view_graph import ViewGraph, sample_view_graph
+from genmos.local3d.view_graph import ViewGraph, connect, free_space, sample_view_graph
 from genmos.local3d.views import (
     ViewSet,
     belief_look_directions,
@@ -395,10 +396,11 @@ class LocalSearchAgent(SearchAgent):
         # the unfound targets' belief mass per planning voxel: for coverage and for the looks
         mass = sum(b.dense(self.level).ravel() for b in unfound)
         if self._graph is None or self._views_version != self.occupancy.version:
-            graph = self._graph if self._graph is not None else self._sample_graph(unfound)
-            if graph is not self._graph:
+            if self._graph is None:
+                self._graph, self._views, self._tables = self._new_graph(unfound)
                 self._blocked_nodes = set()
-            self._graph, (self._views, self._tables) = graph, self._build_views(graph)
+            else:
+                self._views, self._tables = self._build_views(self._graph)
             self._views_version = self.occupancy.version
         else:
             self._refresh_current_view()
@@ -406,8 +408,7 @@ class LocalSearchAgent(SearchAgent):
             if covered < self.config.view_graph.resample_threshold:
                 # A fresh graph replaces this one only if its views cover more of the belief:
                 # swapping graphs every step would make the robot wander between them.
-                graph = self._sample_graph(unfound)
-                views, tables = self._build_views(graph)
+                graph, views, tables = self._new_graph(unfound)
                 if float(mass[views.seen_by_nodes].sum()) / len(unfound) > covered:
                     self._graph, self._views, self._tables = graph, views, tables
                     self._blocked_nodes = set()
@@ -417,8 +418,7 @@ class LocalSearchAgent(SearchAgent):
             here = self._graph.nearest(self.camera_pose.position)
             if all(j in self._blocked_nodes for j in self._graph.neighbors[here]):
                 # every way out was refused: start over from a fresh graph around the robot
-                self._graph = self._sample_graph(unfound)
-                self._views, self._tables = self._build_views(self._graph)
+                self._graph, self._views, self._tables = self._new_graph(unfound)
                 self._blocked_nodes = set()
             else:
                 self._tables.block(self._blocked_nodes)
@@ -437,15 +437,15 @@ class LocalSearchAgent(SearchAgent):
             last_move=self._last_move,
         )
 
-    def _sample_graph(self, unfound) -> ViewGraph:
+    def _not_refused(self, points: np.ndarray) -> np.ndarray:
+        """Whether each position (N, 3) is clear of the viewpoints the robot failed to reach."""
         refused = np.array(self._refused).reshape(-1, 3)
+        if len(refused) == 0:
+            return np.ones(len(points), dtype=bool)
+        d = np.linalg.norm(points[:, None, :] - refused[None, :, :], axis=2)
+        return d.min(axis=1) > 2 * REFUSED_M
 
-        def not_refused(points: np.ndarray) -> np.ndarray:
-            if len(refused) == 0:
-                return np.ones(len(points), dtype=bool)
-            d = np.linalg.norm(points[:, None, :] - refused[None, :, :], axis=2)
-            return d.min(axis=1) > 2 * REFUSED_M
-
+    def _sample_graph(self, unfound) -> ViewGraph:
         return sample_view_graph(
             self.grid,
             self.occupancy,
@@ -454,8 +454,39 @@ class LocalSearchAgent(SearchAgent):
             self.config.view_graph,
             self.rng,
             region_mask=self.region,
-            reachable=not_refused,
+            reachable=self._not_refused,
         )
+
+    def _new_graph(self, unfound) -> tuple[ViewGraph, ViewSet, Tables]:
+        """A freshly sampled graph and its views; with ``view_graph.cover_peak``, up to that
+        many nodes added in turn where they see the belief peak no view sees
+        (:mod:`genmos.local3d.peak_cover`)."""
+        graph = self._sample_graph(unfound)
+        views, tables = self._build_views(graph)
+        vg = self.config.view_graph
+        if vg.cover_peak == 0:
+            return graph, views, tables
+        mass = sum(b.dense(self.level).ravel() for b in unfound)
+        footprint = self.region.any(axis=2)
+        for _ in range(vg.cover_peak):
+            extra = peak_node(
+                self.grid,
+                self.occupancy,
+                footprint,
+                mass,
+                views.seen_by_nodes,
+                self.level,
+                self.camera,
+                vg,
+                self.rng,
+                reachable=self._not_refused,
+            )
+            if extra is None:
+                break
+            free = free_space(self.grid, self.occupancy, vg.inflation) & footprint[:, :, None]
+            graph = connect(np.vstack([graph.positions, extra]), vg.degree, self.occupancy, free)
+            views, tables = self._build_views(graph)
+        return graph, views, tables
 
     def _build_views(self, graph: ViewGraph) -> tuple[ViewSet, Tables]:
         views = build_views(
