@@ -1,7 +1,8 @@
 """Peak cover (#18): a view-graph node for the belief peak no view sees. The peak's selection
 against hand-made masses, the proposed node against a brute-force line-of-sight check on a
 shelf whose top only a camera above it sees, and the agent's option (off: the graph as
-sampled; on: a node that sees a shelf-top target the sampled graph missed)."""
+sampled; on: a node that sees a shelf-top peak a resampled graph missed, the first graph
+left as sampled)."""
 
 from __future__ import annotations
 
@@ -108,12 +109,17 @@ def test_the_agent_adds_a_node_that_sees_the_peak_only_when_asked():
     off.plan()
     on.plan()
     v = flat_index(TOP)
-    # the sampled graph (the same draws either way) misses the shelf top...
-    assert len(off._graph) == 3 and not off._views.seen_by_nodes[v]
-    np.testing.assert_array_equal(on._graph.positions[:3], off._graph.positions)
-    # ...and the option adds one node, which sees it (then the peak is seen: no second one)
-    assert len(on._graph) == 4 and on._views.seen_by_nodes[v]
-    assert on._graph.neighbors[3]  # connected
+    # the search's first graph (from the prior) is left as sampled, option or not...
+    np.testing.assert_array_equal(on._graph.positions, off._graph.positions)
+    unfound = list(off.octree_beliefs.values())
+    # ...a later one (the same draws either way) misses the shelf top without the option...
+    graph, views, _ = off._new_graph(unfound)
+    assert len(graph) == 3 and not views.seen_by_nodes[v]
+    # ...and with it gains one node, which sees it (then the peak is seen: no second one)
+    graph2, views2, _ = on._new_graph(list(on.octree_beliefs.values()))
+    np.testing.assert_array_equal(graph2.positions[:3], graph.positions)
+    assert len(graph2) == 4 and views2.seen_by_nodes[v]
+    assert graph2.neighbors[3]  # connected
 
 
 def test_cover_peak_is_validated():

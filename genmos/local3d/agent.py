@@ -165,6 +165,7 @@ class LocalSearchAgent(SearchAgent):
         self._tables: Tables | None = None
         self._views_version = -1
         self._refused: list[np.ndarray] = []  # viewpoints the robot failed to reach
+        self._graphs_sampled = 0  # view graphs sampled so far (cover_peak skips the first)
         self._blocked_nodes: set[int] = set()  # their nodes in the current graph
         self._pending_node = -1
         self._last_move: Move | None = None  # the planned Move that last arrived (tree reuse)
@@ -460,11 +461,15 @@ class LocalSearchAgent(SearchAgent):
     def _new_graph(self, unfound) -> tuple[ViewGraph, ViewSet, Tables]:
         """A freshly sampled graph and its views; with ``view_graph.cover_peak``, up to that
         many nodes added in turn where they see the belief peak no view sees
-        (:mod:`genmos.local3d.peak_cover`)."""
+        (:mod:`genmos.local3d.peak_cover`), to every graph but the search's first: that one
+        is sampled from the prior, whose peak is most of the room (a flat prior is all peak),
+        so its "unseen peak" is only what a dozen nodes cannot all see; after looks, the
+        peak is what no look has lowered, and a peak no node sees is a real gap."""
         graph = self._sample_graph(unfound)
         views, tables = self._build_views(graph)
         vg = self.config.view_graph
-        if vg.cover_peak == 0:
+        self._graphs_sampled += 1
+        if vg.cover_peak == 0 or self._graphs_sampled == 1:
             return graph, views, tables
         mass = sum(b.dense(self.level).ravel() for b in unfound)
         footprint = self.region.any(axis=2)

@@ -6,7 +6,8 @@ only a few positions see (a shelf top above most camera heights) scores low besi
 large open volumes, and can stay out of every view of every graph: its belief then stays at
 the peak, and the search spends its time elsewhere. :func:`peak_node` proposes one more node,
 the free position that sees the most of that unseen peak (``view_graph.cover_peak`` of them
-are added in turn by the local search agent, each after the views are rebuilt).
+are added in turn by the local search agent to every graph but its first, each after the
+views are rebuilt).
 """
 
 from __future__ import annotations
