@@ -90,14 +90,15 @@ class ViewGraphConfig(Section):
         le=8,
         description="views per node aimed at the belief mass (besides the fixed 40)",
     )
-    # Nodes added to a freshly sampled graph, one at a time, where they see the most of the
-    # belief peak that no view of the graph sees (genmos.local3d.peak_cover): a shelf top above
-    # most camera heights scores low against the open room and could stay unseen all search.
+    # Nodes added to a freshly sampled graph (every one but the search's first), one at a
+    # time, where they see the most of the belief peak that no view of the graph sees
+    # (genmos.local3d.peak_cover): a shelf top above most camera heights scores low against
+    # the open room and could stay unseen all search.
     cover_peak: int = Field(
         0,
         ge=0,
         le=4,
-        description="nodes added to a sampled graph to see the belief peak no view sees",
+        description="nodes added to each resampled graph to see the belief peak no view sees",
     )
 
 
