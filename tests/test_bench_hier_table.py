@@ -49,9 +49,9 @@ def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(
             super().__init__(cfg, *args, **kwargs)
 
     monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    monkeypatch.setattr(hier, "BELIEF_LOOKS", 2)  # today 0: the plumbing is what is tested
     hier.run_trial(0, max_steps=0)
-    assert hier.BELIEF_LOOKS == 2
-    assert [c.local.view_graph.belief_looks for c in made] == [hier.BELIEF_LOOKS]
+    assert [c.local.view_graph.belief_looks for c in made] == [2]
     # bench floor and bench global borrow config(seed): their local searches are unchanged
     assert hier.config(0).local.view_graph.belief_looks == 0
     plain, looks = hier.config(0), hier.config(0, 2)

@@ -35,11 +35,10 @@ MAX_STEPS = 200
 SIDE = 0.1
 CAMERA = FrustumCamera(fov=53.0, aspect=0.7, near=0.2, far=1.5)
 AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
-# Views per node aimed where the belief in line of sight is, besides the fixed 40, in the
-# lobby trials' local searches: once a box's first looks have cleared the open floor, the
-# belief left lies in patches (a table top, floor behind furniture) that the fixed headings and
-# tilts can split or miss.
-BELIEF_LOOKS = 2
+# Views per node aimed where the belief in line of sight is (search.view_graph.belief_looks),
+# besides the fixed 40, in the lobby trials' local searches. 0: two looks found more on the
+# development seeds but fewer on seeds nobody tuned on (README, bench hier), so none.
+BELIEF_LOOKS = 0
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
