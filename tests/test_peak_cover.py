@@ -16,6 +16,7 @@ from genmos.local3d.config import LocalSearchConfig, TargetSpec, ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.peak_cover import peak_node, unseen_peak
+from genmos.local3d.view_graph import free_space
 from genmos.scene import boxes_points
 
 CAMERA = FrustumCamera(fov=60.0, aspect=1.0, near=0.2, far=2.0)
@@ -50,12 +51,10 @@ def test_the_node_for_a_shelf_top_sees_it_from_above():
     mass = np.zeros(SIDE**3)
     mass[flat_index(TOP)] = 1.0
     mass[flat_index((5, 5, 0))] = 0.2  # below the peak's share: ignored
-    footprint = np.ones((SIDE, SIDE), bool)
+    free = free_space(GRID, occ, CONFIG.inflation)  # the region: the whole grid
     seen = np.zeros(SIDE**3, bool)
     for seed in range(5):
-        pos = peak_node(
-            GRID, occ, footprint, mass, seen, 0, CAMERA, CONFIG, np.random.default_rng(seed)
-        )
+        pos = peak_node(GRID, occ, free, mass, seen, 0, CAMERA, CONFIG, np.random.default_rng(seed))
         assert pos is not None
         top = GRID.center(np.array([TOP]), 0)[0]
         assert CAMERA.near <= np.linalg.norm(top - pos) <= CAMERA.far
@@ -69,20 +68,21 @@ def test_the_node_for_a_shelf_top_sees_it_from_above():
 
 def test_no_node_when_the_peak_is_seen_or_cannot_be():
     occ = shelf_occupancy()
-    footprint = np.ones((SIDE, SIDE), bool)
     mass = np.zeros(SIDE**3)
     mass[flat_index(TOP)] = 1.0
     seen = np.zeros(SIDE**3, bool)
     seen[flat_index(TOP)] = True
     rng = np.random.default_rng(0)
-    assert peak_node(GRID, occ, footprint, mass, seen, 0, CAMERA, CONFIG, rng) is None
+    free = free_space(GRID, occ, CONFIG.inflation)
+    assert peak_node(GRID, occ, free, mass, seen, 0, CAMERA, CONFIG, rng) is None
     # the middle of a closed crate 3 voxels a side: no line reaches it, no node fits in it
     crate = OccupancyOctree(GRID)
     crate.add_points(boxes_points([((2.5, 2.5, 0.5), (2.8, 2.8, 0.8))], spacing=0.02))
     inside = np.zeros(SIDE**3)
     inside[flat_index((26, 26, 6))] = 1.0
     unseen = np.zeros(SIDE**3, bool)
-    assert peak_node(GRID, crate, footprint, inside, unseen, 0, CAMERA, CONFIG, rng) is None
+    crate_free = free_space(GRID, crate, CONFIG.inflation)
+    assert peak_node(GRID, crate, crate_free, inside, unseen, 0, CAMERA, CONFIG, rng) is None
 
 
 def shelf_agent(cover: int) -> LocalSearchAgent:

@@ -279,23 +279,23 @@ def add_noise_arguments(parser) -> None:
 def add_search_arguments(parser) -> None:
     """``genmos bench paper``'s local search options under trial (#18; off unless given)."""
 
-    def looks(text):
-        try:
-            v = int(text)
-        except ValueError:
-            v = -1
-        if not 0 <= v <= 8:
-            raise argparse.ArgumentTypeError(f"--belief-looks: expected 0 to 8, got {text!r}")
-        return v
+    def view_graph_count(flag: str, field: str):
+        """An argparse type for ``--flag``: an integer within ``view_graph.field``'s bounds
+        (read from :class:`ViewGraphConfig`, where they are defined)."""
+        bounds = ViewGraphConfig.model_fields[field].metadata
+        lo = next(m.ge for m in bounds if hasattr(m, "ge"))
+        hi = next(m.le for m in bounds if hasattr(m, "le"))
 
-    def peak_nodes(text):
-        try:
-            v = int(text)
-        except ValueError:
-            v = -1
-        if not 0 <= v <= 4:
-            raise argparse.ArgumentTypeError(f"--cover-peak: expected 0 to 4, got {text!r}")
-        return v
+        def parse(text):
+            try:
+                v = int(text)
+            except ValueError:
+                v = lo - 1
+            if not lo <= v <= hi:
+                raise argparse.ArgumentTypeError(f"{flag}: expected {lo} to {hi}, got {text!r}")
+            return v
+
+        return parse
 
     group = parser.add_argument_group("local search options (paper; every row)")
     group.add_argument(
@@ -303,11 +303,11 @@ def add_search_arguments(parser) -> None:
         help="the belief update's line of sight (search.line_of_sight; default centre)",
     )  # fmt: skip
     group.add_argument(
-        "--belief-looks", type=looks, metavar="M",
+        "--belief-looks", type=view_graph_count("--belief-looks", "belief_looks"), metavar="M",
         help="views per node aimed at the belief (search.view_graph.belief_looks; default 0)",
     )  # fmt: skip
     group.add_argument(
-        "--cover-peak", type=peak_nodes, metavar="N",
+        "--cover-peak", type=view_graph_count("--cover-peak", "cover_peak"), metavar="N",
         help="nodes added to each sampled view graph to see the belief peak no view sees "
         "(search.view_graph.cover_peak)",
     )  # fmt: skip

@@ -472,12 +472,13 @@ class LocalSearchAgent(SearchAgent):
         if vg.cover_peak == 0 or self._graphs_sampled == 1:
             return graph, views, tables
         mass = sum(b.dense(self.level).ravel() for b in unfound)
-        footprint = self.region.any(axis=2)
+        free = free_space(self.grid, self.occupancy, vg.inflation)
+        free &= self.region.any(axis=2)[:, :, None]
         for _ in range(vg.cover_peak):
             extra = peak_node(
                 self.grid,
                 self.occupancy,
-                footprint,
+                free,
                 mass,
                 views.seen_by_nodes,
                 self.level,
@@ -488,7 +489,6 @@ class LocalSearchAgent(SearchAgent):
             )
             if extra is None:
                 break
-            free = free_space(self.grid, self.occupancy, vg.inflation) & footprint[:, :, None]
             graph = connect(np.vstack([graph.positions, extra]), vg.degree, self.occupancy, free)
             views, tables = self._build_views(graph)
         return graph, views, tables

@@ -20,7 +20,7 @@ from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import ViewGraphConfig
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
-from genmos.local3d.view_graph import free_space
+from genmos.local3d.view_graph import candidate_positions
 from genmos.local3d.visibility import visible_mass
 
 #: a planning voxel counts as part of the peak when its mass is at least this share of the
@@ -41,7 +41,7 @@ def unseen_peak(mass: np.ndarray, seen: np.ndarray, share: float = PEAK_SHARE) -
 def peak_node(
     grid: VoxelGrid,
     occupancy: OccupancyOctree,
-    footprint: np.ndarray,
+    free: np.ndarray,
     mass: np.ndarray,
     seen: np.ndarray,
     level: int,
@@ -50,23 +50,15 @@ def peak_node(
     rng: np.random.Generator,
     reachable: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray | None:
-    """The free position (world, (3,)) within the view graph's height band and ``footprint``
-    ((x, y) ground voxels of the region) that sees the most of the unseen peak
+    """The position (world, (3,)) within the view graph's height band where ``free`` holds (the
+    region's free space at the finest level, as :func:`~genmos.local3d.view_graph.free_space`
+    gives it, cut to the region's footprint) that sees the most of the unseen peak
     (:func:`unseen_peak` of ``mass`` and ``seen``, flat over ``level``'s voxels) within the
     camera's range, in line of sight; None when the peak is seen or no position sees it."""
     hot = unseen_peak(mass, seen)
     if not hot.any():
         return None
-    free = free_space(grid, occupancy, config.inflation) & footprint[:, :, None]
-    lo, hi = grid.lo.copy(), grid.hi.copy()
-    lo[2], hi[2] = max(lo[2], config.height_range[0]), min(hi[2], config.height_range[1])
-    cand = lo + rng.random((CANDIDATES, 3)) * (hi - lo)
-    idx, inside = grid.to_voxel(cand)
-    ok = inside.copy()
-    ok[inside] = free[tuple(idx[inside].T)]
-    if reachable is not None and ok.any():
-        ok[ok] = reachable(cand[ok])
-    cand = np.ascontiguousarray(cand[ok])
+    cand = candidate_positions(grid, free, config.height_range, CANDIDATES, rng, reachable)
     if not len(cand):
         return None
     scores = visible_mass(

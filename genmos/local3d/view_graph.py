@@ -85,6 +85,34 @@ def coverage(
     return float(mass.ravel()[covered].sum() / max(mass.sum(), 1e-300))
 
 
+def candidate_positions(
+    grid: VoxelGrid,
+    free: np.ndarray,
+    height_range: tuple[float, float],
+    count: int,
+    rng: np.random.Generator,
+    reachable: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """``count`` positions drawn uniformly in the grid's box within ``height_range``
+    (``view_graph.height_range``), kept where ``free`` (finest-level voxels) holds and
+    ``reachable`` (a filter on world positions (N, 3) -> bool) agrees; (M, 3), contiguous."""
+    lo, hi = grid.lo.copy(), grid.hi.copy()
+    zlo, zhi = height_range
+    lo[2], hi[2] = max(lo[2], zlo), min(hi[2], zhi)
+    if hi[2] <= lo[2]:
+        raise ValueError(
+            f"view_graph.height_range {height_range} is outside the octree's heights "
+            f"[{grid.lo[2]:.2f}, {grid.hi[2]:.2f}] m"
+        )
+    cand = lo + rng.random((count, 3)) * (hi - lo)
+    idx, inside = grid.to_voxel(cand)
+    ok = inside.copy()
+    ok[inside] = free[tuple(idx[inside].T)]
+    if reachable is not None and ok.any():
+        ok[ok] = reachable(cand[ok])
+    return np.ascontiguousarray(cand[ok])
+
+
 def sample_view_graph(
     grid: VoxelGrid,
     occupancy: OccupancyOctree,
@@ -107,21 +135,9 @@ def sample_view_graph(
     if region_mask is not None:
         footprint = region_mask.any(axis=2)
         free &= footprint[:, :, None]
-    lo, hi = grid.lo.copy(), grid.hi.copy()
-    zlo, zhi = config.height_range
-    lo[2], hi[2] = max(lo[2], zlo), min(hi[2], zhi)
-    if hi[2] <= lo[2]:
-        raise ValueError(
-            f"view_graph.height_range {config.height_range} is outside the octree's heights "
-            f"[{grid.lo[2]:.2f}, {grid.hi[2]:.2f}] m"
-        )
-    cand = lo + rng.random((config.num_candidates, 3)) * (hi - lo)
-    idx, inside = grid.to_voxel(cand)
-    ok = inside.copy()
-    ok[inside] = free[tuple(idx[inside].T)]
-    if reachable is not None and ok.any():
-        ok[ok] = reachable(cand[ok])
-    cand = cand[ok]
+    cand = candidate_positions(
+        grid, free, config.height_range, config.num_candidates, rng, reachable
+    )
 
     level = min(config.score_level, grid.depth)
     level = max(level, grid.depth - 4)  # keep the coarse grid at most 16^3 cells
