@@ -217,10 +217,11 @@ def coverage_dropped(covered: float, sampled: float, threshold: float) -> bool:
     return covered <= 0.0 or covered < threshold * sampled
 
 
-def mass_within(region: SearchRegion2D, xy: np.ndarray, mass: np.ndarray, radius: float):
-    """Per point (N, 2), the ``mass`` [ix, iy] of the cells whose centres lie within ``radius``
-    of it. Only the cells around each point are looked at, so the work is the points' (each a
-    disc of cells), not the area's."""
+def disc_index(region: SearchRegion2D, xy: np.ndarray, radius: float):
+    """Per point (N, 2), the cells whose centres lie within ``radius`` of it, as flat cell
+    indices (N, S) and a bool mask (N, S) of the ones that count (the rest are padding). Only
+    the window of cells around each point is looked at, so the work is the points' (each a disc
+    of cells), not the area's."""
     xy = np.asarray(xy, float).reshape(-1, 2)
     w = int(np.ceil(radius / region.cell_size)) + 1
     steps = np.stack(np.meshgrid(np.arange(-w, w + 1), np.arange(-w, w + 1), indexing="ij"), -1)
@@ -229,16 +230,15 @@ def mass_within(region: SearchRegion2D, xy: np.ndarray, mass: np.ndarray, radius
     inside = np.all((idx >= 0) & (idx < np.array(region.shape)), axis=2)
     idx = np.where(inside[..., None], idx, 0)
     d2 = ((xy[:, None, :] - region.centers(idx.reshape(-1, 2)).reshape(idx.shape)) ** 2).sum(2)
-    near = inside & (d2 <= radius**2)
     flat = np.ravel_multi_index((idx[..., 0], idx[..., 1]), region.shape)
+    return flat, inside & (d2 <= radius**2)
+
+
+def mass_within(region: SearchRegion2D, xy: np.ndarray, mass: np.ndarray, radius: float):
+    """Per point (N, 2), the ``mass`` [ix, iy] of the cells whose centres lie within ``radius``
+    of it (:func:`disc_index`)."""
+    flat, near = disc_index(region, xy, radius)
     return np.where(near, np.asarray(mass, float).ravel()[flat], 0.0).sum(axis=1)
-
-
-def disc_cells(region: SearchRegion2D, xy, radius: float) -> np.ndarray:
-    """Bool [ix, iy]: the cells whose centres lie within ``radius`` of ``xy`` (as
-    :func:`mass_within` counts them)."""
-    c = region.centers().reshape(region.shape + (2,))
-    return ((c - np.asarray(xy, float)[:2]) ** 2).sum(axis=2) <= radius**2
 
 
 def coverage_nodes(
@@ -247,17 +247,20 @@ def coverage_nodes(
     """Node positions by greedy coverage: ``start`` first, then, up to ``config.num_nodes``,
     the candidate (N, 2) at least ``min_separation`` from every node whose disc of
     ``score_radius`` holds the most ``mass`` no node's disc holds yet (ties: the first; once
-    everything is covered, the first candidate far enough from the nodes)."""
-    left = np.asarray(mass, float).reshape(region.shape).copy()
+    everything is covered, the first candidate far enough from the nodes). The discs are
+    :func:`mass_within`'s, found once."""
+    left = np.asarray(mass, float).ravel().copy()
     r, sep = config.score_radius, config.min_separation
+    flat, near = disc_index(region, cand, r)
     chosen = [np.asarray(start, float)[:2]]
-    left[disc_cells(region, chosen[0], r)] = 0.0
+    start_flat, start_near = disc_index(region, chosen[0], r)
+    left[start_flat[start_near]] = 0.0
     ok = np.linalg.norm(cand - chosen[0], axis=1) >= sep
     while len(chosen) < config.num_nodes and ok.any():
-        gain = np.where(ok, mass_within(region, cand, left, r), -1.0)
+        gain = np.where(ok, np.where(near, left[flat], 0.0).sum(axis=1), -1.0)
         i = int(np.argmax(gain))
         chosen.append(cand[i])
-        left[disc_cells(region, cand[i], r)] = 0.0
+        left[flat[i][near[i]]] = 0.0
         ok &= np.linalg.norm(cand - cand[i], axis=1) >= sep
     return np.array(chosen)
 
