@@ -158,3 +158,10 @@ class SearchAgent(Protocol):
         """Fold in a piece of map that answers no action: by default an unsolicited
         :class:`Observation` holding the points (so the frame at ``camera_pose`` counts too)."""
         self.update(Observation(camera_pose=camera_pose, point_cloud=point_cloud))
+
+
+def search_exhausted(agent: SearchAgent) -> bool:
+    """Whether ``agent`` has nothing left to search while a target is unfound: its
+    :attr:`~SearchAgent.exhausted` (False for an agent written before it) and not ``done``.
+    What the server's replies carry, from an agent in its process or in a worker."""
+    return not agent.done and bool(getattr(agent, "exhausted", False))

@@ -29,7 +29,7 @@ from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
 from genmos import interrupt
-from genmos.agent import FindAction, MoveAction, Observation, RegionRequest
+from genmos.agent import FindAction, MoveAction, Observation, RegionRequest, search_exhausted
 from genmos.proto import convert
 from genmos.proto import genmos_pb2 as pb
 from genmos.proto import genmos_pb2_grpc as pb_grpc
@@ -94,12 +94,6 @@ def _rpc(reply_cls):
 
 def _dropped_text(dropped: int) -> str:
     return f"; {dropped} points outside the search area dropped" if dropped else ""
-
-
-def _exhausted(agent) -> bool:
-    """The agent's ``exhausted`` (nothing left to search, a target unfound) as the replies
-    carry it: a robot then ends its search *explored* instead of asking PlanAction."""
-    return not agent.done and bool(getattr(agent, "exhausted", False))
 
 
 def _action_kind(action) -> str:
@@ -339,7 +333,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
                 visible=int(report.visible),
                 done=bool(agent.done),
                 points_dropped=dropped,
-                exhausted=_exhausted(agent),
+                exhausted=search_exhausted(agent),
             )
             for oid, count in report.labelled.items():
                 reply.labelled[oid] = int(count)
@@ -406,7 +400,7 @@ class GenMOSService(pb_grpc.GenMOSServicer):
     @_rpc(pb.GetRobotBeliefReply)
     def GetRobotBelief(self, request, context):
         with self._agent_session(request, context) as (session, agent):
-            reply = pb.GetRobotBeliefReply(done=bool(agent.done), exhausted=_exhausted(agent))
+            reply = pb.GetRobotBeliefReply(done=bool(agent.done), exhausted=search_exhausted(agent))
             if session.pose is not None:
                 reply.camera_pose.CopyFrom(convert.pose_to_pb(session.pose))
             reply.found.extend(convert.found_to_pb(f) for f in agent.found().values())

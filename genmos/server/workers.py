@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from genmos import interrupt
+from genmos.agent import search_exhausted
 from genmos.server.sessions import SessionError
 
 log = logging.getLogger("genmos.server.workers")
@@ -101,7 +102,7 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
                     agents[key] = builder.build(*args)
                     result = None
                 elif method == "exhausted":  # a property of the facade, not a method
-                    result = bool(getattr(agents[key], "exhausted", False))
+                    result = search_exhausted(agents[key])
                 else:
                     agent = agents[key]
                     result = getattr(agent, method)(*args)
@@ -109,11 +110,7 @@ def _worker_main(conn, builder_name: str, data_dir: str | None) -> None:
             done = bool(agent.done)
             # after an update the runner asks whether anything is left to search: answered
             # here, so ProcessObservation needs no second round trip for it
-            exhausted = (
-                not done and bool(getattr(agent, "exhausted", False))
-                if method == "update"
-                else None
-            )
+            exhausted = search_exhausted(agent) if method == "update" else None
             reply = ("ok", call_id, result, agent.found(), done, exhausted)
         except BaseException as exc:  # every error goes back to the call that caused it
             reply = ("error", call_id, _portable(exc), None, None, None)
