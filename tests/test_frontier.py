@@ -277,6 +277,7 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
         "planning_s",
         "area_covered_m2",
         "wall_s",
+        "cpu_s",
         "total_s_failed_at_budget",
     }
     assert (row["area_m2"], row["planner"], row["map"], row["trials"]) == (

@@ -279,7 +279,7 @@ def run_trial(
     import time
 
     check_map(map_mode, [planner])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     floor = floor_for_trial(area_m2, seed)
     rng = np.random.default_rng([seed, 11])
     name, bottom = floor.spots[int(rng.integers(len(floor.spots)))]
@@ -296,6 +296,8 @@ def run_trial(
         "seed": seed,
         **result,
         "wall_s": time.perf_counter() - t0,
+        # this process's CPU seconds (all its threads): beside wall_s, what sharing cores cost
+        "cpu_s": time.process_time() - c0,
     }
 
 
@@ -392,6 +394,9 @@ def summarise(results: list[dict]) -> list[dict]:
                     k: mean(r[k] for r in rs)
                     for k in ("total_s", "length_m", "planning_s", "area_covered_m2", "wall_s")
                 },
+                **(
+                    {"cpu_s": mean(r["cpu_s"] for r in rs)} if all("cpu_s" in r for r in rs) else {}
+                ),
                 # a trial that did not find the cat counts as the whole budget: a planner that
                 # gives up early (frontier, everything explored) is not faster for it
                 "total_s_failed_at_budget": mean(
@@ -499,6 +504,7 @@ def main(args) -> int:
         t.add_column(col, justify="left" if col == "planner" else "right")
     t.add_column("seen m^2", justify="right")
     t.add_column("wall s", justify="right")
+    t.add_column("cpu s", justify="right")
     for r in result["rows"]:
         goal = TARGET_SUCCESS.get(r["area_m2"]) if r["planner"] == "pouct" else None
         t.add_row(
@@ -512,6 +518,7 @@ def main(args) -> int:
             f"{r['planning_s']:.1f}",
             f"{r['area_covered_m2']:.1f}",
             f"{r['wall_s']:.1f}",
+            f"{r['cpu_s']:.1f}" if "cpu_s" in r else "",
         )
     console.print(t)
     for area, ratio in speed_ratios(result["rows"]).items():

@@ -155,6 +155,7 @@ class HierarchicalSearch(SearchAgent):
         self._fractions: np.ndarray | None = None
         self._step = 0
         self._global_planning_s = 0.0
+        self._nested_local_s = 0.0  # of the global plan running now, a local plan's seconds
         self._global_update_s = 0.0
         self.robot_s = 0.0
         self.path_length = 0.0
@@ -276,6 +277,7 @@ class HierarchicalSearch(SearchAgent):
             self._pending, self._pending_level = action, "local"
             return action
         t0 = time.perf_counter()
+        self._nested_local_s = 0.0
         try:
             if self.explore and self.known.dirty:
                 self._refresh_known_region()
@@ -298,7 +300,8 @@ class HierarchicalSearch(SearchAgent):
                 else:
                     action = MoveAction(f"g{self._step}-move-{choice.node}", pose)
         finally:
-            self._global_planning_s += time.perf_counter() - t0
+            # a resumed search's first plan is in its own planning_s already (see _stay)
+            self._global_planning_s += time.perf_counter() - t0 - self._nested_local_s
         self._pending, self._pending_level = action, level
         return action
 
@@ -321,7 +324,9 @@ class HierarchicalSearch(SearchAgent):
             # the search goes on.
             agent = self.locals.resume(key, self.camera_pose, self._found)
             self.locals.activate(key, agent, self._local_mass(agent), steps=1)
+            before = agent.planning_s
             action = agent.plan()
+            self._nested_local_s += agent.planning_s - before
             self.last_stats = {"level": "local", **agent.last_stats}
             return action, "local"
         return RegionRequest(f"g{self._step}-stay", self.locals.box(center)), "global"
