@@ -36,7 +36,7 @@ def test_a_bad_seed_range_is_a_clear_error(text, capsys):
     assert "seed" in capsys.readouterr().err
 
 
-def test_the_lobby_trials_take_their_view_options_and_the_borrowed_configuration_none(monkeypatch):
+def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(monkeypatch):
     from dataclasses import replace
 
     from genmos.bench import hier, paper
@@ -49,21 +49,13 @@ def test_the_lobby_trials_take_their_view_options_and_the_borrowed_configuration
             super().__init__(cfg, *args, **kwargs)
 
     monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
-    # today 0: the plumbing is what is tested
-    monkeypatch.setattr(hier, "BELIEF_LOOKS", 2)
-    monkeypatch.setattr(hier, "COVER_PEAK", 3)
-    monkeypatch.setattr(hier, "COVER_PEAK_FIRST", True)
+    monkeypatch.setattr(hier, "BELIEF_LOOKS", 2)  # today 0: the plumbing is what is tested
     hier.run_trial(0, max_steps=0)
-    vg = made[0].local.view_graph
-    assert len(made) == 1 and (vg.belief_looks, vg.cover_peak, vg.cover_peak_first) == (2, 3, True)
+    assert [c.local.view_graph.belief_looks for c in made] == [2]
     # bench floor and bench global borrow config(seed): their local searches are unchanged
     assert hier.config(0).local.view_graph.belief_looks == 0
-    assert hier.config(0).local.view_graph.cover_peak == 0
-    assert not hier.config(0).local.view_graph.cover_peak_first
-    plain, looks = hier.config(0), hier.config(0, 2, 3, True)
-    assert looks.local.view_graph == plain.local.view_graph.model_copy(
-        update={"belief_looks": 2, "cover_peak": 3, "cover_peak_first": True}
-    )
+    plain, looks = hier.config(0), hier.config(0, 2)
+    assert looks.local.view_graph == plain.local.view_graph.model_copy(update={"belief_looks": 2})
     assert replace(looks, local=replace(looks.local, view_graph=plain.local.view_graph)) == plain
     setting = paper.BY_NAME["occupancy-32-pouct"]
     assert paper.agent_config(setting, {"t": (1.0, 1.0, 0.06)}, 1).view_graph.belief_looks == 0

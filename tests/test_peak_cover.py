@@ -85,7 +85,7 @@ def test_no_node_when_the_peak_is_seen_or_cannot_be():
     assert peak_node(GRID, crate, crate_free, inside, unseen, 0, CAMERA, CONFIG, rng) is None
 
 
-def shelf_agent(cover: int, first: bool = False) -> LocalSearchAgent:
+def shelf_agent(cover: int) -> LocalSearchAgent:
     # a prior whose peak is the shelf top, beside a heavier but lower block of belief far off
     values = np.zeros((SIDE,) * 3)
     values[24:31, 24:31, 1:8] = 0.8
@@ -95,11 +95,7 @@ def shelf_agent(cover: int, first: bool = False) -> LocalSearchAgent:
         origin=(0.0, 0.0, 0.0),
         camera=CAMERA,
         view_graph=ViewGraphConfig(
-            num_nodes=3,
-            num_candidates=200,
-            height_range=(0.3, 2.3),
-            cover_peak=cover,
-            cover_peak_first=first,
+            num_nodes=3, num_candidates=200, height_range=(0.3, 2.3), cover_peak=cover
         ),
         seed=1,
     )
@@ -124,18 +120,6 @@ def test_the_agent_adds_a_node_that_sees_the_peak_only_when_asked():
     np.testing.assert_array_equal(graph2.positions[:3], graph.positions)
     assert len(graph2) == 4 and views2.seen_by_nodes[v]
     assert graph2.neighbors[3]  # connected
-
-
-def test_cover_peak_first_adds_the_node_to_the_first_graph_too():
-    off, on = shelf_agent(2), shelf_agent(2, first=True)
-    off.plan()
-    on.plan()
-    v = flat_index(TOP)
-    # the same draws: the first graph's 3 nodes, which miss the shelf top, then one that sees it
-    assert len(off._graph) == 3 and not off._views.seen_by_nodes[v]
-    np.testing.assert_array_equal(on._graph.positions[:3], off._graph.positions)
-    assert len(on._graph) == 4 and on._views.seen_by_nodes[v]
-    assert on._graph.neighbors[3]
 
 
 def test_cover_peak_is_validated():

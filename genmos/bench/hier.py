@@ -39,11 +39,6 @@ AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
 # besides the fixed 40, in the lobby trials' local searches. 0: two looks found more on the
 # development seeds but fewer on seeds nobody tuned on (README, bench hier), so none.
 BELIEF_LOOKS = 0
-# Nodes added to each local view graph where they see the belief peak no view sees
-# (search.view_graph.cover_peak, genmos.local3d.peak_cover), in the lobby trials; with
-# COVER_PEAK_FIRST also to a local search's first graph (cover_peak_first).
-COVER_PEAK = 0
-COVER_PEAK_FIRST = False
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -104,14 +99,10 @@ def make_lobby(seed: int) -> Lobby:
     )
 
 
-def config(
-    seed: int, belief_looks: int = 0, cover_peak: int = 0, cover_peak_first: bool = False
-) -> HierarchicalConfig:
-    """The lobby search's configuration; ``belief_looks``, ``cover_peak`` and
-    ``cover_peak_first``: its local searches' ``view_graph`` options of those names (the lobby
-    trials take :data:`BELIEF_LOOKS`, :data:`COVER_PEAK` and :data:`COVER_PEAK_FIRST`; the
-    benches that borrow this configuration, floor and global, keep the defaults, off, until
-    measured there)."""
+def config(seed: int, belief_looks: int = 0) -> HierarchicalConfig:
+    """The lobby search's configuration; ``belief_looks``: its local searches'
+    ``view_graph.belief_looks`` (the lobby trials take :data:`BELIEF_LOOKS`; the benches that
+    borrow this configuration, floor and global, keep 0, the default, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
@@ -119,11 +110,7 @@ def config(
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
         view_graph=ViewGraphConfig(
-            height_range=(0.3, 1.2),
-            inflation=0.1,
-            belief_looks=belief_looks,
-            cover_peak=cover_peak,
-            cover_peak_first=cover_peak_first,
+            height_range=(0.3, 1.2), inflation=0.1, belief_looks=belief_looks
         ),
         # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
@@ -138,9 +125,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-    agent = HierarchicalSearch(
-        config(seed, BELIEF_LOOKS, COVER_PEAK, COVER_PEAK_FIRST), world.points, pose
-    )
+    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS), world.points, pose)
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0

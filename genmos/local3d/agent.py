@@ -464,14 +464,12 @@ class LocalSearchAgent(SearchAgent):
         (:mod:`genmos.local3d.peak_cover`), to every graph but the search's first: that one
         is sampled from the prior, whose peak is most of the room (a flat prior is all peak),
         so its "unseen peak" is only what a dozen nodes cannot all see; after looks, the
-        peak is what no look has lowered, and a peak no node sees is a real gap. With
-        ``view_graph.cover_peak_first`` the first graph gains them too (a search that starts
-        from a belief after looks, a hierarchical search's local one)."""
+        peak is what no look has lowered, and a peak no node sees is a real gap."""
         graph = self._sample_graph(unfound)
         views, tables = self._build_views(graph)
         vg = self.config.view_graph
         self._graphs_sampled += 1
-        if vg.cover_peak == 0 or (self._graphs_sampled == 1 and not vg.cover_peak_first):
+        if vg.cover_peak == 0 or self._graphs_sampled == 1:
             return graph, views, tables
         mass = sum(b.dense(self.level).ravel() for b in unfound)
         free = free_space(self.grid, self.occupancy, vg.inflation)

@@ -100,10 +100,6 @@ class ViewGraphConfig(Section):
         le=4,
         description="nodes added to each resampled graph to see the belief peak no view sees",
     )
-    # The peak cover on the search's first graph too: a local search of a hierarchical one
-    # starts from a slice of the area's belief after looks, not from the prior, and its first
-    # graph (often its only one in 15 steps) can leave a small raised surface unseen.
-    cover_peak_first: bool = Field(False, description="cover_peak also on the search's first graph")
 
 
 class PlannerConfig(Section):
