@@ -114,3 +114,30 @@ def test_planning_time_still_caps_a_plan_that_reuses_its_tree(scene):
     assert time.monotonic() - t0 < 1.5
     assert second.stats["reused_visits"] > 0
     assert 0 < second.stats["num_sims"] < MAX_NUM_SIMS
+
+
+def test_bench_paper_takes_reuse_tree_and_rollout_and_leaves_the_rows_alone_without_them():
+    import argparse
+
+    from genmos.bench import paper
+
+    parser = argparse.ArgumentParser()
+    paper.add_search_arguments(parser)
+    search = paper.search_overrides(parser.parse_args(["--reuse-tree", "--rollout", "observed"]))
+    assert search == {"reuse_tree": True, "rollout": "observed"}
+    targets = {"t": np.array([1.0, 1.0, 0.06])}
+    for name in ("occupancy-32-pouct", "uniform-16-pouct", "occupancy-32-greedy"):
+        setting = paper.BY_NAME[name]
+        on = paper.agent_config(setting, targets, 1, search=search)
+        off = paper.agent_config(setting, targets, 1)
+        assert on.planner.reuse_tree and on.planner.rollout == "observed"
+        assert not off.planner.reuse_tree and off.planner.rollout == "state"
+        # nothing else of the row changes
+        assert (
+            on.planner.model_copy(update={"reuse_tree": False, "rollout": "state"}) == off.planner
+        )
+        assert dataclasses.replace(on, planner=off.planner) == off
+    assert paper.search_overrides(parser.parse_args(["--cover-peak", "2"])) == {"cover_peak": 2}
+    for bad in (["--reuse-tree", "yes"], ["--rollout", "sampled"]):
+        with pytest.raises(SystemExit):
+            parser.parse_args(bad)

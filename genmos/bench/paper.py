@@ -70,6 +70,7 @@ SETTINGS = [
     Setting("occupancy-32-pouct-noisy", "occupancy", 32, "pouct", None, noise=NOISY),
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
+PLANNER_OPTIONS = ("reuse_tree", "rollout")  # search options that are PlannerConfig fields
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -88,8 +89,9 @@ def agent_config(
     search: dict | None = None,
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
-    local search's options under trial (``line_of_sight``, ``belief_looks``,
-    ``cover_peak``)."""
+    local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
+    and the planner's ``reuse_tree`` and ``rollout``; for the greedy and random rows too,
+    whose planners ignore the last two)."""
     search = search or {}
     specs = []
     for oid, center in targets.items():
@@ -121,6 +123,7 @@ def agent_config(
             num_sims=setting.num_sims,
             max_depth=setting.max_depth,
             exploration_const=1000.0,
+            **{k: search[k] for k in PLANNER_OPTIONS if k in search},
         ),
         seed=seed,
     )
@@ -311,6 +314,14 @@ def add_search_arguments(parser) -> None:
         help="nodes added to each sampled view graph to see the belief peak no view sees "
         "(search.view_graph.cover_peak)",
     )  # fmt: skip
+    group.add_argument(
+        "--reuse-tree", action="store_true", default=None,
+        help="POUCT keeps its tree between steps (search.planner.reuse_tree; default off)",
+    )  # fmt: skip
+    group.add_argument(
+        "--rollout", choices=["state", "observed"],
+        help="POUCT's rollout (search.planner.rollout; default state)",
+    )  # fmt: skip
 
 
 def search_overrides(args) -> dict:
@@ -319,6 +330,8 @@ def search_overrides(args) -> dict:
         "line_of_sight": getattr(args, "line_of_sight", None),
         "belief_looks": getattr(args, "belief_looks", None),
         "cover_peak": getattr(args, "cover_peak", None),
+        "reuse_tree": getattr(args, "reuse_tree", None),
+        "rollout": getattr(args, "rollout", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 
