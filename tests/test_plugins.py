@@ -329,3 +329,58 @@ def test_file_prior_npy_and_npz(tmp_path):
         builtin.FilePrior({"path": str(tmp_path / "missing.npy")})
     with pytest.raises(ValueError, match="must end in .npy or .npz"):
         builtin.FilePrior({"path": str(tmp_path / "p.txt")})
+
+
+def test_occupancy_prior_above_raises_the_node_over_a_surface_that_ends_a_node():
+    occ = np.zeros((8, 8, 8), dtype=bool)
+    occ[5, 1, 3] = (
+        True  # the top voxel of level-2 node (1, 0, 0): an object on it sits in (1, 0, 1)
+    )
+    fake = FakeOccupancy(occ)
+    paper = builtin.OccupancyPrior({"weight": 50}).values(context(occupancy=fake))
+    assert np.all(paper[4:8, 0:4, 4:8] == 1.0)  # the paper's: the node over it stays ordinary
+    same = builtin.OccupancyPrior({"weight": 50, "above": 0}).values(context(occupancy=fake))
+    np.testing.assert_array_equal(same, paper)
+    raised = builtin.OccupancyPrior({"weight": 50, "above": 1}).values(context(occupancy=fake))
+    expected = paper.copy()
+    expected[4:8, 0:4, 4:8] = 50.0
+    np.testing.assert_array_equal(raised, expected)
+    # a voxel not at a node's top: one voxel over it stays in the same node, nothing changes
+    occ2 = np.zeros((8, 8, 8), dtype=bool)
+    occ2[5, 1, 1] = True
+    fake2 = FakeOccupancy(occ2)
+    np.testing.assert_array_equal(
+        builtin.OccupancyPrior({"above": 1}).values(context(occupancy=fake2)),
+        builtin.OccupancyPrior({}).values(context(occupancy=fake2)),
+    )
+    # the top layer of the map: nothing over it to raise, no wrap-around
+    occ3 = np.zeros((8, 8, 8), dtype=bool)
+    occ3[0, 0, 7] = True
+    top = builtin.OccupancyPrior({"above": 3}).values(context(occupancy=FakeOccupancy(occ3)))
+    assert np.all(top[0:4, 0:4, 4:8] == 100.0) and np.all(top[:, :, 0:4] == 1.0)
+    for bad in (-1, 1.5, True, 65):
+        with pytest.raises(ValueError, match="prior 'occupancy': above must be an integer"):
+            builtin.OccupancyPrior({"above": bad})
+
+
+def test_bench_paper_takes_occupancy_above_for_the_occupancy_rows_only():
+    import argparse
+
+    from genmos.bench import paper
+
+    parser = argparse.ArgumentParser()
+    paper.add_search_arguments(parser)
+    search = paper.search_overrides(parser.parse_args(["--occupancy-above", "1"]))
+    assert search == {"occupancy_above": 1}
+    targets = {"t": np.array([1.0, 1.0, 0.06])}
+    for name in ("occupancy-32-pouct", "occupancy-16-pouct", "occupancy-32-greedy"):
+        on = paper.agent_config(paper.BY_NAME[name], targets, 1, search=search)
+        assert on.targets[0].prior == "occupancy" and on.targets[0].prior_params == {"above": 1}
+        assert paper.agent_config(paper.BY_NAME[name], targets, 1).targets[0].prior_params == {}
+    for name in ("uniform-32-pouct", "groundtruth-32-pouct"):
+        setting = paper.BY_NAME[name]
+        on = paper.agent_config(setting, targets, 1, search=search)
+        assert on == paper.agent_config(setting, targets, 1)
+    for bad in ("-1", "65", "one"):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["--occupancy-above", bad])

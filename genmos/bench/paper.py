@@ -90,12 +90,15 @@ def agent_config(
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
-    and the planner's ``reuse_tree`` and ``rollout``; for the greedy and random rows too,
-    whose planners ignore the last two)."""
+    the planner's ``reuse_tree`` and ``rollout``, for the greedy and random rows too, whose
+    planners ignore them; ``occupancy_above``, the occupancy prior's ``above``, for the rows
+    with that prior)."""
     search = search or {}
     specs = []
     for oid, center in targets.items():
         params = {"position": center.tolist()} if setting.prior == "groundtruth" else {}
+        if setting.prior == "occupancy" and "occupancy_above" in search:
+            params = {"above": search["occupancy_above"]}
         specs.append(TargetSpec(oid, (TARGET_SIDE,) * 3, setting.prior, params))
     return LocalSearchConfig(
         targets=tuple(specs),
@@ -300,6 +303,15 @@ def add_search_arguments(parser) -> None:
 
         return parse
 
+    def voxels(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = -1
+        if not 0 <= v <= 64:
+            raise argparse.ArgumentTypeError(f"--occupancy-above: expected 0 to 64, got {text!r}")
+        return v
+
     group = parser.add_argument_group("local search options (paper; every row)")
     group.add_argument(
         "--line-of-sight", choices=["centre", "subrays"],
@@ -319,6 +331,11 @@ def add_search_arguments(parser) -> None:
         help="POUCT keeps its tree between steps (search.planner.reuse_tree; default off)",
     )  # fmt: skip
     group.add_argument(
+        "--occupancy-above", type=voxels, metavar="N",
+        help="the occupancy prior counts N voxels over the map's as occupied (prior param "
+        "above; default 0, the paper's)",
+    )  # fmt: skip
+    group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
     )  # fmt: skip
@@ -332,6 +349,7 @@ def search_overrides(args) -> dict:
         "cover_peak": getattr(args, "cover_peak", None),
         "reuse_tree": getattr(args, "reuse_tree", None),
         "rollout": getattr(args, "rollout", None),
+        "occupancy_above": getattr(args, "occupancy_above", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

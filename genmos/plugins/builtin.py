@@ -81,13 +81,25 @@ class UniformPrior(Prior):
 class OccupancyPrior(Prior):
     """The paper's occupancy prior: ground voxels inside an occupied node at ``level`` (default
     2, i.e. 4x4x4 voxels) are worth ``weight`` (default 100) ordinary ones. Objects rest on or
-    near surfaces, so the voxels around the point cloud are the likely places."""
+    near surfaces, so the voxels around the point cloud are the likely places.
+
+    ``above`` (default 0, the paper's): the ground voxels up to that many over an occupied one
+    count as occupied before the nodes are pooled. An object resting on a surface has its centre
+    above it, and when the surface's top voxel is the last of its node (a table top at 0.75 m
+    with 0.4 m nodes) the centre lies in the node over it, which the map leaves empty: that
+    object's prior would be 1/``weight`` of its surface's."""
 
     def __init__(self, params: Mapping[str, Any] | None = None):
         params = dict(params or {})
-        _check_keys("occupancy", params, ("level", "weight"))
+        _check_keys("occupancy", params, ("level", "weight", "above"))
         self.level = _check_level("occupancy", params.get("level", 2))
         self.weight = _number("occupancy", "weight", params.get("weight", 100.0), low=0.0)
+        above = params.get("above", 0)
+        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= 64:
+            raise ValueError(
+                f"prior 'occupancy': above must be an integer in [0, 64], got {above!r}"
+            )
+        self.above = above
 
     def values(self, context: PriorContext) -> np.ndarray:
         out = np.ones(context.region_mask.shape, dtype=np.float64)
@@ -96,7 +108,15 @@ class OccupancyPrior(Prior):
         size = out.shape[0]
         level = _check_level("occupancy", self.level, int(size).bit_length() - 1, size)
         k = 1 << level
-        occ = np.asarray(context.occupancy.dense(level), dtype=bool)
+        if self.above == 0:
+            occ = np.asarray(context.occupancy.dense(level), dtype=bool)
+        else:
+            fine0 = np.asarray(context.occupancy.dense(0), dtype=bool)
+            raised = fine0.copy()
+            for dz in range(1, min(self.above, size - 1) + 1):
+                raised[:, :, dz:] |= fine0[:, :, :-dz]
+            s = size // k
+            occ = raised.reshape(s, k, s, k, s, k).any(axis=(1, 3, 5))
         fine = occ.repeat(k, 0).repeat(k, 1).repeat(k, 2)
         out[fine] = self.weight
         return out
