@@ -332,8 +332,8 @@ def add_search_arguments(parser) -> None:
     )  # fmt: skip
     group.add_argument(
         "--occupancy-above", type=voxels, metavar="N",
-        help="the occupancy prior counts N voxels over the map's as occupied (prior param "
-        "above; default 0, the paper's)",
+        help="the occupancy rows' prior counts the N voxels over each occupied one as occupied "
+        "(prior param above; default 0, the paper's)",
     )  # fmt: skip
     group.add_argument(
         "--rollout", choices=["state", "observed"],
