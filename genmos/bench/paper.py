@@ -304,12 +304,17 @@ def add_search_arguments(parser) -> None:
         return parse
 
     def voxels(text):
+        """``--occupancy-above``: an integer within the prior's bounds (where they are defined)."""
+        from genmos.plugins.builtin import MAX_ABOVE
+
         try:
             v = int(text)
         except ValueError:
             v = -1
-        if not 0 <= v <= 64:
-            raise argparse.ArgumentTypeError(f"--occupancy-above: expected 0 to 64, got {text!r}")
+        if not 0 <= v <= MAX_ABOVE:
+            raise argparse.ArgumentTypeError(
+                f"--occupancy-above: expected 0 to {MAX_ABOVE}, got {text!r}"
+            )
         return v
 
     group = parser.add_argument_group("local search options (paper; every row)")

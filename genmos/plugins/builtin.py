@@ -78,6 +78,9 @@ class UniformPrior(Prior):
         return np.ones(context.region_mask.shape, dtype=np.float64)
 
 
+MAX_ABOVE = 64  # the most voxels over a surface a prior's ``above`` may count
+
+
 class OccupancyPrior(Prior):
     """The paper's occupancy prior: ground voxels inside an occupied node at ``level`` (default
     2, i.e. 4x4x4 voxels) are worth ``weight`` (default 100) ordinary ones. Objects rest on or
@@ -95,9 +98,9 @@ class OccupancyPrior(Prior):
         self.level = _check_level("occupancy", params.get("level", 2))
         self.weight = _number("occupancy", "weight", params.get("weight", 100.0), low=0.0)
         above = params.get("above", 0)
-        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= 64:
+        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= MAX_ABOVE:
             raise ValueError(
-                f"prior 'occupancy': above must be an integer in [0, 64], got {above!r}"
+                f"prior 'occupancy': above must be an integer in [0, {MAX_ABOVE}], got {above!r}"
             )
         self.above = above
 
@@ -134,8 +137,10 @@ class SupportPrior(Prior):
         params = dict(params or {})
         _check_keys("support", params, ("weight", "above", "area_power"))
         above = params.get("above", 1)
-        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= 64:
-            raise ValueError(f"prior 'support': above must be an integer in [0, 64], got {above!r}")
+        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= MAX_ABOVE:
+            raise ValueError(
+                f"prior 'support': above must be an integer in [0, {MAX_ABOVE}], got {above!r}"
+            )
         self.above = above
         self.weight = _number("support", "weight", params.get("weight", 100.0), low=0.0)
         power = _number(
