@@ -70,6 +70,7 @@ SETTINGS = [
     Setting("occupancy-32-pouct-noisy", "occupancy", 32, "pouct", None, noise=NOISY),
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
+PLANNER_OPTIONS = ("reuse_tree", "rollout")  # search options that are PlannerConfig fields
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -88,12 +89,16 @@ def agent_config(
     search: dict | None = None,
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
-    local search's options under trial (``line_of_sight``, ``belief_looks``,
-    ``cover_peak``)."""
+    local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
+    the planner's ``reuse_tree`` and ``rollout``, for the greedy and random rows too, whose
+    planners ignore them; ``occupancy_above``, the occupancy prior's ``above``, for the rows
+    with that prior)."""
     search = search or {}
     specs = []
     for oid, center in targets.items():
         params = {"position": center.tolist()} if setting.prior == "groundtruth" else {}
+        if setting.prior == "occupancy" and "occupancy_above" in search:
+            params = {"above": search["occupancy_above"]}
         specs.append(TargetSpec(oid, (TARGET_SIDE,) * 3, setting.prior, params))
     return LocalSearchConfig(
         targets=tuple(specs),
@@ -121,6 +126,7 @@ def agent_config(
             num_sims=setting.num_sims,
             max_depth=setting.max_depth,
             exploration_const=1000.0,
+            **{k: search[k] for k in PLANNER_OPTIONS if k in search},
         ),
         seed=seed,
     )
@@ -297,6 +303,20 @@ def add_search_arguments(parser) -> None:
 
         return parse
 
+    def voxels(text):
+        """``--occupancy-above``: an integer within the prior's bounds (where they are defined)."""
+        from genmos.plugins.builtin import MAX_ABOVE
+
+        try:
+            v = int(text)
+        except ValueError:
+            v = -1
+        if not 0 <= v <= MAX_ABOVE:
+            raise argparse.ArgumentTypeError(
+                f"--occupancy-above: expected 0 to {MAX_ABOVE}, got {text!r}"
+            )
+        return v
+
     group = parser.add_argument_group("local search options (paper; every row)")
     group.add_argument(
         "--line-of-sight", choices=["centre", "subrays"],
@@ -311,6 +331,19 @@ def add_search_arguments(parser) -> None:
         help="nodes added to each sampled view graph to see the belief peak no view sees "
         "(search.view_graph.cover_peak)",
     )  # fmt: skip
+    group.add_argument(
+        "--reuse-tree", action="store_true", default=None,
+        help="POUCT keeps its tree between steps (search.planner.reuse_tree; default off)",
+    )  # fmt: skip
+    group.add_argument(
+        "--occupancy-above", type=voxels, metavar="N",
+        help="the occupancy rows' prior counts the N voxels over each occupied one as occupied "
+        "(prior param above; default 0, the paper's)",
+    )  # fmt: skip
+    group.add_argument(
+        "--rollout", choices=["state", "observed"],
+        help="POUCT's rollout (search.planner.rollout; default state)",
+    )  # fmt: skip
 
 
 def search_overrides(args) -> dict:
@@ -319,6 +352,9 @@ def search_overrides(args) -> dict:
         "line_of_sight": getattr(args, "line_of_sight", None),
         "belief_looks": getattr(args, "belief_looks", None),
         "cover_peak": getattr(args, "cover_peak", None),
+        "reuse_tree": getattr(args, "reuse_tree", None),
+        "rollout": getattr(args, "rollout", None),
+        "occupancy_above": getattr(args, "occupancy_above", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 
