@@ -285,12 +285,8 @@ def add_noise_arguments(parser) -> None:
 def add_search_arguments(parser) -> None:
     """``genmos bench paper``'s local search options under trial (#18; off unless given)."""
 
-    def view_graph_count(flag: str, field: str):
-        """An argparse type for ``--flag``: an integer within ``view_graph.field``'s bounds
-        (read from :class:`ViewGraphConfig`, where they are defined)."""
-        bounds = ViewGraphConfig.model_fields[field].metadata
-        lo = next(m.ge for m in bounds if hasattr(m, "ge"))
-        hi = next(m.le for m in bounds if hasattr(m, "le"))
+    def integer(flag: str, lo: int, hi: int):
+        """An argparse type for ``--flag``: an integer from ``lo`` to ``hi``."""
 
         def parse(text):
             try:
@@ -303,19 +299,17 @@ def add_search_arguments(parser) -> None:
 
         return parse
 
-    def voxels(text):
-        """``--occupancy-above``: an integer within the prior's bounds (where they are defined)."""
-        from genmos.plugins.builtin import MAX_ABOVE
+    def view_graph_count(flag: str, field: str):
+        """:func:`integer` within ``view_graph.field``'s bounds (read from
+        :class:`ViewGraphConfig`, where they are defined)."""
+        bounds = ViewGraphConfig.model_fields[field].metadata
+        lo = next(m.ge for m in bounds if hasattr(m, "ge"))
+        hi = next(m.le for m in bounds if hasattr(m, "le"))
+        return integer(flag, lo, hi)
 
-        try:
-            v = int(text)
-        except ValueError:
-            v = -1
-        if not 0 <= v <= MAX_ABOVE:
-            raise argparse.ArgumentTypeError(
-                f"--occupancy-above: expected 0 to {MAX_ABOVE}, got {text!r}"
-            )
-        return v
+    from genmos.plugins.builtin import MAX_ABOVE  # the prior's bound, where it is defined
+
+    voxels = integer("--occupancy-above", 0, MAX_ABOVE)
 
     group = parser.add_argument_group("local search options (paper; every row)")
     group.add_argument(

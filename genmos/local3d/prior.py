@@ -93,9 +93,16 @@ def support_mask(occ: np.ndarray, above: int = 1) -> np.ndarray:
     occ = np.asarray(occ, dtype=bool)
     top = occ.copy()
     top[:, :, :-1] &= ~occ[:, :, 1:]
-    out = top.copy()
-    for dz in range(1, above + 1):
-        out[:, :, dz:] |= top[:, :, :-dz]
+    return raised(top, above)
+
+
+def raised(mask: np.ndarray, above: int) -> np.ndarray:
+    """Bool [x, y, z]: ``mask`` and the ``above`` voxels over each of its voxels (z up; what
+    rises past the top is dropped, nothing wraps around)."""
+    mask = np.asarray(mask, dtype=bool)
+    out = mask.copy()
+    for dz in range(1, min(above, out.shape[2] - 1) + 1):
+        out[:, :, dz:] |= mask[:, :, :-dz]
     return out
 
 

@@ -81,6 +81,15 @@ class UniformPrior(Prior):
 MAX_ABOVE = 64  # the most voxels over a surface a prior's ``above`` may count
 
 
+def _check_above(prior: str, above: Any) -> int:
+    """``above`` (voxels over a surface) as given, or a ValueError naming ``prior``."""
+    if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= MAX_ABOVE:
+        raise ValueError(
+            f"prior {prior!r}: above must be an integer in [0, {MAX_ABOVE}], got {above!r}"
+        )
+    return above
+
+
 class OccupancyPrior(Prior):
     """The paper's occupancy prior: ground voxels inside an occupied node at ``level`` (default
     2, i.e. 4x4x4 voxels) are worth ``weight`` (default 100) ordinary ones. Objects rest on or
@@ -97,12 +106,7 @@ class OccupancyPrior(Prior):
         _check_keys("occupancy", params, ("level", "weight", "above"))
         self.level = _check_level("occupancy", params.get("level", 2))
         self.weight = _number("occupancy", "weight", params.get("weight", 100.0), low=0.0)
-        above = params.get("above", 0)
-        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= MAX_ABOVE:
-            raise ValueError(
-                f"prior 'occupancy': above must be an integer in [0, {MAX_ABOVE}], got {above!r}"
-            )
-        self.above = above
+        self.above = _check_above("occupancy", params.get("above", 0))
 
     def values(self, context: PriorContext) -> np.ndarray:
         out = np.ones(context.region_mask.shape, dtype=np.float64)
@@ -114,12 +118,11 @@ class OccupancyPrior(Prior):
         if self.above == 0:
             occ = np.asarray(context.occupancy.dense(level), dtype=bool)
         else:
-            fine0 = np.asarray(context.occupancy.dense(0), dtype=bool)
-            raised = fine0.copy()
-            for dz in range(1, min(self.above, size - 1) + 1):
-                raised[:, :, dz:] |= fine0[:, :, :-dz]
+            from genmos.local3d.prior import raised
+
             s = size // k
-            occ = raised.reshape(s, k, s, k, s, k).any(axis=(1, 3, 5))
+            up = raised(context.occupancy.dense(0), self.above)
+            occ = up.reshape(s, k, s, k, s, k).any(axis=(1, 3, 5))
         fine = occ.repeat(k, 0).repeat(k, 1).repeat(k, 2)
         out[fine] = self.weight
         return out
@@ -136,12 +139,7 @@ class SupportPrior(Prior):
     def __init__(self, params: Mapping[str, Any] | None = None):
         params = dict(params or {})
         _check_keys("support", params, ("weight", "above", "area_power"))
-        above = params.get("above", 1)
-        if not isinstance(above, int) or isinstance(above, bool) or not 0 <= above <= MAX_ABOVE:
-            raise ValueError(
-                f"prior 'support': above must be an integer in [0, {MAX_ABOVE}], got {above!r}"
-            )
-        self.above = above
+        self.above = _check_above("support", params.get("above", 1))
         self.weight = _number("support", "weight", params.get("weight", 100.0), low=0.0)
         power = _number(
             "support", "area_power", params.get("area_power", 1.0), low=0.0, low_ok=True
