@@ -20,7 +20,7 @@ import numpy as np
 from genmos.agent import Observation, RegionRequest
 from genmos.bench.room import act
 from genmos.geometry import Box3D, yaw_pitch_pose
-from genmos.global2d.config import HierarchicalConfig
+from genmos.global2d.config import HandbackLook, HierarchicalConfig
 from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.judging import judge_find
 from genmos.local3d.camera import FrustumCamera
@@ -39,6 +39,9 @@ AREA = ((0.0, 0.0, 0.0), (5.0, 5.0, 1.5))
 # besides the fixed 40, in the lobby trials' local searches. 0: two looks found more on the
 # development seeds but fewer on seeds nobody tuned on (README, bench hier), so none.
 BELIEF_LOOKS = 0
+# Before a local search hands back, one frame at its box's raised surfaces (the small table's
+# top; HierarchicalConfig.handback_look) in the lobby trials; None: none.
+HANDBACK_LOOK: HandbackLook | None = None
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -99,10 +102,13 @@ def make_lobby(seed: int) -> Lobby:
     )
 
 
-def config(seed: int, belief_looks: int = 0) -> HierarchicalConfig:
+def config(
+    seed: int, belief_looks: int = 0, handback_look: HandbackLook | None = None
+) -> HierarchicalConfig:
     """The lobby search's configuration; ``belief_looks``: its local searches'
-    ``view_graph.belief_looks`` (the lobby trials take :data:`BELIEF_LOOKS`; the benches that
-    borrow this configuration, floor and global, keep 0, the default, until measured there)."""
+    ``view_graph.belief_looks``, ``handback_look``: its ``handback_look`` (the lobby trials take
+    :data:`BELIEF_LOOKS` and :data:`HANDBACK_LOOK`; the benches that borrow this
+    configuration, floor and global, keep the defaults, 0 and None, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
@@ -117,7 +123,11 @@ def config(seed: int, belief_looks: int = 0) -> HierarchicalConfig:
     )
     # the support prior: the cat rests on something (a floor, a seat, a table top, a board)
     return HierarchicalConfig(
-        targets=(TargetSpec("cat", (SIDE,) * 3, "support"),), area_box=AREA, local=local, seed=seed
+        targets=(TargetSpec("cat", (SIDE,) * 3, "support"),),
+        area_box=AREA,
+        local=local,
+        seed=seed,
+        handback_look=handback_look,
     )
 
 
@@ -125,7 +135,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS), world.points, pose)
+    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS, HANDBACK_LOOK), world.points, pose)
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0
@@ -153,6 +163,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
         "planning_s": agent.planning_s,
         "area_covered_m2": float(seen_cells.sum() * agent.region.cell_size**2),
         "local_searches": len(agent.local_visits),
+        "handback_looks": agent.handback_looks,
         "steps": steps,
     }
 

@@ -79,6 +79,20 @@ class FrontierConfig(Section):
         return v
 
 
+class HandbackLook(Section):
+    """The hand-back look (:mod:`genmos.global2d.handback`): when a local search hands back,
+    the robot first takes the frame of its views that sees the most belief over the box's
+    raised voxels (``min_height`` over its floor: seats, table tops, boards), if that view
+    sees at least ``share`` of the belief the box still holds."""
+
+    share: float = Field(
+        0.02, gt=0, le=1, description="least share of the box's belief the look must see"
+    )
+    min_height: float = Field(
+        0.25, gt=0, description="raised voxels: their centre this far over the box's floor (m)"
+    )
+
+
 def _global_planner() -> PlannerConfig:
     # Chosen on `genmos bench hier` (20 trials, support prior): with the time discount below,
     # 1000 simulations over 30 steps (150 s) and the belief look found the target in 65% of
@@ -119,6 +133,8 @@ class HierarchicalConfig:
             region dropped; :data:`~genmos.global2d.handover.LEAVE_WINDOW` steps each, after at
             least twice that many): a search whose box is nearly done hands the time to fresh
             boxes rather than to the last few voxels of this one.
+        handback_look: a local search that hands back first takes one frame at its box's
+            raised surfaces (:class:`HandbackLook`; None: never).
         max_local_searches: at most this many local searches are kept (their octrees, views and
             planners); past it the least recently used is dropped. Its beliefs are in the
             record already (every frame it took was written back, and the 2D belief is the
@@ -177,6 +193,11 @@ class HierarchicalConfig:
         le=1,
         description="... or once its last steps clear less than this share of what its first "
         "ones cleared (null: never)",
+    )
+    handback_look: HandbackLook | None = Field(
+        None,
+        description="before a local search hands back, one look at its box's raised surfaces "
+        "(null: none)",
     )
     # a lobby search (300 s, local searches of 30-45 s) makes fewer than 16: unchanged there
     max_local_searches: int = Field(

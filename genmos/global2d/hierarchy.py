@@ -58,6 +58,7 @@ from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
+from genmos.global2d.handback import handback_view, raised_voxels
 from genmos.global2d.handover import LocalSearches
 from genmos.global2d.known_floor import KnownFloor, area_bounds, region_from_points
 from genmos.global2d.project import ColumnMap
@@ -149,6 +150,7 @@ class HierarchicalSearch(SearchAgent):
         self._node_views: NodeViews2D | None = None  # the graph's node views (per graph)
         self._graph_coverage = 1.0  # what the graph's views covered when it was sampled
         self.graph_samples = 0  # topological graphs sampled so far
+        self.handback_looks = 0  # frames taken at a local box's raised surfaces as it ended
         self._views: ViewSet2D | None = None
         self._tables: Tables | None = None
         self._fraction_cache: tuple | None = None
@@ -269,7 +271,14 @@ class HierarchicalSearch(SearchAgent):
         if self.active is not None and self.locals.should_end(
             self.beliefs2d, self._found, self.targets
         ):
+            ending = self.active
             self.locals.end()
+            t0 = time.perf_counter()
+            look = self._handback_look(ending)
+            self._global_planning_s += time.perf_counter() - t0
+            if look is not None:
+                self._pending, self._pending_level = look, "global"
+                return look
         if self.active is not None:
             self.locals.steps += 1
             action = self.active.plan()
@@ -304,6 +313,30 @@ class HierarchicalSearch(SearchAgent):
             self._global_planning_s += time.perf_counter() - t0 - self._nested_local_s
         self._pending, self._pending_level = action, level
         return action
+
+    def _handback_look(self, agent: LocalSearchAgent) -> MoveAction | None:
+        """The frame ``agent`` owes its box's raised surfaces as it hands back
+        (``config.handback_look``; :mod:`genmos.global2d.handback`), or None."""
+        hb = self.config.handback_look
+        views = getattr(agent, "_views", None)
+        if hb is None or views is None:
+            return None
+        unfound = [
+            t.object_id
+            for t in agent.targets
+            if t.object_id not in self._found and t.object_id not in agent.found()
+        ]
+        if not unfound:
+            return None
+        mass = sum(agent.octree_beliefs[o].dense(agent.level).ravel() for o in unfound)
+        side = agent.grid.side(agent.level)
+        centers = agent.grid.center(np.argwhere(np.ones((side,) * 3, bool)), agent.level)
+        raised = raised_voxels(centers[:, 2], agent.grid.lo[2], hb.min_height)
+        view = handback_view(views.visible, mass, raised, hb.share)
+        if view is None or self._repeats_last_frame(views.poses[view]):
+            return None
+        self.handback_looks += 1
+        return MoveAction(f"g{self._step}-handback", views.poses[view])
 
     def _repeats_last_frame(self, pose: Pose) -> bool:
         """Whether a frame from ``pose`` would be the last folded frame again, which a derived
