@@ -70,19 +70,19 @@ def test_handback_look_is_off_by_default_and_in_bench_hier_only_through_its_cons
     assert replace(hier.config(0, 0, look), handback_look=None) == hier.config(0)
 
 
-def _stay_until_the_hand_back(hs, world, max_steps: int):
+def _stay_until_the_hand_back(hs, lobby, max_steps: int):
     hs.planner = ScriptedPlanner([STAY, FIND])
     hs.update(Observation(START, []))
     request = hs.plan()
     assert isinstance(request, RegionRequest)
-    answer(hs, world, request)
+    answer(hs, lobby, request)
     actions = []
     for _ in range(max_steps):
         action = hs.plan()
         actions.append(action)
         if action.action_id.startswith("g"):
             return actions
-        step(hs, world, action)
+        step(hs, lobby, action)
     raise AssertionError("the local search did not hand back")
 
 
