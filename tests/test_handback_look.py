@@ -50,12 +50,24 @@ def test_handback_view_never_picks_the_current_view_nor_floor_mass():
     assert handback_view(visible, np.zeros(3), raised, 0.01) is None
 
 
+def test_handback_view_takes_only_allowed_views():
+    visible = np.array([[0, 1, 1], [0, 1, 0], [1, 1, 1]], bool)
+    mass, raised = np.array([0.5, 0.3, 0.2]), np.array([False, True, True])
+    assert handback_view(visible, mass, raised, 0.1) == 0
+    assert handback_view(visible, mass, raised, 0.1, np.array([False, True])) == 1
+    assert handback_view(visible, mass, raised, 0.1, np.array([False, False])) is None
+
+
 def test_handback_view_refuses_shapes_that_disagree():
     with pytest.raises(ValueError, match="must agree"):
         handback_view(np.ones((3, 4), bool), np.ones(3), np.ones(3, bool), 0.1)
+    with pytest.raises(ValueError, match="allowed"):
+        handback_view(np.ones((3, 3), bool), np.ones(3), np.ones(3, bool), 0.1, np.ones(3, bool))
 
 
-@pytest.mark.parametrize("bad", [{"share": 0.0}, {"share": 1.5}, {"min_height": -0.1}, {"x": 1}])
+@pytest.mark.parametrize(
+    "bad", [{"share": 0.0}, {"share": 1.5}, {"min_height": -0.1}, {"max_distance": 0.0}, {"x": 1}]
+)
 def test_a_bad_handback_look_is_a_clear_error(bad):
     with pytest.raises(pydantic.ValidationError) as err:
         HandbackLook(**bad)
@@ -116,6 +128,23 @@ def test_the_hierarchy_takes_the_handback_look_at_the_raised_surface_then_plans_
     assert not np.allclose(before, hs.area_belief.normalised("cat"))
     hs.planner = ScriptedPlanner([FIND])
     assert hs.plan().action_id.endswith("find")
+
+
+def test_a_handback_look_is_taken_only_within_max_distance(world):  # noqa: F811
+    from genmos.local3d.config import TargetSpec
+
+    for far in (1e-3, 0.5):
+        look = HandbackLook(share=1e-6, min_height=0.25, max_distance=far)
+        hs = make_search(
+            world,
+            local_max_steps=2,
+            handback_look=look,
+            targets=(TargetSpec("cat", (0.1,) * 3, "support"),),
+        )
+        action = _stay_until_the_hand_back(hs, world, 4)[-1]
+        # the robot's own node's views (a turn in place) are within any distance
+        assert action.action_id.endswith("handback")
+        assert np.linalg.norm(action.viewpoint.position - hs.camera_pose.position) <= far
 
 
 def test_without_handback_look_the_search_hands_back_to_the_global_planner(world):  # noqa: F811

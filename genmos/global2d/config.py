@@ -83,13 +83,17 @@ class HandbackLook(Section):
     """The hand-back look (:mod:`genmos.global2d.handback`): when a local search hands back,
     the robot first takes the frame of its views that sees the most belief over the box's
     raised voxels (``min_height`` over its floor: seats, table tops, boards), if that view
-    sees at least ``share`` of the belief the box still holds."""
+    sees at least ``share`` of the belief the box still holds (and, with ``max_distance``, is
+    that near the robot: a look that costs little)."""
 
     share: float = Field(
         0.02, gt=0, le=1, description="least share of the box's belief the look must see"
     )
     min_height: float = Field(
         0.25, gt=0, description="raised voxels: their centre this far over the box's floor (m)"
+    )
+    max_distance: float | None = Field(
+        None, gt=0, description="only views this near the robot (m; null: any in the box)"
     )
 
 

@@ -332,7 +332,12 @@ class HierarchicalSearch(SearchAgent):
         side = agent.grid.side(agent.level)
         centers = agent.grid.center(np.argwhere(np.ones((side,) * 3, bool)), agent.level)
         raised = raised_voxels(centers[:, 2], agent.grid.lo[2], hb.min_height)
-        view = handback_view(views.visible, mass, raised, hb.share)
+        allowed = None
+        if hb.max_distance is not None:
+            here = self.camera_pose.position
+            near = [np.linalg.norm(p.position - here) <= hb.max_distance for p in views.poses]
+            allowed = np.array(near[:-1], bool)
+        view = handback_view(views.visible, mass, raised, hb.share, allowed)
         if view is None or self._repeats_last_frame(views.poses[view]):
             return None
         self.handback_looks += 1
