@@ -82,6 +82,21 @@ def test_handback_look_is_off_by_default_and_in_bench_hier_only_through_its_cons
     assert replace(hier.config(0, 0, look), handback_look=None) == hier.config(0)
 
 
+def test_the_lobby_trials_take_handback_look_from_its_constant(monkeypatch):
+    made = []
+
+    class Recording(hier.HierarchicalSearch):
+        def __init__(self, cfg, *args, **kwargs):
+            made.append(cfg)
+            super().__init__(cfg, *args, **kwargs)
+
+    look = HandbackLook(share=0.05)
+    monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    monkeypatch.setattr(hier, "HANDBACK_LOOK", look)  # today None: the plumbing is what is tested
+    out = hier.run_trial(0, max_steps=0)
+    assert [c.handback_look for c in made] == [look] and out["handback_looks"] == 0
+
+
 def _stay_until_the_hand_back(hs, lobby, max_steps: int):
     hs.planner = ScriptedPlanner([STAY, FIND])
     hs.update(Observation(START, []))

@@ -273,12 +273,13 @@ class HierarchicalSearch(SearchAgent):
         ):
             ending = self.active
             self.locals.end()
-            t0 = time.perf_counter()
-            look = self._handback_look(ending)
-            self._global_planning_s += time.perf_counter() - t0
-            if look is not None:
-                self._pending, self._pending_level = look, "global"
-                return look
+            if self.config.handback_look is not None:
+                t0 = time.perf_counter()
+                look = self._handback_look(ending)
+                self._global_planning_s += time.perf_counter() - t0
+                if look is not None:
+                    self._pending, self._pending_level = look, "global"
+                    return look
         if self.active is not None:
             self.locals.steps += 1
             action = self.active.plan()
