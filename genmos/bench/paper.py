@@ -70,7 +70,8 @@ SETTINGS = [
     Setting("occupancy-32-pouct-noisy", "occupancy", 32, "pouct", None, noise=NOISY),
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
-PLANNER_OPTIONS = ("reuse_tree", "rollout")  # search options that are PlannerConfig fields
+# search options that are PlannerConfig fields
+PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around")
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -90,7 +91,7 @@ def agent_config(
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
-    the planner's ``reuse_tree`` and ``rollout``, for the greedy and random rows too, whose
+    the planner's ``reuse_tree``, ``rollout`` and ``look_around``, for the greedy and random rows too, whose
     planners ignore them; ``occupancy_above``, the occupancy prior's ``above``, for the rows
     with that prior)."""
     search = search or {}
@@ -334,6 +335,17 @@ def add_search_arguments(parser) -> None:
         help="the occupancy rows' prior counts the N voxels over each occupied one as occupied "
         "(prior param above; default 0, the paper's)",
     )  # fmt: skip
+    bounds = PlannerConfig.model_fields["look_around"].metadata
+    group.add_argument(
+        "--look-around", metavar="K",
+        type=integer(
+            "--look-around",
+            next(m.ge for m in bounds if hasattr(m, "ge")),
+            next(m.le for m in bounds if hasattr(m, "le")),
+        ),
+        help="looks the POUCT planner chains at a node, a turn in place taking the next "
+        "(search.planner.look_around; default 1)",
+    )  # fmt: skip
     group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
@@ -349,6 +361,7 @@ def search_overrides(args) -> dict:
         "reuse_tree": getattr(args, "reuse_tree", None),
         "rollout": getattr(args, "rollout", None),
         "occupancy_above": getattr(args, "occupancy_above", None),
+        "look_around": getattr(args, "look_around", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

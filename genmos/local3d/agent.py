@@ -39,6 +39,7 @@ from genmos.agent import (
 from genmos.geometry import Pose
 from genmos.local3d.config import LocalSearchConfig
 from genmos.local3d.grid import VoxelGrid
+from genmos.local3d.look_around import look_chains
 from genmos.local3d.observation import (
     UNCHANGED,
     Detection,
@@ -436,6 +437,7 @@ class LocalSearchAgent(SearchAgent):
             self.rng,
             look_views=looks,
             last_move=self._last_move,
+            next_looks=self._next_looks(mass, looks),
         )
 
     def _not_refused(self, points: np.ndarray) -> np.ndarray:
@@ -558,6 +560,21 @@ class LocalSearchAgent(SearchAgent):
         centred = row & cone
         self._views.set_find_row(v, centred)
         self._tables.refresh_view(v, self._graph, self._views, self.config.motion)
+
+    def _next_looks(self, mass: np.ndarray, looks: list[int]) -> dict[int, int] | None:
+        """With ``planner.look_around`` > 1, each node's chain of looks after ``looks``
+        (:func:`~genmos.local3d.look_around.look_chains`); else None (one look a node)."""
+        k = self.config.planner.look_around
+        if k == 1:
+            return None
+        return look_chains(
+            self._views.look_matrix,
+            self._views.visible,
+            mass,
+            looks,
+            k,
+            exclude=near_current(self._views),
+        )
 
     def _look_views(self, mass: np.ndarray) -> list[int]:
         """Per node, the view that sees the most of ``mass`` (the unfound targets' belief)."""

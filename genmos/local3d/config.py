@@ -146,6 +146,14 @@ class PlannerConfig(Section):
         description="POUCT keeps its tree between steps: the next plan starts from the branch of "
         "the Move taken and the observation got (its simulations count toward num_sims)",
     )
+    look_around: int = Field(
+        1,
+        ge=1,
+        le=4,
+        description="looks the planner chains at a node: a turn in place after a look there "
+        "takes the node's next look, the best at what the looks before left unseen (1: the "
+        "same look again, today's)",
+    )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
     # weighs what it costs; a short turn in place stays one step. The 3D planner's; the global

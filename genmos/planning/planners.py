@@ -77,6 +77,8 @@ class PlanningContext:
     # the Move the robot took since the last plan (arrived where it was sent), else None: a
     # planner that keeps its tree continues from that Move's branch
     last_move: Move | None = None
+    # per look at a node, the node's next look (``planner.look_around``), else None
+    next_looks: dict[int, int] | None = None
 
 
 class POUCTPlanner:
@@ -148,6 +150,7 @@ class POUCTPlanner:
             rollout_policy=policy,
             show_progress=False,
         )
+        ctx.tables.next_look = ctx.next_looks
         if cfg.implicit_look == "belief":
             ctx.tables.belief_looks = ctx.look_views
         elif cfg.implicit_look != "target":
@@ -162,6 +165,7 @@ class POUCTPlanner:
                 action, sims, seconds = bounded_plan(make_pouct, agent, num_sims, cfg.planning_time)
         finally:
             ctx.tables.belief_looks = None
+            ctx.tables.next_look = None
         if reuse:
             self._kept = (ctx.tables, action, getattr(agent, "tree", None))
         ctx.stats["num_sims"] = sims

@@ -91,6 +91,8 @@ class Tables:
         d = np.linalg.norm(graph.positions[:, None, :] - voxel_centers[None, :, :], axis=2)
         self.node_dist = _rows(d, "d")
         self.belief_looks: list[int] | None = None  # see look_view
+        # per look at a node, the node's next look: a turn in place after it (see look_view)
+        self.next_look: dict[int, int] | None = None
         # a view from which Find is not offered: the robot's, after a Find there found nothing
         # (the planning cone judges voxel centres, the real one the object: at the cone's edge
         # they can disagree, and the planner would Find forever)
@@ -218,7 +220,12 @@ class Tables:
 
     def look_view(self, node: int, state: MosState) -> int:
         """The view at ``node`` facing the nearest unfound target of ``state`` (the paper's
-        implicit Look), or, when ``belief_looks`` is set, the view the robot will really take."""
+        implicit Look), or, when ``belief_looks`` is set, the view the robot will really take;
+        with ``next_look``, a turn in place from one of a node's chained looks takes the next."""
+        if self.next_look is not None and node == self.node_of[state.view]:
+            nxt = self.next_look.get(state.view)
+            if nxt is not None:
+                return nxt
         if self.belief_looks is not None:
             return self.belief_looks[node]
         dist = self.node_dist[node]
