@@ -91,9 +91,9 @@ def agent_config(
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
-    the planner's ``reuse_tree``, ``rollout`` and ``look_around``, for the greedy and random rows too, whose
-    planners ignore them; ``occupancy_above``, the occupancy prior's ``above``, for the rows
-    with that prior)."""
+    the planner's ``reuse_tree``, ``rollout`` and ``look_around``, for the greedy and random
+    rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
+    ``above``, for the rows with that prior)."""
     search = search or {}
     specs = []
     for oid, center in targets.items():
