@@ -160,3 +160,28 @@ def test_bench_paper_takes_look_around_and_leaves_the_rows_alone_without_it():
     for bad in (["--look-around", "0"], ["--look-around", "5"], ["--look-around", "x"]):
         with pytest.raises(SystemExit):
             parser.parse_args(bad)
+
+
+def test_the_agent_hands_the_planner_chains_from_each_nodes_look_only_when_asked():
+    from genmos.agent import Observation
+    from genmos.bench import paper
+    from genmos.local3d.agent import LocalSearchAgent
+
+    setting = paper.BY_NAME["occupancy-16-pouct"]
+    room = paper.make_room(3, paper.CAMERA)
+    pose = paper.start_pose(3, room)
+    contexts = {}
+    for k in (1, 3):
+        config = paper.agent_config(setting, room.targets, 3, search={"look_around": k})
+        agent = LocalSearchAgent(config, room.points, pose)
+        agent.update(Observation(pose, room.detect(pose)))
+        contexts[k] = agent._context()
+    assert contexts[1].next_looks is None
+    ctx = contexts[3]
+    d = len(ctx.views.visible[:-1]) // len(ctx.graph)
+    near = near_current(ctx.views)
+    for node, first in enumerate(ctx.look_views):
+        second = ctx.next_looks.get(first)
+        assert second is not None and second // d == node and not near[second]
+        third = ctx.next_looks.get(second)
+        assert third is None or (third // d == node and third not in (first, second))
