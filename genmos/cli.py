@@ -95,6 +95,23 @@ def _area(text: str) -> float:
     return value
 
 
+def _frame_every(text: str) -> float:
+    """``--frame-every``: seconds of robot time between streamed frames, >= 0."""
+    from genmos.bench.floor import check_frame_every
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    try:
+        return check_frame_every(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--frame-every: expected seconds of robot time >= 0 (0: one frame per action, the "
+            f"default; 1.0: a frame every second of a move), got {text!r}"
+        ) from None
+
+
 def _bench(args) -> int:
     args.seed, count = args.seed
     if count is not None:  # a range of seeds: one trial per seed
@@ -213,6 +230,14 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["prior", "explore"],
         default="prior",
         help="floor: the building known beforehand (prior, default) or only as seen (explore)",
+    )
+    bench.add_argument(
+        "--frame-every",
+        type=_frame_every,
+        default=0.0,
+        metavar="S",
+        help="floor: the camera streams a frame every S s of robot time along each move and "
+        "the robot stops where the detector fires (default 0: one frame per action, at its end)",
     )
     bench.add_argument(
         "--placement",

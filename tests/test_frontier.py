@@ -199,7 +199,7 @@ def test_world_moves_take_the_path_along_the_floor():
     a = yaw_pitch_pose([3.5, 0.6, 1.0], 0.0, 0.3)
     b = yaw_pitch_pose([4.5, 0.6, 1.0], 0.0, 0.3)
     # through the door at y = 1.5..2.5: at least up to the door and back down
-    assert world.floor_path(a.position, b.position) > 2 * (1.5 - 0.6)
+    assert world.floor_length(a.position, b.position) > 2 * (1.5 - 0.6)
     assert world.move(a, b) == pytest.approx(world.length_m / bench_floor.SPEED)
 
 
@@ -270,6 +270,7 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
         "area_m2",
         "planner",
         "map",
+        "frame_every_s",
         "trials",
         "success_rate",
         "total_s",

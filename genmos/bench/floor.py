@@ -16,8 +16,11 @@ The world is simulated here, without pybullet: the detector is ``bench hier``'s 
 cat's centre in the frustum and in line of sight on a 0.05 m map of the floor around it; it
 misses 5% of the time); a move takes its path along the floor (shortest path on the floor's
 0.05 m free raster, at 1.0 m/s) plus its rotation (0.87 rad/s), so a planner gains nothing from
-straight lines through walls; the length and the area covered (cells of 0.3 m in the camera's
-2D field of view) are measured by the world, the same for both planners. The budget is total
+straight lines through walls; with ``frame_every_s`` > 0 the camera streams frames along each
+move (:mod:`genmos.bench.motion`) and the robot stops where its detector fires (see
+:func:`search`), else it takes one frame per action, at its end; the length and the area
+covered (cells of 0.3 m in the camera's 2D field of view) are measured by the world, the same
+for both planners. The budget is total
 system time (planning + belief updates + simulated motion), 600 s at 100 m^2 and 1,200 s at
 400 m^2 (600 s x sqrt(area / 100) in general).
 
@@ -35,6 +38,7 @@ from statistics import mean
 import numpy as np
 
 from genmos.agent import MoveAction, Observation, RegionRequest
+from genmos.bench.motion import move_duration, move_frames
 from genmos.geometry import Box3D, Pose, yaw_pitch_pose
 from genmos.global2d.fov2d import fan_visible, heading
 from genmos.global2d.graph2d import floor_distances
@@ -136,6 +140,7 @@ class FloorWorld:
     cell_size: float = 0.3
     camera: object = None
     _dist: dict = field(default_factory=dict, repr=False)
+    _fine_graph: object = field(default=None, repr=False)  # the fine raster's graph (paths)
 
     def __post_init__(self):
         from genmos.bench import hier
@@ -200,7 +205,7 @@ class FloorWorld:
     def covered_m2(self) -> float:
         return float((self.seen & ~self.region.occluders).sum() * self.cell_size**2)
 
-    def floor_path(self, a: np.ndarray, b: np.ndarray) -> float:
+    def floor_length(self, a: np.ndarray, b: np.ndarray) -> float:
         """Path length (m) from ``a`` to ``b`` (x, y) along the floor; the straight line when
         it is short (within a cell or two) or when either end is off the free floor."""
         straight = float(np.linalg.norm(b[:2] - a[:2]))
@@ -217,12 +222,75 @@ class FloorWorld:
         d = float(self._dist[key][tuple(cells[1])])
         return max(straight, d) if math.isfinite(d) else straight
 
-    def move(self, a: Pose, b: Pose) -> float:
+    def floor_path(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The path (a polyline of (x, y), from ``a`` to ``b``) a move takes along the floor:
+        the straight line when it is on free floor (or short, or an end is off the free floor,
+        as :meth:`floor_length`), else the shortest 8-connected path on the region's fine raster
+        between the two ends' cells (the path :meth:`floor_length` measures)."""
+        a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+        line = np.array([a, b])
+        region = self.region
+        length = self.floor_length(a, b)
+        if region.fine_reachable is None or length <= np.linalg.norm(b - a) + 1e-9:
+            return line
+        free = region.fine_reachable
+        n = max(int(np.ceil(np.linalg.norm(b - a) / (region.fine / 2))), 1)
+        samples = a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
+        if free[tuple(region.fine_pixel(samples).T)].all():
+            return line  # nothing in the way: the robot walks it straight
+        if self._fine_graph is None:
+            from genmos.global2d.graph2d import _grid_graph
+
+            self._fine_graph = _grid_graph(free, region.fine).tocsr()
+        from scipy.sparse.csgraph import dijkstra
+
+        cells, _ = region.cell_of(line)
+        ends = region.fine_pixel(region.centers(cells))
+        src, dst = np.ravel_multi_index(tuple(ends.T), free.shape)
+        _, pred = dijkstra(
+            self._fine_graph,
+            directed=False,
+            indices=int(src),
+            return_predecessors=True,
+            limit=length + 2 * region.fine,
+        )
+        if pred[dst] < 0 and dst != src:
+            return line
+        chain = [int(dst)]
+        while chain[-1] != src:
+            chain.append(int(pred[chain[-1]]))
+        pix = np.array(np.unravel_index(np.array(chain[::-1]), free.shape)).T
+        middle = region.fine_origin + (pix + 0.5) * region.fine
+        return np.vstack([a, middle, b])
+
+    def move_time(self, a: Pose, b: Pose) -> float:
         """Robot time (s) from camera pose ``a`` to ``b``: along the floor, then the turn."""
-        dist = self.floor_path(a.position, b.position)
-        dot = abs(float(np.dot(a.quaternion, b.quaternion)))
-        self.length_m += dist
-        return dist / SPEED + 2 * np.arccos(min(dot, 1.0)) / TURN_SPEED
+        return move_duration(self.floor_length(a.position, b.position), a, b, SPEED, TURN_SPEED)
+
+    def move(self, a: Pose, b: Pose, stop_s: float | None = None) -> float:
+        """Move from camera pose ``a`` to ``b``: the robot time (s) it takes, its length added
+        to :attr:`length_m`; ``stop_s``: the robot stopped that far into the move (its
+        detector fired), charged that time and the share of the length it went."""
+        dist = self.floor_length(a.position, b.position)
+        total = move_duration(dist, a, b, SPEED, TURN_SPEED)
+        if stop_s is None or stop_s >= total:
+            self.length_m += dist
+            return total
+        self.length_m += dist * max(stop_s, 0.0) / total
+        return max(float(stop_s), 0.0)
+
+    def frames(self, a: Pose, b: Pose, every_s: float) -> list[tuple[float, Pose]]:
+        """The streamed frames along the move from ``a`` to ``b`` (robot time since the move
+        started, camera pose), every ``every_s`` strictly before its end
+        (:func:`~genmos.bench.motion.move_frames` on :meth:`floor_path`, charged
+        :meth:`floor_length`); none when ``every_s`` is 0."""
+        if every_s == 0:
+            return []
+        path = self.floor_path(a.position, b.position)
+        length = self.floor_length(a.position, b.position)
+        return move_frames(
+            a, b, path, speed=SPEED, turn_speed=TURN_SPEED, every_s=every_s, length_m=length
+        )
 
 
 # The hierarchical search's policy across rooms (on top of bench hier's configuration): graph
@@ -271,14 +339,36 @@ def check_map(map_mode: str, planners=PLANNERS) -> None:
         raise ValueError(f"--map: expected one of {list(MAPS)}, got {map_mode!r}")
 
 
+def check_frame_every(frame_every_s: float) -> float:
+    """``frame_every_s`` if it is a finite number of seconds >= 0, else a ValueError naming
+    ``--frame-every``."""
+    try:
+        v = float(frame_every_s)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if not (v >= 0 and math.isfinite(v)):
+        raise ValueError(
+            f"--frame-every: expected seconds of robot time >= 0 (0: one frame per action, "
+            f"1.0: a frame every second of a move), got {frame_every_s!r}"
+        )
+    return v
+
+
 def run_trial(
-    area_m2: float, planner: str, map_mode: str, seed: int, max_steps: int = MAX_STEPS
+    area_m2: float,
+    planner: str,
+    map_mode: str,
+    seed: int,
+    max_steps: int = MAX_STEPS,
+    frame_every_s: float = 0.0,
 ) -> dict:
     """One seeded floor search (the floor, the cat's spot and the start drawn by ``seed``);
-    its figures (success, times, length, area covered)."""
+    its figures (success, times, length, area covered). ``frame_every_s``: the camera's frames
+    along each move (see :func:`search`; 0: one frame per action)."""
     import time
 
     check_map(map_mode, [planner])
+    check_frame_every(frame_every_s)
     t0, c0 = time.perf_counter(), time.process_time()
     floor = floor_for_trial(area_m2, seed)
     rng = np.random.default_rng([seed, 11])
@@ -287,12 +377,13 @@ def run_trial(
         floor, bottom + [0.0, 0.0, SIDE / 2 + 1e-3], name, np.random.default_rng([seed, 13])
     )
     agent = make_agent(planner, floor, seed, map_mode)
-    result = search(world, agent, budget_s(area_m2), max_steps)
+    result = search(world, agent, budget_s(area_m2), max_steps, frame_every_s=frame_every_s)
     return {
         "area_m2": float(area_m2),  # as asked (the row's); the floor's own area beside it
         "floor_m2": floor.area_m2,
         "planner": planner,
         "map": map_mode,
+        "frame_every_s": float(frame_every_s),
         "seed": seed,
         **result,
         "wall_s": time.perf_counter() - t0,
@@ -302,11 +393,24 @@ def run_trial(
 
 
 def search(
-    world: FloorWorld, agent, budget: float, max_steps: int = MAX_STEPS, *, poses: bool = False
+    world: FloorWorld,
+    agent,
+    budget: float,
+    max_steps: int = MAX_STEPS,
+    *,
+    poses: bool = False,
+    frame_every_s: float = 0.0,
 ) -> dict:
     """Drive ``agent`` in ``world`` until the cat is declared, the budget (s of total system
     time) or ``max_steps`` is spent, or (frontier) nothing is left to explore; ``poses``: the
-    result lists the camera poses moved to, too."""
+    result lists the camera poses moved to (or stopped at), too.
+
+    ``frame_every_s`` > 0: the camera streams a frame every that many seconds of robot time
+    along each move (:meth:`FloorWorld.frames`), each seen, detected and reported to the agent
+    as partial feedback (``action_finished=False``, the robot time since the frame before); a
+    frame in which the detector fires stops the robot there: it finishes the move at that pose,
+    charged the time up to it. 0: one frame per action, at its end."""
+    check_frame_every(frame_every_s)
     floor, pose = world.floor, world.floor.start
     explore = getattr(agent, "explore", False)
 
@@ -344,12 +448,37 @@ def search(
             agent.update(Observation(pose, point_cloud=inside, action_id=action.action_id))
             continue
         elapsed = 0.0
+        finished = False
         if isinstance(action, MoveAction):
-            elapsed = world.move(pose, action.viewpoint)
-            pose = action.viewpoint
+            # the camera streams frames on the way; the detector firing stops the robot there
+            before = 0.0
+            for t, at in world.frames(pose, action.viewpoint, frame_every_s):
+                world.look(at)
+                dets = world.detect(at)
+                if dets:
+                    elapsed = world.move(pose, action.viewpoint, stop_s=t) - before
+                    pose, finished = at, True
+                    break
+                agent.update(
+                    Observation(
+                        at,
+                        dets,
+                        cloud(at),
+                        action_id=action.action_id,
+                        action_finished=False,
+                        elapsed_s=t - before,
+                    )
+                )
+                before = t
+            if not finished:
+                elapsed = world.move(pose, action.viewpoint) - before
+                pose = action.viewpoint
+                world.look(pose)
+                dets = world.detect(pose)
             path.append(pose.as_list())
-        world.look(pose)
-        dets = world.detect(pose)
+        else:
+            world.look(pose)
+            dets = world.detect(pose)
         agent.update(
             Observation(pose, dets, cloud(pose), action_id=action.action_id, elapsed_s=elapsed)
         )
@@ -370,24 +499,26 @@ def search(
 
 
 def summarise(results: list[dict]) -> list[dict]:
-    """One row per (area, planner, map), in the order first met: means over its trials."""
+    """One row per (area, planner, map, frame period), in the order first met: means over its
+    trials."""
+
+    def key(r: dict) -> tuple:
+        return r["area_m2"], r["planner"], r["map"], r.get("frame_every_s", 0.0)
+
     keys = []
     for r in results:
-        k = (r["area_m2"], r["planner"], r["map"])
-        if k not in keys:
-            keys.append(k)
+        if key(r) not in keys:
+            keys.append(key(r))
     rows = []
-    for area, planner, map_mode in keys:
-        rs = [
-            r
-            for r in results
-            if (r["area_m2"], r["planner"], r["map"]) == (area, planner, map_mode)
-        ]
+    for k in keys:
+        area, planner, map_mode, every = k
+        rs = [r for r in results if key(r) == k]
         rows.append(
             {
                 "area_m2": area,
                 "planner": planner,
                 "map": map_mode,
+                "frame_every_s": every,
                 "trials": len(rs),
                 "success_rate": mean(bool(r["success"]) for r in rs),
                 **{
@@ -418,20 +549,22 @@ def run(
     address: str | None = None,
     max_steps: int = MAX_STEPS,
     progress: bool = False,
+    frame_every_s: float = 0.0,
 ) -> dict:
     """Every (area, planner) with ``trials`` seeded trials (trial i: seed + i, the same floors
     and cats for every planner) through the executor: the rows, every trial and the run's
-    execution facts."""
+    execution facts. ``frame_every_s``: the camera's frames along each move (:func:`search`)."""
     from genmos.bench.executor import run_trials
 
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"--planner: unknown planner {p!r}; choose from {list(PLANNERS)}")
     check_map(map_mode, planners)
+    frame_every_s = check_frame_every(frame_every_s)
     for a in areas:
         check_area(a)
     jobs = [
-        (float(a), p, map_mode, seed + i, max_steps)
+        (float(a), p, map_mode, seed + i, max_steps, frame_every_s)
         for a in areas
         for p in planners
         for i in range(trials)
@@ -448,6 +581,7 @@ def run(
                 "planner": o.args[1],
                 "map": o.args[2],
                 "seed": o.args[3],
+                "frame_every_s": o.args[5],
                 **(o.value or {}),
                 "error": o.error,
                 "meta": o.meta,
@@ -468,7 +602,9 @@ def speed_ratios(rows: list[dict]) -> dict[float, float]:
         other = [
             f
             for f in rows
-            if f["planner"] == "frontier" and (f["area_m2"], f["map"]) == (r["area_m2"], r["map"])
+            if f["planner"] == "frontier"
+            and (f["area_m2"], f["map"], f.get("frame_every_s", 0.0))
+            == (r["area_m2"], r["map"], r.get("frame_every_s", 0.0))
         ]
         key = "total_s_failed_at_budget"
         if other and r[key] > 0:
@@ -495,13 +631,20 @@ def main(args) -> int:
             workers=args.workers,
             address=args.ray,
             progress=True,
+            frame_every_s=getattr(args, "frame_every", 0.0),
         )
     except ValueError as exc:
         console.print(f"genmos bench floor: {exc}")
         return 2
-    t = Table(title=f"genmos bench floor: one cat, map {args.map}, budget 600 s x sqrt(area/100)")
-    for col in ("m^2", "planner", "n", "success", "target", "total s", "length m", "plan s"):
+    every = getattr(args, "frame_every", 0.0)
+    frames = f"a frame every {every:g} s of a move" if every > 0 else "one frame per action"
+    t = Table(
+        title=f"genmos bench floor: one cat, map {args.map}, {frames}, "
+        "budget 600 s x sqrt(area/100)"
+    )
+    for col in ("m^2", "planner", "frames s", "n", "success", "target", "total s", "length m"):
         t.add_column(col, justify="left" if col == "planner" else "right")
+    t.add_column("plan s", justify="right")
     t.add_column("seen m^2", justify="right")
     t.add_column("wall s", justify="right")
     t.add_column("cpu s", justify="right")
@@ -510,6 +653,7 @@ def main(args) -> int:
         t.add_row(
             f"{r['area_m2']:.0f}",
             r["planner"],
+            f"{r['frame_every_s']:g}" if r.get("frame_every_s") else "end",
             str(r["trials"]),
             f"{r['success_rate']:.0%}",
             f">= {goal:.0%}" if goal is not None and r["map"] == "prior" else "",

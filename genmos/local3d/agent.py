@@ -350,10 +350,12 @@ class LocalSearchAgent(SearchAgent):
             and observation.action_id is not None
             and np.linalg.norm(pose.position - self._pending.viewpoint.position) > REFUSED_M
         ):
-            # The robot could not get there: never plan that viewpoint again.
-            self._refused.append(self._pending.viewpoint.position.copy())
-            self._blocked_nodes.add(self._pending_node)
-            self._last_move = None
+            self._last_move = None  # it did not arrive: no planned branch continues from here
+            if not any(d.object_id in unfound for d in observation.detections):
+                # The robot could not get there: never plan that viewpoint again. (A move
+                # that ends early on a detection was stopped by its detector, not refused.)
+                self._refused.append(self._pending.viewpoint.position.copy())
+                self._blocked_nodes.add(self._pending_node)
         if observation.action_finished and observation.action_id is not None:
             self._pending = None
         return report
