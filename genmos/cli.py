@@ -234,10 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--frame-every",
         type=_frame_every,
-        default=0.0,
+        default=None,
         metavar="S",
         help="floor: the camera streams a frame every S s of robot time along each move and "
-        "the robot stops where the detector fires (default 0: one frame per action, at its end)",
+        "the robot stops where the detector fires (default 1; 0: one frame per action, at its "
+        "end)",
     )
     bench.add_argument(
         "--placement",

@@ -279,10 +279,17 @@ def test_frame_every_errors_name_the_option(text, capsys):
     assert "--frame-every" in err and "expected seconds" in err and "Traceback" not in err
 
 
-def test_frame_every_parses_and_defaults_to_off():
+def test_frame_every_parses_and_defaults_to_the_bench_period():
+    import inspect
+
     from genmos.cli import build_parser
 
-    assert build_parser().parse_args(["bench", "floor"]).frame_every == 0.0
+    assert build_parser().parse_args(["bench", "floor"]).frame_every is None  # the bench's
+    assert bench_floor.FRAME_EVERY_S == 1.0
+    for fn in (bench_floor.run, bench_floor.run_trial):
+        default = inspect.signature(fn).parameters["frame_every_s"].default
+        assert default == bench_floor.FRAME_EVERY_S
+    assert build_parser().parse_args(["bench", "floor", "--frame-every", "0"]).frame_every == 0.0
     assert build_parser().parse_args(["bench", "floor", "--frame-every", "0.5"]).frame_every == 0.5
     with pytest.raises(ValueError, match="--frame-every"):
         bench_floor.run(frame_every_s=-1.0, trials=0)

@@ -56,6 +56,11 @@ MISS = 0.05  # the detector misses a visible cat this often
 SPEED, TURN_SPEED = 1.0, 0.87
 # the issue's targets (prior map): success at 100 / 400 m^2
 TARGET_SUCCESS = {100.0: 0.9, 400.0: 0.8}
+# The robot's camera streams a frame every this many seconds of robot time along each move and
+# the robot stops where its detector fires (both planners alike; 0: one frame per action, at its
+# end). A robot walking a building sees on its way, as the frontier baseline's definition says
+# ("detect the target on the way"); ``--frame-every`` sets it per run.
+FRAME_EVERY_S = 1.0
 
 
 def check_area(area_m2: float) -> float:
@@ -360,7 +365,7 @@ def run_trial(
     map_mode: str,
     seed: int,
     max_steps: int = MAX_STEPS,
-    frame_every_s: float = 0.0,
+    frame_every_s: float = FRAME_EVERY_S,
 ) -> dict:
     """One seeded floor search (the floor, the cat's spot and the start drawn by ``seed``);
     its figures (success, times, length, area covered). ``frame_every_s``: the camera's frames
@@ -549,7 +554,7 @@ def run(
     address: str | None = None,
     max_steps: int = MAX_STEPS,
     progress: bool = False,
-    frame_every_s: float = 0.0,
+    frame_every_s: float = FRAME_EVERY_S,
 ) -> dict:
     """Every (area, planner) with ``trials`` seeded trials (trial i: seed + i, the same floors
     and cats for every planner) through the executor: the rows, every trial and the run's
@@ -621,6 +626,8 @@ def main(args) -> int:
     console = Console()
     areas = args.area or list(AREAS)
     planners = args.planner or list(PLANNERS)
+    every = getattr(args, "frame_every", None)
+    every = FRAME_EVERY_S if every is None else every
     try:
         result = run(
             areas,
@@ -631,12 +638,11 @@ def main(args) -> int:
             workers=args.workers,
             address=args.ray,
             progress=True,
-            frame_every_s=getattr(args, "frame_every", 0.0),
+            frame_every_s=every,
         )
     except ValueError as exc:
         console.print(f"genmos bench floor: {exc}")
         return 2
-    every = getattr(args, "frame_every", 0.0)
     frames = f"a frame every {every:g} s of a move" if every > 0 else "one frame per action"
     t = Table(
         title=f"genmos bench floor: one cat, map {args.map}, {frames}, "
