@@ -267,3 +267,52 @@ def test_visible_scoring_puts_the_best_node_where_it_sees_over_the_shelf(occupan
     with pytest.raises(ValueError, match="score_by"):
         bad = ViewGraphConfig(score_by="closest")
         sample_view_graph(GRID, occupancy, [belief], ROBOT, bad, np.random.default_rng(0))
+
+
+def _low_belief():
+    """All the mass on the floor in a corner: low candidates see it best."""
+    belief = region_belief(region_mask(GRID))
+    belief.set_values(0, np.array([[x, y, 0] for x in range(24, 31) for y in range(24, 31)]), 1e9)
+    return [belief]
+
+
+@pytest.mark.parametrize("wanted", [4, 7, 9])
+def test_high_nodes_keeps_that_many_nodes_at_the_height(occupancy, wanted):
+    """view_graph.high_nodes: at least that many nodes at or above high_min_height, where the
+    nodes as scored (low ones see the floor mass) have fewer; the others are today's picks."""
+    low = ROBOT * [1, 1, 0.4]  # the robot itself below the height
+    plain = sample_view_graph(GRID, occupancy, _low_belief(), low, CONFIG, np.random.default_rng(3))
+    cfg = CONFIG.model_copy(update={"high_nodes": wanted, "high_min_height": 0.9})
+    graph = sample_view_graph(GRID, occupancy, _low_belief(), low, cfg, np.random.default_rng(3))
+    assert (plain.positions[:, 2] >= 0.9).sum() < wanted  # the lever has work to do
+    assert (graph.positions[:, 2] >= 0.9).sum() >= wanted
+    assert len(graph) == len(plain)
+    kept = len(graph) - wanted  # the first picks are the scored ones, in the same order
+    np.testing.assert_array_equal(graph.positions[:kept], plain.positions[:kept])
+    check_structure(graph, cfg.degree)
+
+
+def test_high_nodes_default_leaves_the_graph_unchanged(occupancy):
+    """high_nodes 0 (the default): high_min_height is not read, the graph is today's."""
+    a = sample_view_graph(GRID, occupancy, _low_belief(), ROBOT, CONFIG, np.random.default_rng(5))
+    cfg = CONFIG.model_copy(update={"high_min_height": 1.1})
+    b = sample_view_graph(GRID, occupancy, _low_belief(), ROBOT, cfg, np.random.default_rng(5))
+    assert ViewGraphConfig().high_nodes == 0
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.neighbors == b.neighbors
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"high_nodes": 11}, "high_nodes"),
+        ({"high_nodes": -1}, "high_nodes"),
+        ({"high_nodes": 2, "high_min_height": 1.3}, "high_min_height"),
+        ({"high_nodes": 2, "high_min_height": 0.1}, "high_min_height"),
+    ],
+)
+def test_bad_high_nodes_are_clear_errors(kwargs, field):
+    import pydantic
+
+    with pytest.raises(pydantic.ValidationError, match=field):
+        ViewGraphConfig(**kwargs)

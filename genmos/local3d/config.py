@@ -100,6 +100,33 @@ class ViewGraphConfig(Section):
         le=4,
         description="nodes added to each resampled graph to see the belief peak no view sees",
     )
+    # At least this many nodes (the robot's own included) at or above high_min_height: nodes
+    # are picked by the mass they see, which favours low ones (floor under furniture), and a
+    # camera below a table top cannot see what lies on it. 0: the nodes as scored.
+    high_nodes: int = Field(
+        0, ge=0, description="nodes kept at or above high_min_height (0: as scored)"
+    )
+    high_min_height: float = Field(
+        0.7, ge=0, description="camera height (m) a node must reach to count for high_nodes"
+    )
+
+    @model_validator(mode="after")
+    def _check_high_nodes(self) -> ViewGraphConfig:
+        if self.high_nodes > self.num_nodes:
+            raise FieldProblem(
+                ("high_nodes",),
+                f"high_nodes {self.high_nodes} is more than num_nodes {self.num_nodes}: lower high_nodes "
+                "or raise num_nodes",
+            )
+        if self.high_nodes and not (
+            self.height_range[0] <= self.high_min_height < self.height_range[1]
+        ):
+            raise FieldProblem(
+                ("high_min_height",),
+                f"high_min_height {self.high_min_height} m is outside height_range {tuple(self.height_range)}: "
+                "no candidate could be high; pick a height in it",
+            )
+        return self
 
 
 class PlannerConfig(Section):

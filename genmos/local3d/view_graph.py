@@ -164,12 +164,18 @@ def sample_view_graph(
 
     chosen = [np.asarray(robot_position, dtype=float)]
     order = np.argsort(-scores, kind="stable")
+    high = int(chosen[0][2] >= config.high_min_height)
     for i in order:
         if len(chosen) >= config.num_nodes:
             break
         p = cand[i]
+        is_high = p[2] >= config.high_min_height
+        # the last free slots are kept for high nodes until view_graph.high_nodes are in
+        if not is_high and config.num_nodes - len(chosen) <= config.high_nodes - high:
+            continue
         if min(np.linalg.norm(p - c) for c in chosen) >= config.min_separation:
             chosen.append(p)
+            high += int(is_high)
     positions = np.array(chosen)
     return connect(positions, config.degree, occupancy, free)
 
