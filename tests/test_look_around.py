@@ -30,14 +30,16 @@ def scene() -> Scene:
     return Scene()
 
 
-def brute_chains(visible, weights, mass, first, k, exclude):
-    """The greedy chains by definition: every view of the node scored densely, one at a time."""
+def brute_chains(visible, weights, mass, first, k, exclude, share=0.0):
+    """The greedy chains by definition: every view of the node scored densely, one at a time;
+    a next look below ``share`` of the first look's score ends the chain."""
     n_nodes = len(first)
     d = len(visible) // n_nodes
     out = {}
     for n in range(n_nodes):
         seen = np.zeros(visible.shape[1], bool)
         chain = [first[n]]
+        floor = share * float((weights[first[n]] * mass).sum())
         while len(chain) < k:
             seen |= visible[chain[-1]]
             left = np.where(seen, 0.0, mass)
@@ -48,7 +50,7 @@ def brute_chains(visible, weights, mass, first, k, exclude):
                 score = float((weights[v] * left).sum())
                 if score > best_score:  # the first of equal scores, as np.argmax
                     best, best_score = v, score
-            if best is None:
+            if best is None or best_score < floor:
                 break
             out[chain[-1]] = best
             chain.append(best)
@@ -70,6 +72,18 @@ def test_chains_match_the_greedy_definition(seed):
             scipy.sparse.csr_matrix(weights), visible, mass, first, k, exclude=exclude
         )
         assert got == brute_chains(visible, weights, mass, first, k, exclude)
+        for share in (0.2, 0.5, 1.0):
+            shared = look_chains(
+                scipy.sparse.csr_matrix(weights),
+                visible,
+                mass,
+                first,
+                k,
+                exclude=exclude,
+                min_share=share,
+            )
+            assert shared == brute_chains(visible, weights, mass, first, k, exclude, share)
+            assert set(shared.items()) <= set(got.items())  # a share only cuts chains short
         for look, nxt in got.items():
             assert look // d == nxt // d  # the chain stays at its node
             assert not exclude[nxt] and nxt != look
@@ -85,6 +99,19 @@ def test_one_look_is_no_chain_and_a_chain_ends_when_nothing_is_left():
     assert look_chains(m, visible, np.array([0.5, 0.5, 0.0]), [2], 3) == {2: 0}
     with pytest.raises(ValueError, match="look_around"):
         look_chains(m, visible, mass, [0], 0)
+
+
+def test_a_share_drops_a_next_look_that_sees_less_than_that_of_the_first():
+    # one node, 3 views: view 0 sees 0.6 of the mass, view 1 the next 0.3, view 2 the last 0.1
+    visible = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1]], bool)
+    m = scipy.sparse.csr_matrix(visible.astype(float))
+    mass = np.array([0.6, 0.3, 0.1])
+    assert look_chains(m, visible, mass, [0], 3) == {0: 1, 1: 2}
+    assert look_chains(m, visible, mass, [0], 3, min_share=0.5) == {0: 1}  # 0.3 >= 0.3
+    assert look_chains(m, visible, mass, [0], 3, min_share=0.51) == {}
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="look_around_share"):
+            look_chains(m, visible, mass, [0], 3, min_share=bad)
 
 
 def test_a_turn_in_place_takes_the_next_look_of_the_chain(scene):
@@ -141,6 +168,11 @@ def test_config_defaults_to_one_look_and_names_the_field_when_wrong():
     for bad in (0, 5, "2", 2.0):
         with pytest.raises(ValueError, match="look_around"):
             PlannerConfig(look_around=bad)
+    assert PlannerConfig().look_around_share == 0.0
+    assert PlannerConfig(look_around_share=0.5).look_around_share == 0.5
+    for bad in (-0.1, 1.5, "half"):
+        with pytest.raises(ValueError, match="look_around_share"):
+            PlannerConfig(look_around_share=bad)
 
 
 def test_bench_paper_takes_look_around_and_leaves_the_rows_alone_without_it():
@@ -158,6 +190,18 @@ def test_bench_paper_takes_look_around_and_leaves_the_rows_alone_without_it():
         assert on.planner.look_around == 2 and off.planner.look_around == 1
         assert dataclasses.replace(on, planner=off.planner) == off
     for bad in (["--look-around", "0"], ["--look-around", "5"], ["--look-around", "x"]):
+        with pytest.raises(SystemExit):
+            parser.parse_args(bad)
+    args = parser.parse_args(["--look-around", "3", "--look-around-share", "0.5"])
+    search = paper.search_overrides(args)
+    assert search == {"look_around": 3, "look_around_share": 0.5}
+    on = paper.agent_config(paper.BY_NAME["occupancy-32-pouct"], targets, 1, search=search)
+    assert on.planner.look_around_share == 0.5
+    for bad in (
+        ["--look-around-share", "-1"],
+        ["--look-around-share", "2"],
+        ["--look-around-share", "x"],
+    ):
         with pytest.raises(SystemExit):
             parser.parse_args(bad)
 

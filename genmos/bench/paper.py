@@ -71,7 +71,7 @@ SETTINGS = [
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
 # search options that are PlannerConfig fields
-PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around")
+PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around", "look_around_share")
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -91,7 +91,7 @@ def agent_config(
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
-    the planner's ``reuse_tree``, ``rollout`` and ``look_around``, for the greedy and random
+    the planner's ``reuse_tree``, ``rollout``, ``look_around`` and ``look_around_share``, for the greedy and random
     rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
     ``above``, for the rows with that prior)."""
     search = search or {}
@@ -346,6 +346,24 @@ def add_search_arguments(parser) -> None:
         help="looks the POUCT planner chains at a node, a turn in place taking the next "
         "(search.planner.look_around; default 1)",
     )  # fmt: skip
+
+    def share(text):
+        """An argparse type for --look-around-share: a share from 0 to 1."""
+        try:
+            v = float(text)
+        except ValueError:
+            v = -1.0
+        if not 0.0 <= v <= 1.0:
+            raise argparse.ArgumentTypeError(
+                f"--look-around-share: expected a share from 0 to 1, got {text!r}"
+            )
+        return v
+
+    group.add_argument(
+        "--look-around-share", type=share, metavar="S",
+        help="with --look-around, a chained look is kept only if it sees S of what the node's "
+        "first look sees (search.planner.look_around_share; default 0)",
+    )  # fmt: skip
     group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
@@ -362,6 +380,7 @@ def search_overrides(args) -> dict:
         "rollout": getattr(args, "rollout", None),
         "occupancy_above": getattr(args, "occupancy_above", None),
         "look_around": getattr(args, "look_around", None),
+        "look_around_share": getattr(args, "look_around_share", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

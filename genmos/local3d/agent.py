@@ -576,6 +576,7 @@ class LocalSearchAgent(SearchAgent):
             looks,
             k,
             exclude=near_current(self._views),
+            min_share=self.config.planner.look_around_share,
         )
 
     def _look_views(self, mass: np.ndarray) -> list[int]:

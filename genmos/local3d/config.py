@@ -154,6 +154,13 @@ class PlannerConfig(Section):
         "takes the node's next look, the best at what the looks before left unseen (1: the "
         "same look again, today's)",
     )
+    look_around_share: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="with look_around > 1, a chained look is kept only if it sees at least this "
+        "share of the belief mass the node's first look sees (0: every look that adds mass)",
+    )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
     # weighs what it costs; a short turn in place stays one step. The 3D planner's; the global

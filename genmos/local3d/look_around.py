@@ -23,15 +23,21 @@ def look_chains(
     first: list[int],
     n_looks: int,
     exclude: np.ndarray | None = None,
+    min_share: float = 0.0,
 ) -> dict[int, int]:
     """Per node, ``n_looks`` looks chained greedily: ``first[n]`` (the node's first look),
     then each time the node's view with the highest ``look_matrix`` score of the mass no look
     before it saw (``visible``: bool rows of the node views over the voxels). Views where
     ``exclude`` is set (one per node view), or already in the chain, are not chosen; a look
-    that would add no mass ends the node's chain. Returns {look: the next look}."""
+    that would add no mass ends the node's chain, and so does one whose score is below
+    ``min_share`` times the first look's (a turn that sees little of what the node's own look
+    saw is not worth chaining: it makes every node worth lingering at). Returns {look: the
+    next look}."""
     n_nodes = len(first)
     if n_looks < 1:
         raise ValueError(f"look_around: expected at least 1 look, got {n_looks}")
+    if not 0.0 <= min_share <= 1.0:
+        raise ValueError(f"look_around_share: expected a share in [0, 1], got {min_share}")
     if n_nodes == 0 or n_looks == 1:
         return {}
     d = look_matrix.shape[0] // n_nodes
@@ -44,13 +50,14 @@ def look_chains(
             taken |= np.asarray(exclude[block], bool)
         residual = mass.copy()
         look = first[n]
+        floor = min_share * float(np.asarray(look_matrix[look] @ mass).ravel()[0])
         for _ in range(n_looks - 1):
             taken[look - n * d] = True
             residual[np.asarray(visible[look], bool)] = 0.0
             scores = np.asarray(look_matrix[block] @ residual, dtype=float).ravel()
             scores[taken] = -np.inf
             nxt = int(np.argmax(scores))
-            if not scores[nxt] > 0:
+            if not scores[nxt] > 0 or scores[nxt] < floor:
                 break
             chains[look] = n * d + nxt
             look = n * d + nxt
