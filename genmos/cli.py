@@ -95,6 +95,23 @@ def _area(text: str) -> float:
     return value
 
 
+def _camera_option(name: str):
+    """An argparse type for ``--camera-far`` / ``--camera-fov``: checked by the floor bench's
+    camera (:func:`genmos.bench.floor.floor_camera`), its error naming the option."""
+
+    def parse(text: str) -> float:
+        from genmos.bench.floor import floor_camera
+
+        try:
+            camera = floor_camera(**{name: text})
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return float(getattr(camera, name))
+
+    parse.__name__ = f"--camera-{name}"
+    return parse
+
+
 def _frame_every(text: str) -> float:
     """``--frame-every``: seconds of robot time between streamed frames, >= 0."""
     from genmos.bench.floor import check_frame_every
@@ -239,6 +256,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="floor: the camera streams a frame every S s of robot time along each move and "
         "the robot stops where the detector fires (default 1; 0: one frame per action, at its "
         "end)",
+    )
+    bench.add_argument(
+        "--camera-far",
+        type=_camera_option("far"),
+        default=None,
+        metavar="M",
+        help="floor: the camera's range in m, for the detector, the coverage and both planners "
+        "(default 1.5, the hand camera of bench hier)",
+    )
+    bench.add_argument(
+        "--camera-fov",
+        type=_camera_option("fov"),
+        default=None,
+        metavar="DEG",
+        help="floor: the camera's vertical field of view in degrees (default 53, the hand "
+        "camera; the aspect stays 0.7)",
     )
     bench.add_argument(
         "--placement",

@@ -61,6 +61,56 @@ TARGET_SUCCESS = {100.0: 0.9, 400.0: 0.8}
 # end). A robot walking a building sees on its way, as the frontier baseline's definition says
 # ("detect the target on the way"); ``--frame-every`` sets it per run.
 FRAME_EVERY_S = 1.0
+# The camera (``--camera-far``, ``--camera-fov``): bench hier's (Spot's hand camera, 53 deg,
+# 0.2-1.5 m) unless a run sets its range or vertical field of view; the aspect and near stay.
+# The largest range and the field of view allowed: the detector's map around the cat
+# (:func:`detector_cells`) must hold every pose from which the camera could see it.
+CAMERA_FAR_MAX_M = 4.0
+CAMERA_FOV_RANGE_DEG = (20.0, 80.0)
+DETECTOR_VOXEL_M = 0.05
+
+
+def _number(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def floor_camera(far: float | None = None, fov: float | None = None):
+    """The floor search's camera: ``bench hier``'s with range ``far`` (m) and vertical field of
+    view ``fov`` (deg) if given; a ValueError naming ``--camera-far`` / ``--camera-fov`` unless
+    near < far <= :data:`CAMERA_FAR_MAX_M` and fov lies in :data:`CAMERA_FOV_RANGE_DEG`."""
+    from genmos.bench import hier
+
+    base = hier.CAMERA
+    f = base.far if far is None else _number(far)
+    if not (base.near < f <= CAMERA_FAR_MAX_M):
+        raise ValueError(
+            f"--camera-far: expected metres in ({base.near:g}, {CAMERA_FAR_MAX_M:g}] (beyond the "
+            f"near plane, {base.near:g} m; default {base.far:g}, the hand camera), got {far!r}"
+        )
+    v = base.fov if fov is None else _number(fov)
+    lo, hi = CAMERA_FOV_RANGE_DEG
+    if not (lo <= v <= hi):
+        raise ValueError(
+            f"--camera-fov: expected vertical degrees in [{lo:g}, {hi:g}] (default {base.fov:g}, "
+            f"the hand camera), got {fov!r}"
+        )
+    return replace(base, far=f, fov=v)
+
+
+def camera_reach(camera) -> float:
+    """The farthest a point in ``camera``'s frustum lies from it (m): the far plane's corner."""
+    return float(camera.far * math.sqrt(1.0 + camera.tan_h**2 + camera.tan_v**2))
+
+
+def detector_cells(camera) -> int:
+    """Voxels a side of the detector's map around the cat (0.05 m voxels, a power of two): the
+    cube reaches at least :func:`camera_reach` + 0.1 m from the cat each way, so every camera
+    pose that could see the cat lies inside it and every line of sight is on the map."""
+    need = 2.0 * (camera_reach(camera) + 0.1) / DETECTOR_VOXEL_M
+    return max(128, 1 << math.ceil(math.log2(need)))
 
 
 def check_area(area_m2: float) -> float:
@@ -102,7 +152,7 @@ def floor_for_trial(area_m2: float, seed: int) -> Floor:
 
 def scenario_boxes(scenario, top: float) -> list:
     """The boxes of a scenario (floor slab, walls around its area and inside it, furniture),
-    cut at height ``top`` (nothing above it matters to a camera at 1 m that sees 1.5 m)."""
+    cut at height ``top`` (the search region's top and a margin: the cat lies below it)."""
     x0, y0, x1, y1 = scenario.area
     t, h = scenario.wall_thickness, min(scenario.wall_height, top)
     boxes = [((x0 - t, y0 - t, -0.05), (x1 + t, y1 + t, 0.0))]
@@ -152,11 +202,13 @@ class FloorWorld:
 
         self.camera = self.camera or hier.CAMERA
         pts = self.floor.points
-        # the detector's map: 0.05 m voxels in a 6.4 m cube around the cat (the camera sees
-        # 1.5 m at most, so every view that could see it lies inside)
-        lo = self.target - [3.2, 3.2, self.target[2] + 0.1]
-        self.grid = VoxelGrid(tuple(lo), 0.05, 128)
-        near = np.all((pts >= lo) & (pts < lo + 6.4), axis=1)
+        # the detector's map: 0.05 m voxels in a cube around the cat (6.4 m for the hand
+        # camera) that holds every view that could see it (detector_cells)
+        n = detector_cells(self.camera)
+        half = n * DETECTOR_VOXEL_M / 2
+        lo = self.target - [half, half, self.target[2] + 0.1]
+        self.grid = VoxelGrid(tuple(lo), DETECTOR_VOXEL_M, n)
+        near = np.all((pts >= lo) & (pts < lo + n * DETECTOR_VOXEL_M), axis=1)
         self.occupancy = OccupancyOctree(self.grid)
         self.occupancy.add_points(pts[near])
         lo2, hi2 = self.floor.area
@@ -313,14 +365,18 @@ def floor_policy(cfg):
     return replace(cfg, graph=graph, local_leave_share=LEAVE_SHARE)
 
 
-def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior"):
+def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior", camera=None):
     """The search agent of ``planner`` (pouct | frontier) for ``floor``: given the floor's
-    point cloud (``map_mode`` prior), or only its bounds and what it observes (explore)."""
+    point cloud (``map_mode`` prior), or only its bounds and what it observes (explore);
+    ``camera``: its camera at every level (local searches, the global level, frontier; None:
+    ``bench hier``'s)."""
     check_map(map_mode, [planner])
     from genmos.bench import hier
     from genmos.local3d.config import PlannerConfig
 
     cfg = replace(hier.config(seed), area_box=floor.area)
+    if camera is not None:
+        cfg = replace(cfg, local=replace(cfg.local, camera=camera))
     if planner == "pouct":
         cfg = floor_policy(cfg)
         from genmos.global2d.hierarchy import HierarchicalSearch
@@ -366,22 +422,31 @@ def run_trial(
     seed: int,
     max_steps: int = MAX_STEPS,
     frame_every_s: float = FRAME_EVERY_S,
+    camera_far: float | None = None,
+    camera_fov: float | None = None,
 ) -> dict:
     """One seeded floor search (the floor, the cat's spot and the start drawn by ``seed``);
     its figures (success, times, length, area covered). ``frame_every_s``: the camera's frames
-    along each move (see :func:`search`; 0: one frame per action)."""
+    along each move (see :func:`search`; 0: one frame per action); ``camera_far``,
+    ``camera_fov``: the camera's range and field of view (:func:`floor_camera`), the same for
+    the world's detector and coverage and for the agent."""
     import time
 
     check_map(map_mode, [planner])
     check_frame_every(frame_every_s)
+    camera = floor_camera(camera_far, camera_fov)
     t0, c0 = time.perf_counter(), time.process_time()
     floor = floor_for_trial(area_m2, seed)
     rng = np.random.default_rng([seed, 11])
     name, bottom = floor.spots[int(rng.integers(len(floor.spots)))]
     world = FloorWorld(
-        floor, bottom + [0.0, 0.0, SIDE / 2 + 1e-3], name, np.random.default_rng([seed, 13])
+        floor,
+        bottom + [0.0, 0.0, SIDE / 2 + 1e-3],
+        name,
+        np.random.default_rng([seed, 13]),
+        camera=camera,
     )
-    agent = make_agent(planner, floor, seed, map_mode)
+    agent = make_agent(planner, floor, seed, map_mode, camera)
     result = search(world, agent, budget_s(area_m2), max_steps, frame_every_s=frame_every_s)
     return {
         "area_m2": float(area_m2),  # as asked (the row's); the floor's own area beside it
@@ -389,6 +454,8 @@ def run_trial(
         "planner": planner,
         "map": map_mode,
         "frame_every_s": float(frame_every_s),
+        "camera_far": camera.far,
+        "camera_fov": camera.fov,
         "seed": seed,
         **result,
         "wall_s": time.perf_counter() - t0,
@@ -497,6 +564,8 @@ def search(
         "total_s": float(agent.elapsed_s),
         "length_m": world.length_m,
         "planning_s": float(agent.planning_s),
+        # the belief updates' time (the rest of total_s is the robot's motion)
+        "update_s": float(agent.update_s),
         "area_covered_m2": world.covered_m2,
         "steps": steps,
     }
@@ -504,11 +573,19 @@ def search(
 
 
 def summarise(results: list[dict]) -> list[dict]:
-    """One row per (area, planner, map, frame period), in the order first met: means over its
-    trials."""
+    """One row per (area, planner, map, frame period, camera), in the order first met: means
+    over its trials."""
+    from genmos.bench import hier
 
     def key(r: dict) -> tuple:
-        return r["area_m2"], r["planner"], r["map"], r.get("frame_every_s", 0.0)
+        return (
+            r["area_m2"],
+            r["planner"],
+            r["map"],
+            r.get("frame_every_s", 0.0),
+            r.get("camera_far", hier.CAMERA.far),
+            r.get("camera_fov", hier.CAMERA.fov),
+        )
 
     keys = []
     for r in results:
@@ -516,7 +593,7 @@ def summarise(results: list[dict]) -> list[dict]:
             keys.append(key(r))
     rows = []
     for k in keys:
-        area, planner, map_mode, every = k
+        area, planner, map_mode, every, far, fov = k
         rs = [r for r in results if key(r) == k]
         rows.append(
             {
@@ -524,6 +601,8 @@ def summarise(results: list[dict]) -> list[dict]:
                 "planner": planner,
                 "map": map_mode,
                 "frame_every_s": every,
+                "camera_far": far,
+                "camera_fov": fov,
                 "trials": len(rs),
                 "success_rate": mean(bool(r["success"]) for r in rs),
                 **{
@@ -555,10 +634,13 @@ def run(
     max_steps: int = MAX_STEPS,
     progress: bool = False,
     frame_every_s: float = FRAME_EVERY_S,
+    camera_far: float | None = None,
+    camera_fov: float | None = None,
 ) -> dict:
     """Every (area, planner) with ``trials`` seeded trials (trial i: seed + i, the same floors
     and cats for every planner) through the executor: the rows, every trial and the run's
-    execution facts. ``frame_every_s``: the camera's frames along each move (:func:`search`)."""
+    execution facts. ``frame_every_s``: the camera's frames along each move (:func:`search`);
+    ``camera_far``, ``camera_fov``: the camera (:func:`floor_camera`; None: the hand camera's)."""
     from genmos.bench.executor import run_trials
 
     for p in planners:
@@ -566,10 +648,11 @@ def run(
             raise ValueError(f"--planner: unknown planner {p!r}; choose from {list(PLANNERS)}")
     check_map(map_mode, planners)
     frame_every_s = check_frame_every(frame_every_s)
+    camera = floor_camera(camera_far, camera_fov)
     for a in areas:
         check_area(a)
     jobs = [
-        (float(a), p, map_mode, seed + i, max_steps, frame_every_s)
+        (float(a), p, map_mode, seed + i, max_steps, frame_every_s, camera.far, camera.fov)
         for a in areas
         for p in planners
         for i in range(trials)
@@ -587,6 +670,8 @@ def run(
                 "map": o.args[2],
                 "seed": o.args[3],
                 "frame_every_s": o.args[5],
+                "camera_far": o.args[6],
+                "camera_fov": o.args[7],
                 **(o.value or {}),
                 "error": o.error,
                 "meta": o.meta,
@@ -595,6 +680,10 @@ def run(
         ],
         "execution": ran.execution(),
     }
+
+
+# the settings a frontier row must share with a POUCT row to be compared with it
+SAME = ("frame_every_s", "camera_far", "camera_fov")
 
 
 def speed_ratios(rows: list[dict]) -> dict[float, float]:
@@ -608,8 +697,8 @@ def speed_ratios(rows: list[dict]) -> dict[float, float]:
             f
             for f in rows
             if f["planner"] == "frontier"
-            and (f["area_m2"], f["map"], f.get("frame_every_s", 0.0))
-            == (r["area_m2"], r["map"], r.get("frame_every_s", 0.0))
+            and [f["area_m2"], f["map"]] + [f.get(k) for k in SAME]
+            == [r["area_m2"], r["map"]] + [r.get(k) for k in SAME]
         ]
         key = "total_s_failed_at_budget"
         if other and r[key] > 0:
@@ -639,16 +728,30 @@ def main(args) -> int:
             address=args.ray,
             progress=True,
             frame_every_s=every,
+            camera_far=getattr(args, "camera_far", None),
+            camera_fov=getattr(args, "camera_fov", None),
         )
     except ValueError as exc:
         console.print(f"genmos bench floor: {exc}")
         return 2
     frames = f"a frame every {every:g} s of a move" if every > 0 else "one frame per action"
+    cam = floor_camera(getattr(args, "camera_far", None), getattr(args, "camera_fov", None))
     t = Table(
-        title=f"genmos bench floor: one cat, map {args.map}, {frames}, "
-        "budget 600 s x sqrt(area/100)"
+        title=f"genmos bench floor: one cat, map {args.map}, {frames}, camera {cam.fov:g} deg "
+        f"{cam.near:g}-{cam.far:g} m, budget 600 s x sqrt(area/100)"
     )
-    for col in ("m^2", "planner", "frames s", "n", "success", "target", "total s", "length m"):
+    for col in (
+        "m^2",
+        "planner",
+        "frames s",
+        "far m",
+        "fov",
+        "n",
+        "success",
+        "target",
+        "total s",
+        "length m",
+    ):
         t.add_column(col, justify="left" if col == "planner" else "right")
     t.add_column("plan s", justify="right")
     t.add_column("seen m^2", justify="right")
@@ -660,6 +763,8 @@ def main(args) -> int:
             f"{r['area_m2']:.0f}",
             r["planner"],
             f"{r['frame_every_s']:g}" if r.get("frame_every_s") else "end",
+            f"{r['camera_far']:g}",
+            f"{r['camera_fov']:g}",
             str(r["trials"]),
             f"{r['success_rate']:.0%}",
             f">= {goal:.0%}" if goal is not None and r["map"] == "prior" else "",
