@@ -271,6 +271,8 @@ def test_bench_floor_rows_and_its_errors(tmp_path):
         "planner",
         "map",
         "frame_every_s",
+        "camera_far",
+        "camera_fov",
         "trials",
         "success_rate",
         "total_s",

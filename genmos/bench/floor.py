@@ -565,7 +565,7 @@ def search(
         "length_m": world.length_m,
         "planning_s": float(agent.planning_s),
         # the belief updates' time (the rest of total_s is the robot's motion)
-        "update_s": float(agent.update_s),
+        "update_s": float(getattr(agent, "update_s", 0.0)),
         "area_covered_m2": world.covered_m2,
         "steps": steps,
     }
