@@ -114,7 +114,7 @@ def _camera_option(name: str):
 
 def _frame_every(text: str) -> float:
     """``--frame-every``: seconds of robot time between streamed frames, >= 0."""
-    from genmos.bench.floor import check_frame_every
+    from genmos.bench.floor import check_frame_every, frame_every_error
 
     try:
         value = float(text)
@@ -123,10 +123,7 @@ def _frame_every(text: str) -> float:
     try:
         return check_frame_every(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--frame-every: expected seconds of robot time >= 0 (0: one frame per action, the "
-            f"default; 1.0: a frame every second of a move), got {text!r}"
-        ) from None
+        raise argparse.ArgumentTypeError(frame_every_error(text)) from None
 
 
 def _bench(args) -> int:

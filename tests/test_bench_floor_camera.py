@@ -195,14 +195,17 @@ def test_the_options_parse_and_default_to_the_hand_camera():
     assert (args.camera_far, args.camera_fov) == (3.0, 60.0)
 
 
-def test_the_bench_records_and_shows_the_camera(tmp_path, capsys):
+def test_the_bench_records_and_shows_the_camera_and_the_frame_period(tmp_path, capsys):
     out = tmp_path / "floor.json"
     argv = ["bench", "floor", "--area", "50", "--trials", "1", "--planner", "frontier"]
-    assert main([*argv, "--camera-far", "2.5", "--json", str(out)]) == 0
+    assert main([*argv, "--camera-far", "2.5", "--frame-every", "1.5", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     (row,) = result["rows"]
     (trial,) = result["per_trial"]
     assert trial["error"] is None
     assert row["camera_far"] == trial["camera_far"] == 2.5
     assert row["camera_fov"] == trial["camera_fov"] == 53.0
-    assert "camera 53 deg 0.2-2.5 m" in " ".join(capsys.readouterr().out.split())
+    assert row["frame_every_s"] == trial["frame_every_s"] == 1.5
+    shown = " ".join(capsys.readouterr().out.split())
+    assert "camera 53 deg 0.2-2.5 m" in shown
+    assert "a frame every 1.5 s of a move" in shown

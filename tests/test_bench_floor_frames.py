@@ -405,23 +405,6 @@ def far_move_through(hs) -> MoveAction:
     raise AssertionError("no local move of more than 0.3 m planned")
 
 
-def test_the_bench_records_and_shows_the_frame_period(tmp_path, capsys):
-    import json
-
-    from genmos.cli import main
-
-    out = tmp_path / "floor.json"
-    argv = ["bench", "floor", "--area", "50", "--trials", "1", "--planner", "frontier"]
-    assert main([*argv, "--frame-every", "1.5", "--json", str(out)]) == 0
-    result = json.loads(out.read_text())
-    (row,) = result["rows"]
-    (trial,) = result["per_trial"]
-    assert row["frame_every_s"] == 1.5 and trial["frame_every_s"] == 1.5
-    assert trial["error"] is None
-    shown = capsys.readouterr().out
-    assert "a frame every 1.5 s of a move" in shown
-
-
 def test_a_seeded_hierarchical_search_with_frames_is_deterministic():
     runs = []
     for _ in range(2):

@@ -408,11 +408,16 @@ def check_frame_every(frame_every_s: float) -> float:
     except (TypeError, ValueError):
         v = float("nan")
     if not (v >= 0 and math.isfinite(v)):
-        raise ValueError(
-            f"--frame-every: expected seconds of robot time >= 0 (0: one frame per action, "
-            f"1.0: a frame every second of a move), got {frame_every_s!r}"
-        )
+        raise ValueError(frame_every_error(frame_every_s))
     return v
+
+
+def frame_every_error(value) -> str:
+    """The message for a bad ``--frame-every`` ``value``."""
+    return (
+        f"--frame-every: expected seconds of robot time >= 0 (0: one frame per action; "
+        f"default {FRAME_EVERY_S:g}: a frame every {FRAME_EVERY_S:g} s of a move), got {value!r}"
+    )
 
 
 def run_trial(
