@@ -114,16 +114,12 @@ def _camera_option(name: str):
 
 def _frame_every(text: str) -> float:
     """``--frame-every``: seconds of robot time between streamed frames, >= 0."""
-    from genmos.bench.floor import check_frame_every, frame_every_error
+    from genmos.bench.floor import check_frame_every
 
     try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    try:
-        return check_frame_every(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(frame_every_error(text)) from None
+        return check_frame_every(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _bench(args) -> int:

@@ -403,10 +403,7 @@ def check_map(map_mode: str, planners=PLANNERS) -> None:
 def check_frame_every(frame_every_s: float) -> float:
     """``frame_every_s`` if it is a finite number of seconds >= 0, else a ValueError naming
     ``--frame-every``."""
-    try:
-        v = float(frame_every_s)
-    except (TypeError, ValueError):
-        v = float("nan")
+    v = _number(frame_every_s)
     if not (v >= 0 and math.isfinite(v)):
         raise ValueError(frame_every_error(frame_every_s))
     return v
