@@ -133,9 +133,9 @@ def test_the_hierarchy_takes_the_handback_look_at_the_raised_surface_then_plans_
     side = agent.grid.side(agent.level)
     z = agent.grid.center(np.argwhere(np.ones((side,) * 3, bool)), agent.level)[:, 2]
     raised = raised_voxels(z, agent.grid.lo[2], 0.25)
-    seen = agent._views.visible[:-1].astype(float) @ np.where(raised, mass, 0.0)
+    seen = agent.views.visible[:-1].astype(float) @ np.where(raised, mass, 0.0)
     assert np.allclose(
-        handback.viewpoint.position, agent._views.poses[int(np.argmax(seen))].position
+        handback.viewpoint.position, agent.views.poses[int(np.argmax(seen))].position
     )
     # its frame folds into the record at the global level, then the global planner plans
     before = hs.area_belief.normalised("cat").copy()

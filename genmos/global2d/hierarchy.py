@@ -319,7 +319,7 @@ class HierarchicalSearch(SearchAgent):
         """The frame ``agent`` owes its box's raised surfaces as it hands back
         (``config.handback_look``; :mod:`genmos.global2d.handback`), or None."""
         hb = self.config.handback_look
-        views = getattr(agent, "_views", None)
+        views = agent.views
         if hb is None or views is None:
             return None
         unfound = [

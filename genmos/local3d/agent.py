@@ -189,6 +189,11 @@ class LocalSearchAgent(SearchAgent):
         """Total search time so far: planning + belief updates + robot time."""
         return self.planning_s + self.update_s + self.robot_s
 
+    @property
+    def views(self) -> ViewSet | None:
+        """The view set of the current view graph (None before the first plan)."""
+        return self._views
+
     def found(self) -> dict[str, FoundObject]:
         return dict(self._found)
 
