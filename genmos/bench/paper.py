@@ -31,7 +31,13 @@ from genmos.geometry import Box3D, Pose
 from genmos.judging import false_finds, judge_find
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.config import (
+    MAX_REVISIT_COST_S,
+    LocalSearchConfig,
+    PlannerConfig,
+    TargetSpec,
+    ViewGraphConfig,
+)
 from genmos.local3d.observation import DetectorModel
 from genmos.sim.noise import DetectorNoise, NoiseSampler
 from genmos.types import Detection
@@ -71,7 +77,7 @@ SETTINGS = [
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
 # search options that are PlannerConfig fields
-PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around", "look_around_share")
+PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around", "look_around_share", "revisit_cost")
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -91,7 +97,8 @@ def agent_config(
 ) -> LocalSearchConfig:
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
-    the planner's ``reuse_tree``, ``rollout``, ``look_around`` and ``look_around_share``, for the greedy and random
+    the planner's ``reuse_tree``, ``rollout``, ``look_around``, ``look_around_share`` and
+    ``revisit_cost``, for the greedy and random
     rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
     ``above``, for the rows with that prior)."""
     search = search or {}
@@ -364,6 +371,24 @@ def add_search_arguments(parser) -> None:
         help="with --look-around, a chained look is kept only if it sees S of what the node's "
         "first look sees (search.planner.look_around_share; default 0)",
     )  # fmt: skip
+
+    def revisit(text):
+        """An argparse type for --revisit-cost: seconds within planner.revisit_cost's bounds."""
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        if not 0.0 <= v <= MAX_REVISIT_COST_S:
+            raise argparse.ArgumentTypeError(
+                f"--revisit-cost: expected seconds from 0 to {MAX_REVISIT_COST_S:g}, got {text!r}"
+            )
+        return v
+
+    group.add_argument(
+        "--revisit-cost", type=revisit, metavar="S",
+        help="seconds a POUCT Move back to a node the robot has been at costs more than its "
+        "travel (search.planner.revisit_cost; default 0, no memory)",
+    )  # fmt: skip
     group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
@@ -381,6 +406,7 @@ def search_overrides(args) -> dict:
         "occupancy_above": getattr(args, "occupancy_above", None),
         "look_around": getattr(args, "look_around", None),
         "look_around_share": getattr(args, "look_around_share", None),
+        "revisit_cost": getattr(args, "revisit_cost", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

@@ -171,6 +171,7 @@ class LocalSearchAgent(SearchAgent):
         self._pending_node = -1
         self._last_move: Move | None = None  # the planned Move that last arrived (tree reuse)
         self._find_failed = False  # the last Find found nothing: not again before a move
+        self._visited: list[np.ndarray] = []  # where each frame folded in was taken
         self._step = 0
         self.planning_s = 0.0
         self.update_s = 0.0
@@ -299,6 +300,7 @@ class LocalSearchAgent(SearchAgent):
         self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
+        self._visited.append(pose.position.copy())
         unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
         volume = self.camera.visible_volume(
             pose,
@@ -445,7 +447,22 @@ class LocalSearchAgent(SearchAgent):
             look_views=looks,
             last_move=self._last_move,
             next_looks=self._next_looks(mass, looks),
+            visited=self._visited_nodes(),
         )
+
+    def _visited_nodes(self) -> np.ndarray | None:
+        """With ``planner.revisit_cost``, per node of the graph whether the robot has taken a
+        frame there: within ``REFUSED_M`` of it, the distance at which a Move counts as having
+        arrived (a resampled graph's nodes are new positions: a node is visited by where the
+        robot was, not by its index). Else None (no memory)."""
+        if self.config.planner.revisit_cost == 0.0:
+            return None
+        visited = np.array(self._visited).reshape(-1, 3)
+        positions = self._graph.positions
+        if len(visited) == 0:
+            return np.zeros(len(positions), dtype=bool)
+        d = np.linalg.norm(positions[:, None, :] - visited[None, :, :], axis=2)
+        return d.min(axis=1) <= REFUSED_M
 
     def _not_refused(self, points: np.ndarray) -> np.ndarray:
         """Whether each position (N, 3) is clear of the viewpoints the robot failed to reach."""

@@ -37,6 +37,9 @@ from genmos.sections import (
     VoxelSide,
 )
 
+# planner.revisit_cost's bound: a return dearer than this is a ban, not a cost
+MAX_REVISIT_COST_S = 100.0
+
 
 @dataclasses.dataclass(frozen=True)
 class TargetSpec:
@@ -187,6 +190,19 @@ class PlannerConfig(Section):
         le=1.0,
         description="with look_around > 1, a chained look is kept only if it sees at least this "
         "share of the belief mass the node's first look sees (0: every look that adds mass)",
+    )
+    # The memory of visits: the views' seen volume already lowers the belief where the robot
+    # looked; what the belief does not hold is the travel a return costs, and with chained
+    # looks or a flat belief the root's Moves are within noise of each other, so the robot
+    # crossed the room again and again. A return then needs a reason worth this much.
+    revisit_cost: float = Field(
+        0.0,
+        ge=0.0,
+        le=MAX_REVISIT_COST_S,
+        allow_inf_nan=False,
+        description="seconds a planned Move back to a node the robot has been at (a frame "
+        "taken there) costs more than its travel; a turn in place does not (0: no memory, "
+        "today's)",
     )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then

@@ -69,6 +69,9 @@ class MosModel(pomdp_py.BlackboxModel):
                 t.stay_steps,
             )
         view = t.look_view(action.node, state)
+        cost = t.view_cost[state.view][view]
+        if t.revisit is not None and action.node != t.node_of[state.view]:
+            cost += t.revisit[action.node]  # the memory of visits: a return needs a reason
         bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
         bits &= ~state.found
         if bits and self.miss_rate > 0:
@@ -78,7 +81,7 @@ class MosModel(pomdp_py.BlackboxModel):
         return (
             MosState(view, state.found, state.targets, bits),
             observation(bits),
-            -t.view_cost[state.view][view],
+            -cost,
             1 if t.view_steps is None else t.view_steps[state.view][view],
         )
 

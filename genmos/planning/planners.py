@@ -79,6 +79,9 @@ class PlanningContext:
     last_move: Move | None = None
     # per look at a node, the node's next look (``planner.look_around``), else None
     next_looks: dict[int, int] | None = None
+    # per node, whether the robot has been there (a frame taken from it), else None: with the
+    # planner's ``revisit_cost``, a Move back to such a node costs that much more
+    visited: np.ndarray | None = None
 
 
 class POUCTPlanner:
@@ -151,6 +154,8 @@ class POUCTPlanner:
             show_progress=False,
         )
         ctx.tables.next_look = ctx.next_looks
+        if ctx.visited is not None:
+            ctx.tables.set_revisits(ctx.visited, float(getattr(cfg, "revisit_cost", 0.0)))
         if cfg.implicit_look == "belief":
             ctx.tables.belief_looks = ctx.look_views
         elif cfg.implicit_look != "target":
@@ -166,6 +171,7 @@ class POUCTPlanner:
         finally:
             ctx.tables.belief_looks = None
             ctx.tables.next_look = None
+            ctx.tables.revisit = None
         if reuse:
             self._kept = (ctx.tables, action, getattr(agent, "tree", None))
         ctx.stats["num_sims"] = sims

@@ -93,6 +93,9 @@ class Tables:
         self.belief_looks: list[int] | None = None  # see look_view
         # per look at a node, the node's next look: a turn in place after it (see look_view)
         self.next_look: dict[int, int] | None = None
+        # the memory of visits (one plan's, see set_revisits): per node, the seconds a Move
+        # there from another node costs more (the robot was there before), else None
+        self.revisit: list[float] | None = None
         # a view from which Find is not offered: the robot's, after a Find there found nothing
         # (the planning cone judges voxel centres, the real one the object: at the cone's edge
         # they can disagree, and the planner would Find forever)
@@ -142,6 +145,24 @@ class Tables:
         if self.seconds_per_step:
             self.view_steps = self._steps_rows(cost)
         return getattr(self, name)
+
+    def set_revisits(self, visited, cost: float) -> None:
+        """The memory of visits for the next plan: a Move to a node where ``visited`` is set,
+        from another node, costs ``cost`` seconds more than its travel (a turn in place at the
+        node does not: it is no return; :class:`~genmos.planning.model.MosModel` adds it, so the
+        tree and the rollout both pay it). ``cost`` 0 or no visited node: no memory
+        (:attr:`revisit` None, today's costs)."""
+        if not (cost >= 0.0 and np.isfinite(cost)):
+            raise ValueError(f"planner.revisit_cost: expected seconds >= 0, got {cost}")
+        visited = np.asarray(visited, dtype=bool)
+        if visited.shape != (len(self.moves),):
+            raise ValueError(
+                f"revisits: expected one flag per node ({len(self.moves)}), got {visited.shape}"
+            )
+        if cost == 0.0 or not visited.any():
+            self.revisit = None
+        else:
+            self.revisit = np.where(visited, float(cost), 0.0).tolist()
 
     def set_rollout_goals(self, samples: list[tuple[int, ...]]) -> None:
         """The belief samples the ``observed`` rollout heads for (one plan's), forgetting the
