@@ -356,13 +356,16 @@ class FloorWorld:
 # of what their first steps cleared. None / "score": bench hier's policy.
 GRAPH_SELECTION = "coverage"
 LEAVE_SHARE: float | None = 0.5
+# A local search's time per Stay (s of total time since it was made or resumed; None: bench
+# hier's, no cap): ``local_max_s``.
+LOCAL_MAX_S: float | None = None
 
 
 def floor_policy(cfg):
     """``cfg`` (a HierarchicalConfig) with the floor's policy across rooms (see
-    :data:`GRAPH_SELECTION` and :data:`LEAVE_SHARE`)."""
+    :data:`GRAPH_SELECTION`, :data:`LEAVE_SHARE` and :data:`LOCAL_MAX_S`)."""
     graph = cfg.graph.model_copy(update={"selection": GRAPH_SELECTION})
-    return replace(cfg, graph=graph, local_leave_share=LEAVE_SHARE)
+    return replace(cfg, graph=graph, local_leave_share=LEAVE_SHARE, local_max_s=LOCAL_MAX_S)
 
 
 def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior", camera=None):

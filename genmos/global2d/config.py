@@ -132,6 +132,10 @@ class HierarchicalConfig:
         local_mass_threshold: a local search ends when the 2D belief mass of its region (over
             unfound targets, averaged) drops below this fraction of what it was at hand-over.
         local_max_steps: ... or after this many local steps.
+        local_max_s: ... or (None: never) at its first plan once it has spent this many
+            seconds of total system time (its robot time, planning and updates) since it was
+            made or resumed: on a large floor a Stay's share of the budget is bounded by time,
+            whatever its steps cost, so the rest goes to boxes not searched yet.
         local_leave_share: ... or (None: never) once its last steps clear less than this share
             of what its first steps cleared (each step's yield: how much the 2D share of its
             region dropped; :data:`~genmos.global2d.handover.LEAVE_WINDOW` steps each, after at
@@ -191,6 +195,12 @@ class HierarchicalConfig:
         description="a local search ends when its region keeps less than this share of its mass",
     )
     local_max_steps: int = Field(15, ge=1, description="... or after this many local steps")
+    local_max_s: float | None = Field(
+        None,
+        gt=0,
+        description="... or once it has spent this many seconds of total time since it was "
+        "made or resumed (null: never)",
+    )
     local_leave_share: float | None = Field(
         None,
         gt=0,

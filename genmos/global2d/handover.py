@@ -10,7 +10,8 @@ resumes one through :meth:`LocalSearchAgent.resume` with fresh slices; past
 ``max_local_searches`` the least recently used is dropped (:meth:`LocalSearches.activate`), its
 time kept in the totals. The active search ends
 when its region's mass drops below a share of what it held, its targets are found, its step
-budget is spent, it saw a target beyond its box, or (``local_leave_share``) its last steps
+budget (``local_max_steps``, or ``local_max_s`` seconds of its total time since it was made or
+resumed) is spent, it saw a target beyond its box, or (``local_leave_share``) its last steps
 clear much less than its first ones did (:func:`yield_dropped`).
 """
 
@@ -76,6 +77,7 @@ class LocalSearches:
         self.steps = 0  # local steps of the active search since it was (re)started
         self.exit_requested = False  # end the active search at the next plan
         self._mass0 = 1.0
+        self._elapsed0 = 0.0  # the active search's elapsed_s when it was made active
         self.shares: list[float] = []  # the active search's region mass, at start and per step
         # planning and update seconds of the searches dropped past max_local_searches
         self.dropped_planning_s = 0.0
@@ -204,6 +206,7 @@ class LocalSearches:
         self._last_use[key] = self._uses
         self.active, self.active_key = agent, key
         self._mass0, self.steps = max(mass, 1e-12), steps
+        self._elapsed0 = float(agent.elapsed_s)
         self.shares = [float(mass)]
         self._drop_least_recent()
 
@@ -230,6 +233,16 @@ class LocalSearches:
             return 0.0
         return float(np.mean([beliefs2d[o].prob.ravel()[cells].sum() for o in unfound]))
 
+    def spent_s(self) -> float:
+        """Seconds of total time (robot, planning, updates) the active search has spent since
+        it was made or resumed."""
+        return float(self.active.elapsed_s) - self._elapsed0
+
+    def out_of_time(self) -> bool:
+        """Whether the active search has spent ``local_max_s`` (never when it is None)."""
+        cap = self.config.local_max_s
+        return cap is not None and self.spent_s() >= cap
+
     def should_end(
         self, beliefs2d: Mapping[str, GridBelief], found: Mapping[str, FoundObject], targets
     ) -> bool:
@@ -243,7 +256,7 @@ class LocalSearches:
             return True
         if all(t.object_id in agent.found() or t.object_id in found for t in agent.targets):
             return True
-        if self.steps >= self.config.local_max_steps:
+        if self.steps >= self.config.local_max_steps or self.out_of_time():
             return True
         mass = self.mass(agent, beliefs2d, unfound)
         if self.steps > 0:  # a fresh search's first call comes before its first frame
