@@ -145,4 +145,6 @@ def test_the_floor_bench_uses_the_policy_across_rooms_and_hier_does_not():
     agent = bench_floor.make_agent("pouct", floor, 0)
     assert agent.config.graph.selection == bench_floor.GRAPH_SELECTION
     assert agent.config.local_leave_share == bench_floor.LEAVE_SHARE
+    assert agent.config.local_max_s == bench_floor.LOCAL_MAX_S
     assert config(0).graph.selection == "score" and config(0).local_leave_share is None
+    assert config(0).local_max_s is None

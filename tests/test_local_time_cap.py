@@ -72,10 +72,3 @@ def test_a_bad_cap_is_an_error_naming_the_field(bad):
     with pytest.raises(pydantic.ValidationError, match="local_max_s"):
         HierarchicalConfig(targets=(TargetSpec("cat", (0.1,) * 3),), local_max_s=bad)
 
-
-def test_the_floor_bench_passes_its_cap_to_its_pouct_search():
-    from genmos.bench import floor as bench_floor
-
-    floor = bench_floor.floor_for_trial(100.0, 0)
-    agent = bench_floor.make_agent("pouct", floor, 0)
-    assert agent.config.local_max_s == bench_floor.LOCAL_MAX_S
