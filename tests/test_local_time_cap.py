@@ -71,4 +71,3 @@ def test_the_default_is_no_cap_and_the_bench_hier_config_keeps_it():
 def test_a_bad_cap_is_an_error_naming_the_field(bad):
     with pytest.raises(pydantic.ValidationError, match="local_max_s"):
         HierarchicalConfig(targets=(TargetSpec("cat", (0.1,) * 3),), local_max_s=bad)
-
