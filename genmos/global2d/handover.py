@@ -206,7 +206,9 @@ class LocalSearches:
         self._last_use[key] = self._uses
         self.active, self.active_key = agent, key
         self._mass0, self.steps = max(mass, 1e-12), steps
-        self._elapsed0 = float(agent.elapsed_s)
+        # read only under a cap: without one the search's time plays no part in ending it
+        capped = self.config.local_max_s is not None
+        self._elapsed0 = float(agent.elapsed_s) if capped else 0.0
         self.shares = [float(mass)]
         self._drop_least_recent()
 
