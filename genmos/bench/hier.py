@@ -24,7 +24,13 @@ from genmos.global2d.config import HandbackLook, HierarchicalConfig
 from genmos.global2d.hierarchy import HierarchicalSearch
 from genmos.judging import judge_find
 from genmos.local3d.camera import FrustumCamera
-from genmos.local3d.config import LocalSearchConfig, PlannerConfig, TargetSpec, ViewGraphConfig
+from genmos.local3d.config import (
+    DEFAULT_HEADINGS,
+    LocalSearchConfig,
+    PlannerConfig,
+    TargetSpec,
+    ViewGraphConfig,
+)
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.observation import Detection, DetectorModel
 from genmos.local3d.occupancy import OccupancyOctree
@@ -42,6 +48,8 @@ BELIEF_LOOKS = 0
 # Before a local search hands back, one frame at its box's raised surfaces (the small table's
 # top; HierarchicalConfig.handback_look) in the lobby trials; None: none.
 HANDBACK_LOOK: HandbackLook | None = None
+# Fixed view headings per node (search.view_graph.headings) in the lobby trials' local searches.
+VIEW_HEADINGS = 8
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -103,12 +111,16 @@ def make_lobby(seed: int) -> Lobby:
 
 
 def config(
-    seed: int, belief_looks: int = 0, handback_look: HandbackLook | None = None
+    seed: int,
+    belief_looks: int = 0,
+    handback_look: HandbackLook | None = None,
+    headings: int = DEFAULT_HEADINGS,
 ) -> HierarchicalConfig:
-    """The lobby search's configuration; ``belief_looks``: its local searches'
-    ``view_graph.belief_looks``, ``handback_look``: its ``handback_look`` (the lobby trials take
-    :data:`BELIEF_LOOKS` and :data:`HANDBACK_LOOK`; the benches that borrow this
-    configuration, floor and global, keep the defaults, 0 and None, until measured there)."""
+    """The lobby search's configuration; ``belief_looks`` and ``headings``: its local searches'
+    ``view_graph.belief_looks`` and ``view_graph.headings``, ``handback_look``: its
+    ``handback_look`` (the lobby trials take :data:`BELIEF_LOOKS`, :data:`VIEW_HEADINGS` and
+    :data:`HANDBACK_LOOK`; the benches that borrow this configuration, floor and global, keep
+    the defaults, 0, 8 and None, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
@@ -116,7 +128,10 @@ def config(
         camera=CAMERA,
         detector=DetectorModel(alpha=1e8, beta=0.1),
         view_graph=ViewGraphConfig(
-            height_range=(0.3, 1.2), inflation=0.1, belief_looks=belief_looks
+            height_range=(0.3, 1.2),
+            inflation=0.1,
+            belief_looks=belief_looks,
+            headings=headings,
         ),
         # 1000 simulations: with 200, bench hier succeeded in 85% of 20 trials (seeds 0-19)
         planner=PlannerConfig(num_sims=1000, max_depth=8, exploration_const=1000.0),
@@ -135,7 +150,9 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     """One seeded lobby search; its figures (success, times, length, area covered)."""
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
-    agent = HierarchicalSearch(config(seed, BELIEF_LOOKS, HANDBACK_LOOK), world.points, pose)
+    agent = HierarchicalSearch(
+        config(seed, BELIEF_LOOKS, HANDBACK_LOOK, VIEW_HEADINGS), world.points, pose
+    )
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
     steps = 0

@@ -512,6 +512,7 @@ class LocalSearchAgent(SearchAgent):
             self.level,
             self.config.find_angle_deg,
             looks=self._belief_looks(graph),
+            headings=self.config.view_graph.headings,
         )
         return views, Tables(
             graph,

@@ -54,6 +54,12 @@ class TargetSpec:
     prior_params: dict[str, Any] = field(default_factory=dict)
 
 
+#: fixed headings per view-graph node (genmos.local3d.views), by default and at most (the view
+#: tables hold a row per view: 32 headings x 5 tilts is four times today's tables)
+DEFAULT_HEADINGS = 8
+MAX_HEADINGS = 32
+
+
 class ViewGraphConfig(Section):
     """Belief-dependent view-position graph (paper IV-C, reference parameters)."""
 
@@ -88,7 +94,18 @@ class ViewGraphConfig(Section):
         0,
         ge=0,
         le=8,
-        description="views per node aimed at the belief mass (besides the fixed 40)",
+        description="views per node aimed at the belief mass (besides the fixed headings x 5 tilts)",
+    )
+    # The fixed views' headings per node, evenly spaced from +x, each at the 5 tilts: with 8
+    # (45 deg apart) a 38 deg wide frustum leaves gaps between neighbouring headings, where a
+    # small raised surface seen from a few positions only (a low table top) can fall; 16 close
+    # them. Every table sized by the views per node follows (build time and memory grow with it).
+    headings: int = Field(
+        DEFAULT_HEADINGS,
+        ge=1,
+        le=MAX_HEADINGS,
+        description=f"fixed view headings per node, each at 5 tilts (1-{MAX_HEADINGS}; "
+        f"{DEFAULT_HEADINGS}: 45 deg apart)",
     )
     # Nodes added to a freshly sampled graph (every one but the search's first), one at a
     # time, where they see the most of the belief peak that no view of the graph sees
@@ -109,6 +126,13 @@ class ViewGraphConfig(Section):
     high_min_height: float = Field(
         0.7, ge=0, description="camera height (m) a node must reach to count for high_nodes"
     )
+
+    @pydantic.field_validator("headings", mode="before")
+    @classmethod
+    def _headings_not_bool(cls, v: Any) -> Any:
+        if isinstance(v, bool):  # True would pass as 1 heading
+            raise ValueError(f"expected a whole number of headings (1-{MAX_HEADINGS}), got {v}")
+        return v
 
     @model_validator(mode="after")
     def _check_high_nodes(self) -> ViewGraphConfig:

@@ -1,7 +1,7 @@
 """ViewSet: the discrete views at the view graph's nodes and what each one sees.
 
 A Move to a node is followed by an implicit Look (paper IV-C). Orientations are discretised
-per node (8 headings x 5 tilts), optionally followed by a few *belief looks* per node: axes
+per node (``view_graph.headings`` headings, 8 by default, x 5 tilts), optionally followed by a few *belief looks* per node: axes
 aimed where the belief mass in line of sight of that node is (:func:`belief_look_directions`); for each view the occlusion-aware visible volume is computed
 once, at a coarse *planning level*, and kept as a byte row over the voxels of that level. The
 planner's observation model is then a table look-up: cheap enough for thousands of POUCT
@@ -21,17 +21,47 @@ from scipy.spatial.transform import Rotation
 
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.local3d.camera import FrustumCamera
+from genmos.local3d.config import DEFAULT_HEADINGS, MAX_HEADINGS
 from genmos.local3d.grid import VoxelGrid
 from genmos.local3d.occupancy import OccupancyOctree
 from genmos.local3d.view_graph import ViewGraph
 from genmos.local3d.visibility import frustum_boxes, lines_clear, view_table
 from genmos.planning.protocols import ViewTable
 
-YAWS = tuple(np.radians(np.arange(0, 360, 45)))
 PITCHES = tuple(np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))  # positive looks down
-DIRECTIONS_PER_NODE = len(YAWS) * len(PITCHES)
+HEADINGS = DEFAULT_HEADINGS  # view_graph.headings' default
+
+
+def yaws(headings: int = HEADINGS) -> tuple[float, ...]:
+    """The fixed headings of a node's views (rad): ``headings`` evenly spaced from +x (0)."""
+    return tuple(np.radians(np.arange(headings) * (360.0 / headings)))
+
+
+def directions_per_node(headings: int = HEADINGS) -> int:
+    """Fixed views per node: every heading at every tilt."""
+    return headings * len(PITCHES)
+
+
+YAWS = yaws()
+DIRECTIONS_PER_NODE = directions_per_node()
 #: view scores within this relative margin of a node's best are tied (the first view wins)
 TIE_RTOL = 1e-9
+
+
+def check_headings(headings: int) -> int:
+    """``headings`` if it is a whole number of headings in [1, :data:`MAX_HEADINGS`]; else a
+    ValueError naming ``view_graph.headings`` (a caller building views directly gets the same
+    message as a config file)."""
+    if isinstance(headings, bool) or not isinstance(headings, (int, np.integer)):
+        raise ValueError(
+            f"view_graph.headings: expected a whole number of headings, got {headings!r}"
+        )
+    if not 1 <= headings <= MAX_HEADINGS:
+        raise ValueError(
+            f"view_graph.headings: expected 1-{MAX_HEADINGS} headings per node, got {headings} "
+            f"(today's views use {HEADINGS}; 16 puts a heading between each of them)"
+        )
+    return int(headings)
 
 
 def view_direction(yaw: float, pitch: float) -> np.ndarray:
@@ -253,12 +283,13 @@ def _clip_pitch(axis: np.ndarray) -> np.ndarray:
 
 
 @cache
-def node_orientations() -> tuple[np.ndarray, np.ndarray]:
+def node_orientations(headings: int = HEADINGS) -> tuple[np.ndarray, np.ndarray]:
     """Quaternions (D, 4) and unit directions (D, 3) of the views at a node, in view order
-    (every tilt, every heading). The same at every node: computed once, not 40 times a node."""
+    (every tilt, every heading of :func:`yaws`). The same at every node: computed once per
+    number of headings, not once a node."""
     quats, dirs = [], []
     for pitch in PITCHES:
-        for yaw in YAWS:
+        for yaw in yaws(headings):
             quats.append(yaw_pitch_pose((0.0, 0.0, 0.0), yaw, pitch).quaternion)
             dirs.append(view_direction(yaw, pitch))
     quats, dirs = np.array(quats), np.array(dirs)
@@ -275,15 +306,18 @@ def build_views(
     level: int,
     find_angle_deg: float = 90.0,
     looks: np.ndarray | None = None,
+    headings: int = HEADINGS,
 ) -> ViewSet:
     """Compute every view's visible volume at ``level`` (occlusion-aware).
 
+    Each node has ``directions_per_node(headings)`` fixed views (:func:`node_orientations`).
     ``looks`` (K, m, 3): unit axes of m more views at each node (after its fixed ones), e.g.
-    :func:`belief_look_directions`; every node then has ``DIRECTIONS_PER_NODE + m`` views."""
+    :func:`belief_look_directions`; every node then has ``directions_per_node(headings) + m``
+    views."""
     side = grid.side(level)
     occ = occupancy.dense(level)
-    quats, node_dirs = node_orientations()
-    d = DIRECTIONS_PER_NODE
+    quats, node_dirs = node_orientations(check_headings(headings))
+    d = directions_per_node(headings)
     poses = [Pose(p, q) for p in graph.positions for q in quats]
     node_of = np.repeat(np.arange(len(graph)), d)
     dirs = np.tile(node_dirs, (len(graph), 1))
@@ -291,7 +325,7 @@ def build_views(
     node_rots = Rotation.from_quat([p.quaternion for p in poses[:d]]).as_matrix()
     rots = np.tile(node_rots.transpose(0, 2, 1), (len(graph), 1, 1))
     if looks is not None and looks.shape[1] > 0:
-        poses, node_of, dirs, rots, d = _with_looks(graph, poses, dirs, rots, looks)
+        poses, node_of, dirs, rots, d = _with_looks(graph, poses, dirs, rots, looks, d)
     poses.append(current_pose)
     node_of = np.append(node_of, graph.nearest(current_pose.position))
     dirs = np.vstack([dirs, current_pose.rotation[:, 2]])
@@ -338,11 +372,10 @@ def _unpack(bits: np.ndarray, n: int) -> np.ndarray:
     return np.unpackbits(bits, axis=1, count=n, bitorder="little")
 
 
-def _with_looks(graph, poses, dirs, rots, looks):
-    """The node views with ``looks`` (K, m, 3) appended to each node's block of fixed ones:
-    (poses, node_of, dirs, rots, views per node)."""
+def _with_looks(graph, poses, dirs, rots, looks, d):
+    """The node views with ``looks`` (K, m, 3) appended to each node's block of ``d`` fixed
+    ones: (poses, node_of, dirs, rots, views per node)."""
     k, m = looks.shape[:2]
-    d = DIRECTIONS_PER_NODE
     extra = [
         yaw_pitch_pose(
             graph.positions[n],

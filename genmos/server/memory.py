@@ -17,21 +17,31 @@ from __future__ import annotations
 import os
 from typing import Any
 
+from genmos.local3d.config import DEFAULT_HEADINGS
+from genmos.local3d.views import directions_per_node
+
 MIB = 1 << 20
 DEFAULT_SESSION_MB = 4096
 BASE_BYTES = 64 * MIB  # code, the candidate scoring, small tables
 PER_VOXEL_BYTES = 96  # occupancy, visibility and priors at level 0, peak
 PER_TARGET_VOXEL_BYTES = 8  # a target's dense float64 belief at level 0
 VIEW_BYTES_PER_CELL = 4  # visible, Find cone and best-view tables per view and cell
-DIRECTIONS_PER_NODE = 40  # genmos.local3d.views: 8 headings x 5 tilts
 PLANNING_MAX_SIDE = 32  # genmos.local3d.views.planning_level
 
 
-def local_agent_bytes(octree_size: int, targets: int, num_nodes: int) -> int:
-    """Estimated peak bytes of a local 3D search of ``octree_size`` voxels a side."""
+def local_agent_bytes(
+    octree_size: int,
+    targets: int,
+    num_nodes: int,
+    headings: int = DEFAULT_HEADINGS,
+    belief_looks: int = 0,
+) -> int:
+    """Estimated peak bytes of a local 3D search of ``octree_size`` voxels a side, whose view
+    graph nodes have ``headings`` x 5 fixed views and ``belief_looks`` more each."""
     voxels = int(octree_size) ** 3
     side = min(int(octree_size), PLANNING_MAX_SIDE)
-    views = (int(num_nodes) * DIRECTIONS_PER_NODE + 1) * side**3 * VIEW_BYTES_PER_CELL
+    per_node = directions_per_node(int(headings)) + int(belief_looks)
+    views = (int(num_nodes) * per_node + 1) * side**3 * VIEW_BYTES_PER_CELL
     return BASE_BYTES + views + voxels * (PER_VOXEL_BYTES + PER_TARGET_VOXEL_BYTES * int(targets))
 
 
@@ -42,7 +52,8 @@ def agent_spec_bytes(spec: Any) -> int:
         size = search.hierarchical.local_octree_size
     else:
         size = search.octree_size
-    return local_agent_bytes(size, len(spec.targets), search.view_graph.num_nodes)
+    vg = search.view_graph
+    return local_agent_bytes(size, len(spec.targets), vg.num_nodes, vg.headings, vg.belief_looks)
 
 
 def default_total_mb() -> int:
