@@ -59,3 +59,22 @@ def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(
     assert replace(looks, local=replace(looks.local, view_graph=plain.local.view_graph)) == plain
     setting = paper.BY_NAME["occupancy-32-pouct"]
     assert paper.agent_config(setting, {"t": (1.0, 1.0, 0.06)}, 1).view_graph.belief_looks == 0
+
+
+def test_the_lobby_trials_take_view_headings_and_the_borrowed_configuration_eight(monkeypatch):
+    from genmos.bench import hier
+
+    made = []
+
+    class Recording(hier.HierarchicalSearch):
+        def __init__(self, cfg, *args, **kwargs):
+            made.append(cfg)
+            super().__init__(cfg, *args, **kwargs)
+
+    monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    monkeypatch.setattr(hier, "VIEW_HEADINGS", 16)  # the plumbing is what is tested
+    hier.run_trial(0, max_steps=0)
+    assert [c.local.view_graph.headings for c in made] == [16]
+    plain, sixteen = hier.config(0), hier.config(0, headings=16)
+    assert plain.local.view_graph.headings == 8  # bench floor and global borrow config(seed)
+    assert sixteen.local.view_graph == plain.local.view_graph.model_copy(update={"headings": 16})
