@@ -61,7 +61,7 @@ def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(
     assert paper.agent_config(setting, {"t": (1.0, 1.0, 0.06)}, 1).view_graph.belief_looks == 0
 
 
-def test_the_lobby_trials_take_16_view_headings_and_the_borrowed_configuration_8(monkeypatch):
+def test_the_lobby_trials_take_their_view_headings_and_the_borrowed_configuration_8(monkeypatch):
     from genmos.bench import hier
 
     made = []
@@ -73,9 +73,10 @@ def test_the_lobby_trials_take_16_view_headings_and_the_borrowed_configuration_8
 
     monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
     hier.run_trial(0, max_steps=0)
+    lobby = hier.VIEW_HEADINGS
     monkeypatch.setattr(hier, "VIEW_HEADINGS", 12)  # the plumbing is what is tested
     hier.run_trial(0, max_steps=0)
-    assert [c.local.view_graph.headings for c in made] == [16, 12]  # the lobby trials: 16
+    assert [c.local.view_graph.headings for c in made] == [lobby, 12]
     plain, sixteen = hier.config(0), hier.config(0, headings=16)
     assert plain.local.view_graph.headings == 8  # bench floor and global borrow config(seed)
     assert sixteen.local.view_graph == plain.local.view_graph.model_copy(update={"headings": 16})

@@ -49,10 +49,9 @@ BELIEF_LOOKS = 0
 # top; HierarchicalConfig.handback_look) in the lobby trials; None: none.
 HANDBACK_LOOK: HandbackLook | None = None
 # Fixed view headings per node (search.view_graph.headings) in the lobby trials' local searches.
-# 16: between the 45 deg headings a cat on the small table (top 0.64 m) falls outside every
-# 38 deg wide frustum, and 16 frame it from the robot's start; on the development seeds they
-# found more in less time (README, bench hier). The benches that borrow config(seed) keep 8.
-VIEW_HEADINGS = 16
+# 8: 16 frame the small table's cat from more nodes and found more on the development seeds,
+# but fewer on seeds nobody tuned on (README, bench hier), so today's 8.
+VIEW_HEADINGS = 8
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
