@@ -36,10 +36,9 @@ def test_a_bad_seed_range_is_a_clear_error(text, capsys):
     assert "seed" in capsys.readouterr().err
 
 
-def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(monkeypatch):
-    from dataclasses import replace
-
-    from genmos.bench import hier, paper
+def recorded_configs(monkeypatch) -> list:
+    """The configurations bench hier's trials build their searches with, as they are made."""
+    from genmos.bench import hier
 
     made = []
 
@@ -49,6 +48,15 @@ def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(
             super().__init__(cfg, *args, **kwargs)
 
     monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    return made
+
+
+def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(monkeypatch):
+    from dataclasses import replace
+
+    from genmos.bench import hier, paper
+
+    made = recorded_configs(monkeypatch)
     monkeypatch.setattr(hier, "BELIEF_LOOKS", 2)  # today 0: the plumbing is what is tested
     hier.run_trial(0, max_steps=0)
     assert [c.local.view_graph.belief_looks for c in made] == [2]
@@ -64,14 +72,7 @@ def test_the_lobby_trials_take_belief_looks_and_the_borrowed_configuration_none(
 def test_the_lobby_trials_take_their_view_headings_and_the_borrowed_configuration_8(monkeypatch):
     from genmos.bench import hier
 
-    made = []
-
-    class Recording(hier.HierarchicalSearch):
-        def __init__(self, cfg, *args, **kwargs):
-            made.append(cfg)
-            super().__init__(cfg, *args, **kwargs)
-
-    monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
+    made = recorded_configs(monkeypatch)
     hier.run_trial(0, max_steps=0)
     lobby = hier.VIEW_HEADINGS
     monkeypatch.setattr(hier, "VIEW_HEADINGS", 12)  # the plumbing is what is tested
