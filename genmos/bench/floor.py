@@ -359,13 +359,23 @@ LEAVE_SHARE: float | None = 0.5
 # A local search's time per Stay (s of total time since it was made or resumed; None: bench
 # hier's, no cap): ``local_max_s``.
 LOCAL_MAX_S: float | None = None
+# A Stay's box placed by the unfound mass with the cells already looked at counting this share
+# less (None: bench hier's, no discount): ``stay_seen_weight``.
+STAY_SEEN_WEIGHT: float | None = None
 
 
 def floor_policy(cfg):
     """``cfg`` (a HierarchicalConfig) with the floor's policy across rooms (see
-    :data:`GRAPH_SELECTION`, :data:`LEAVE_SHARE` and :data:`LOCAL_MAX_S`)."""
+    :data:`GRAPH_SELECTION`, :data:`LEAVE_SHARE`, :data:`LOCAL_MAX_S` and
+    :data:`STAY_SEEN_WEIGHT`)."""
     graph = cfg.graph.model_copy(update={"selection": GRAPH_SELECTION})
-    return replace(cfg, graph=graph, local_leave_share=LEAVE_SHARE, local_max_s=LOCAL_MAX_S)
+    return replace(
+        cfg,
+        graph=graph,
+        local_leave_share=LEAVE_SHARE,
+        local_max_s=LOCAL_MAX_S,
+        stay_seen_weight=STAY_SEEN_WEIGHT,
+    )
 
 
 def make_agent(planner: str, floor: Floor, seed: int, map_mode: str = "prior", camera=None):

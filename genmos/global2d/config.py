@@ -141,6 +141,11 @@ class HierarchicalConfig:
             region dropped; :data:`~genmos.global2d.handover.LEAVE_WINDOW` steps each, after at
             least twice that many): a search whose box is nearly done hands the time to fresh
             boxes rather than to the last few voxels of this one.
+        stay_seen_weight: a Stay places its box (:meth:`~genmos.global2d.handover.
+            LocalSearches.box_center`) by the unfound 2D mass with each cell already in a
+            frame's 2D field of view counting this share less (None: no discount; 1: only the
+            cells not looked at yet count): the mass left where the floor was seen is in hidden
+            voxels a box there mostly re-searches, so the box goes where the floor is unseen.
         handback_look: a local search that hands back first takes one frame at its box's
             raised surfaces (:class:`HandbackLook`; None: never).
         max_local_searches: at most this many local searches are kept (their octrees, views and
@@ -207,6 +212,13 @@ class HierarchicalConfig:
         le=1,
         description="... or once its last steps clear less than this share of what its first "
         "ones cleared (null: never)",
+    )
+    stay_seen_weight: float | None = Field(
+        None,
+        gt=0,
+        le=1,
+        description="a Stay's box is placed by the unfound mass with cells already looked at "
+        "counting this share less (null: no discount)",
     )
     handback_look: HandbackLook | None = Field(
         None,

@@ -165,6 +165,8 @@ class HierarchicalSearch(SearchAgent):
         self.last_stats: dict = {}
         self.local_visits: list[tuple[float, float]] = []
         self._find_failed = False  # the last global Find found nothing
+        # cells in a frame's 2D field of view so far (kept with stay_seen_weight only)
+        self.looked = np.zeros(self.region.shape, bool)
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
         """Prior weights of one target over the map, from its named prior (plugin priors
@@ -378,11 +380,30 @@ class HierarchicalSearch(SearchAgent):
 
     def _box_center(self, robot_xy, mass: np.ndarray | None = None, box_mass=None) -> np.ndarray:
         """Where a Stay at ``robot_xy`` puts its local box (for the unfound 2D ``mass``,
-        default: now; ``box_mass``: its table, shared by calls for the same mass)."""
+        default: now, weighed by :meth:`_stay_mass`; ``box_mass``: the table of the weighed
+        mass, shared by calls for the same mass)."""
         mass = self._unfound_mass() if mass is None else mass
-        if self.explore and box_mass is None:  # local searches where the map is known
-            mass = mass * self.known_cells().ravel()
+        if box_mass is None:
+            mass = self._stay_mass(mass)
         return self.locals.box_center(robot_xy, mass, box_mass)
+
+    def _stay_mass(self, mass: np.ndarray) -> np.ndarray:
+        """The flat 2D ``mass`` a Stay's box is placed by: in explore mode only where the map
+        is known; with ``stay_seen_weight``, the cells already looked at count that share less."""
+        if self.explore:  # local searches where the map is known
+            mass = mass * self.known_cells().ravel()
+        w = self.config.stay_seen_weight
+        if w is not None:
+            mass = mass * (1.0 - w * self.looked.ravel())
+        return mass
+
+    def _note_looked(self, pose: Pose) -> None:
+        """Add the cells in the camera's 2D field of view from ``pose`` to :attr:`looked`."""
+        cam = self.camera
+        hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
+        self.looked |= fan_visible(
+            self.region, pose.position[:2], heading(pose), hfov, cam.far, cam.near
+        )
 
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
@@ -428,9 +449,7 @@ class HierarchicalSearch(SearchAgent):
         cam = self.camera
         hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
         extent = self.config.local.octree_size * self.config.local.resolution
-        mass = self._unfound_mass()  # once for every node's Stay box
-        if self.explore:  # local searches where the map is known
-            mass = mass * self.known_cells().ravel()
+        mass = self._stay_mass(self._unfound_mass())  # once for every node's Stay box
         box_mass = self.locals.box_mass(mass)
         if self._node_views is None or self._node_views.graph is not self._graph:
             self._node_views = node_views_2d(
@@ -628,6 +647,8 @@ class HierarchicalSearch(SearchAgent):
         self.path_length += float(np.linalg.norm(pose.position - self.camera_pose.position))
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
+        if self.config.stay_seen_weight is not None:
+            self._note_looked(pose)
         if self.explore:  # what the frame shows is known before it is folded in
             cloud = observation.point_cloud
             self.grow_known_region(None if cloud is None else load_points(cloud), pose)
