@@ -77,7 +77,14 @@ SETTINGS = [
 ]
 BY_NAME = {s.name: s for s in SETTINGS}
 # search options that are PlannerConfig fields
-PLANNER_OPTIONS = ("reuse_tree", "rollout", "look_around", "look_around_share", "revisit_cost")
+PLANNER_OPTIONS = (
+    "reuse_tree",
+    "rollout",
+    "look_around",
+    "look_around_share",
+    "revisit_cost",
+    "revisit_by",
+)
 
 
 def detector_model(noise: DetectorNoise | None) -> DetectorModel:
@@ -98,7 +105,7 @@ def agent_config(
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
     the planner's ``reuse_tree``, ``rollout``, ``look_around``, ``look_around_share`` and
-    ``revisit_cost``, for the greedy and random
+    ``revisit_cost`` and ``revisit_by``, for the greedy and random
     rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
     ``above``, for the rows with that prior)."""
     search = search or {}
@@ -390,6 +397,11 @@ def add_search_arguments(parser) -> None:
         "travel (search.planner.revisit_cost; default 0, no memory)",
     )  # fmt: skip
     group.add_argument(
+        "--revisit-by", choices=["node", "view"],
+        help="what --revisit-cost charges: a Move back to a visited node, or any action "
+        "landing on a view already taken (search.planner.revisit_by; default node)",
+    )  # fmt: skip
+    group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
     )  # fmt: skip
@@ -407,6 +419,7 @@ def search_overrides(args) -> dict:
         "look_around": getattr(args, "look_around", None),
         "look_around_share": getattr(args, "look_around_share", None),
         "revisit_cost": getattr(args, "revisit_cost", None),
+        "revisit_by": getattr(args, "revisit_by", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

@@ -172,6 +172,7 @@ class LocalSearchAgent(SearchAgent):
         self._last_move: Move | None = None  # the planned Move that last arrived (tree reuse)
         self._find_failed = False  # the last Find found nothing: not again before a move
         self._visited: list[np.ndarray] = []  # where each frame folded in was taken
+        self._visited_axes: list[np.ndarray] = []  # and its camera's view axis
         self._step = 0
         self.planning_s = 0.0
         self.update_s = 0.0
@@ -301,6 +302,7 @@ class LocalSearchAgent(SearchAgent):
         self.camera_pose = pose
         self.history.append((observation.action_id or "frame", pose))
         self._visited.append(pose.position.copy())
+        self._visited_axes.append(pose.rotation[:, 2].copy())
         unfound = {oid: b for oid, b in self.octree_beliefs.items() if oid not in self._found}
         volume = self.camera.visible_volume(
             pose,
@@ -447,7 +449,9 @@ class LocalSearchAgent(SearchAgent):
             look_views=looks,
             last_move=self._last_move,
             next_looks=self._next_looks(mass, looks),
-            visited=self._visited_nodes(),
+            visited=self._taken_views()
+            if self.config.planner.revisit_by == "view"
+            else self._visited_nodes(),
         )
 
     def _visited_nodes(self) -> np.ndarray | None:
@@ -463,6 +467,26 @@ class LocalSearchAgent(SearchAgent):
             return np.zeros(len(positions), dtype=bool)
         d = np.linalg.norm(positions[:, None, :] - visited[None, :, :], axis=2)
         return d.min(axis=1) <= REFUSED_M
+
+    def _taken_views(self) -> np.ndarray | None:
+        """With ``planner.revisit_cost`` and ``revisit_by`` view, per view of the view set
+        whether it was taken: a frame's camera stood within ``REFUSED_M`` of the view's
+        position (where a Move counts as arrived) with its axis within the camera's half field
+        of view (the narrower side's, the views' cone) of the view's axis: that frame saw most
+        of what the view sees. Else None (no memory)."""
+        if self.config.planner.revisit_cost == 0.0:
+            return None
+        views = self._views
+        n = len(views.node_of)
+        if not self._visited:
+            return np.zeros(n, dtype=bool)
+        at = np.array([p.position for p in views.poses], dtype=float).reshape(n, 3)
+        frames = np.array(self._visited).reshape(-1, 3)
+        axes = np.array(self._visited_axes).reshape(-1, 3)
+        near = np.linalg.norm(at[:, None, :] - frames[None, :, :], axis=2) <= REFUSED_M
+        cos_half = np.cos(np.arctan(min(self.camera.tan_h, self.camera.tan_v)))
+        aligned = np.asarray(views.directions, dtype=float) @ axes.T >= cos_half
+        return (near & aligned).any(axis=1)
 
     def _not_refused(self, points: np.ndarray) -> np.ndarray:
         """Whether each position (N, 3) is clear of the viewpoints the robot failed to reach."""

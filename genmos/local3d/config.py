@@ -228,6 +228,17 @@ class PlannerConfig(Section):
         "taken there) costs more than its travel; a turn in place does not (0: no memory, "
         "today's)",
     )
+    # What revisit_cost remembers. node: a Move back to a node charges it, whichever way the
+    # robot will look there (a return to look another way pays the crossing too). view: any
+    # planned action (a Move or a turn in place) that lands on a view already taken pays it, a
+    # view taken when a frame's camera stood within REFUSED_M of the view's position with its
+    # axis within the camera's half field of view of the view's: a near node's other looks free.
+    revisit_by: Literal["node", "view"] = Field(
+        "node",
+        description="what revisit_cost charges: node (a Move back to a node the robot has been "
+        "at) or view (any action landing on a view already taken: within 0.15 m and the "
+        "camera's half field of view of a frame's pose)",
+    )
     # Discount by time, not by step: an action counts as (its seconds / seconds_per_step)
     # steps for the discount and the depth (None: every action is one step). A far Move then
     # weighs what it costs; a short turn in place stays one step. The 3D planner's; the global

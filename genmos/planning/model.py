@@ -70,8 +70,11 @@ class MosModel(pomdp_py.BlackboxModel):
             )
         view = t.look_view(action.node, state)
         cost = t.view_cost[state.view][view]
-        if t.revisit is not None and action.node != t.node_of[state.view]:
-            cost += t.revisit[action.node]  # the memory of visits: a return needs a reason
+        if t.revisit is not None:  # the memory of visits: a return needs a reason
+            if t.revisit_by_view:
+                cost += t.revisit[view]  # a look taken before, from a Move or a turn
+            elif action.node != t.node_of[state.view]:
+                cost += t.revisit[action.node]
         bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
         bits &= ~state.found
         if bits and self.miss_rate > 0:

@@ -79,8 +79,9 @@ class PlanningContext:
     last_move: Move | None = None
     # per look at a node, the node's next look (``planner.look_around``), else None
     next_looks: dict[int, int] | None = None
-    # per node, whether the robot has been there (a frame taken from it), else None: with the
-    # planner's ``revisit_cost``, a Move back to such a node costs that much more
+    # per node, whether the robot has been there (a frame taken from it), or with the
+    # planner's ``revisit_by`` view, per view whether it was taken; else None: with the
+    # planner's ``revisit_cost``, a return there costs that much more (Tables.set_revisits)
     visited: np.ndarray | None = None
 
 
@@ -155,7 +156,11 @@ class POUCTPlanner:
         )
         ctx.tables.next_look = ctx.next_looks
         if ctx.visited is not None:
-            ctx.tables.set_revisits(ctx.visited, float(getattr(cfg, "revisit_cost", 0.0)))
+            ctx.tables.set_revisits(
+                ctx.visited,
+                float(getattr(cfg, "revisit_cost", 0.0)),
+                getattr(cfg, "revisit_by", "node"),
+            )
         if cfg.implicit_look == "belief":
             ctx.tables.belief_looks = ctx.look_views
         elif cfg.implicit_look != "target":
@@ -172,6 +177,7 @@ class POUCTPlanner:
             ctx.tables.belief_looks = None
             ctx.tables.next_look = None
             ctx.tables.revisit = None
+            ctx.tables.revisit_by_view = False
         if reuse:
             self._kept = (ctx.tables, action, getattr(agent, "tree", None))
         ctx.stats["num_sims"] = sims

@@ -94,8 +94,10 @@ class Tables:
         # per look at a node, the node's next look: a turn in place after it (see look_view)
         self.next_look: dict[int, int] | None = None
         # the memory of visits (one plan's, see set_revisits): per node, the seconds a Move
-        # there from another node costs more (the robot was there before), else None
+        # there from another node costs more (the robot was there before), or with
+        # revisit_by_view per view, the seconds any action landing on it costs more; else None
         self.revisit: list[float] | None = None
+        self.revisit_by_view = False
         # a view from which Find is not offered: the robot's, after a Find there found nothing
         # (the planning cone judges voxel centres, the real one the object: at the cone's edge
         # they can disagree, and the planner would Find forever)
@@ -146,19 +148,25 @@ class Tables:
             self.view_steps = self._steps_rows(cost)
         return getattr(self, name)
 
-    def set_revisits(self, visited, cost: float) -> None:
-        """The memory of visits for the next plan: a Move to a node where ``visited`` is set,
-        from another node, costs ``cost`` seconds more than its travel (a turn in place at the
-        node does not: it is no return; :class:`~genmos.planning.model.MosModel` adds it, so the
-        tree and the rollout both pay it). ``cost`` 0 or no visited node: no memory
-        (:attr:`revisit` None, today's costs)."""
+    def set_revisits(self, visited, cost: float, by: str = "node") -> None:
+        """The memory of visits for the next plan (``planner.revisit_cost`` and ``revisit_by``).
+
+        ``by`` ``node``: ``visited`` is one flag per node; a Move to a flagged node, from
+        another node, costs ``cost`` seconds more than its travel (a turn in place at the node
+        does not: it is no return). ``by`` ``view``: ``visited`` is one flag per view (the
+        views already taken); any action landing on a flagged view, a Move or a turn in place,
+        costs ``cost`` more, and a Move to a visited node's other views nothing more.
+        :class:`~genmos.planning.model.MosModel` adds it, so the tree and the rollout both pay
+        it. ``cost`` 0 or nothing flagged: no memory (:attr:`revisit` None, today's costs)."""
         if not (cost >= 0.0 and np.isfinite(cost)):
             raise ValueError(f"planner.revisit_cost: expected seconds >= 0, got {cost}")
+        if by not in ("node", "view"):
+            raise ValueError(f"planner.revisit_by: expected 'node' or 'view', got {by!r}")
         visited = np.asarray(visited, dtype=bool)
-        if visited.shape != (len(self.moves),):
-            raise ValueError(
-                f"revisits: expected one flag per node ({len(self.moves)}), got {visited.shape}"
-            )
+        size = len(self.moves) if by == "node" else len(self.node_of)
+        if visited.shape != (size,):
+            raise ValueError(f"revisits: expected one flag per {by} ({size}), got {visited.shape}")
+        self.revisit_by_view = by == "view"
         if cost == 0.0 or not visited.any():
             self.revisit = None
         else:
