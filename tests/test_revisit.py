@@ -80,9 +80,9 @@ def test_the_planner_sets_the_memory_for_its_plan_only(scene, monkeypatch):
     calls, read = [], []
     real = Tables.set_revisits
 
-    def spy(self, visited, cost):
+    def spy(self, visited, cost, by="node"):
         calls.append((np.array(visited), cost))
-        real(self, visited, cost)
+        real(self, visited, cost, by)
         read.append(self.revisit)
 
     monkeypatch.setattr(Tables, "set_revisits", spy)
@@ -134,8 +134,8 @@ def search(seed: int, steps: int, revisit_cost: float = 0.0, zero_memory=False, 
     if zero_memory:
         real = Tables.set_revisits
 
-        def zero(self, visited, cost):
-            real(self, visited, cost)
+        def zero(self, visited, cost, by="node"):
+            real(self, visited, cost, by)
             if self.revisit is not None:
                 self.revisit = [0.0] * len(self.revisit)
 
