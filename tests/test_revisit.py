@@ -121,13 +121,21 @@ def test_bench_paper_takes_revisit_cost_and_leaves_the_rows_alone_without_it():
             parser.parse_args(["--revisit-cost", bad])
 
 
-def search(seed: int, steps: int, revisit_cost: float = 0.0, zero_memory=False, monkeypatch=None):
-    """A few steps of occupancy-16's search (300 simulations a plan): the actions taken, the
-    agent, and per plan the visited flags it handed the planner. With ``zero_memory``, the
-    memory is set up as with the cost but adds 0 s (its machinery alone)."""
+def search(
+    seed: int,
+    steps: int,
+    search: dict | None = None,
+    zero_memory: bool = False,
+    monkeypatch=None,
+    flags_of=lambda agent: agent._visited_nodes(),
+):
+    """A few steps of occupancy-16's search (300 simulations a plan) with bench paper's
+    ``search`` options: the actions taken, the agent, and per plan the memory's flags
+    (``flags_of(agent)``, the visited nodes by default). With ``zero_memory``, the memory is
+    set up as asked but adds 0 s (its machinery alone)."""
     setting = paper.BY_NAME["occupancy-16-pouct"]
     room = paper.make_room(seed, paper.CAMERA)
-    config = paper.agent_config(setting, room.targets, seed, search={"revisit_cost": revisit_cost})
+    config = paper.agent_config(setting, room.targets, seed, search=search or {})
     config = dataclasses.replace(
         config, planner=config.planner.model_copy(update={"num_sims": 300, "max_depth": 8})
     )
@@ -148,25 +156,28 @@ def search(seed: int, steps: int, revisit_cost: float = 0.0, zero_memory=False, 
         if agent.done:
             break
         action = agent.plan()
-        flags.append(agent._visited_nodes())
+        flags.append(flags_of(agent))
         actions.append((action.action_id, None if not hasattr(action, "viewpoint") else
                         tuple(np.round(action.viewpoint.position, 12))))  # fmt: skip
         pose = paper.act(agent, pose, action, lambda p: (p, room.detect(p)))
     return actions, agent, flags
 
 
+NODE = {"revisit_cost": 5.0}
+
+
 def test_default_takes_todays_actions_and_the_memory_alone_changes_nothing(monkeypatch):
     base, agent, flags = search(4, 5)
     assert all(f is None for f in flags)  # the default hands the planner no memory
     assert all(c.planner.revisit_cost == 0.0 for c in [agent.config])
-    zero, _, zflags = search(4, 5, revisit_cost=5.0, zero_memory=True, monkeypatch=monkeypatch)
+    zero, _, zflags = search(4, 5, NODE, zero_memory=True, monkeypatch=monkeypatch)
     assert any(f is not None and f.any() for f in zflags)  # the memory was there...
     assert zero == base  # ...and at 0 s it changes no action: the cost is all it adds
 
 
 def test_the_memory_is_deterministic_and_marks_the_nodes_where_frames_were_taken():
-    a, agent, flags = search(4, 5, revisit_cost=5.0)
-    b, _, _ = search(4, 5, revisit_cost=5.0)
+    a, agent, flags = search(4, 5, NODE)
+    b, _, _ = search(4, 5, NODE)
     assert a == b
     frames = np.array([p.position for _, p in agent.history])
     positions = agent._graph.positions

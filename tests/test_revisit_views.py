@@ -17,9 +17,8 @@ import random
 import numpy as np
 import pytest
 
-from genmos.agent import Observation
 from genmos.bench import paper
-from genmos.local3d.agent import REFUSED_M, LocalSearchAgent
+from genmos.local3d.agent import REFUSED_M
 from genmos.local3d.config import PlannerConfig
 from genmos.local3d.prior import region_belief
 from genmos.planning.model import MosModel
@@ -27,6 +26,7 @@ from genmos.planning.planners import POUCTPlanner
 from genmos.planning.pomdp import MosState, Move
 from genmos.planning.tables import Tables
 from tests.test_planners import Scene
+from tests.test_revisit import search as revisit_search
 
 
 @pytest.fixture(scope="module")
@@ -138,37 +138,8 @@ def test_bench_paper_takes_revisit_by():
 
 
 def search(seed, steps, search=None, zero_memory=False, monkeypatch=None):
-    """A few steps of occupancy-16's search (300 simulations a plan): the actions taken, the
-    agent, and per plan the flags handed to the planner. With ``zero_memory``, the memory is
-    set up as asked but adds 0 s (its machinery alone)."""
-    setting = paper.BY_NAME["occupancy-16-pouct"]
-    room = paper.make_room(seed, paper.CAMERA)
-    config = paper.agent_config(setting, room.targets, seed, search=search or {})
-    config = dataclasses.replace(
-        config, planner=config.planner.model_copy(update={"num_sims": 300, "max_depth": 8})
-    )
-    if zero_memory:
-        real = Tables.set_revisits
-
-        def zero(self, visited, cost, by="node"):
-            real(self, visited, cost, by)
-            if self.revisit is not None:
-                self.revisit = [0.0] * len(self.revisit)
-
-        monkeypatch.setattr(Tables, "set_revisits", zero)
-    pose = paper.start_pose(seed, room)
-    agent = LocalSearchAgent(config, room.points, pose)
-    agent.update(Observation(pose, room.detect(pose)))
-    actions, flags = [], []
-    for _ in range(steps):
-        if agent.done:
-            break
-        action = agent.plan()
-        flags.append(agent._taken_views())
-        actions.append((action.action_id, None if not hasattr(action, "viewpoint") else
-                        tuple(np.round(action.viewpoint.position, 12))))  # fmt: skip
-        pose = paper.act(agent, pose, action, lambda p: (p, room.detect(p)))
-    return actions, agent, flags
+    """test_revisit's few steps of occupancy-16's search, the flags being the taken views."""
+    return revisit_search(seed, steps, search, zero_memory, monkeypatch, lambda a: a._taken_views())
 
 
 VIEW = {"revisit_cost": 5.0, "revisit_by": "view"}

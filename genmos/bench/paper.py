@@ -314,6 +314,23 @@ def add_search_arguments(parser) -> None:
 
         return parse
 
+    def number(flag: str, lo: float, hi: float, what: str):
+        """An argparse type for ``--flag``: ``what`` (a float) from ``lo`` to ``hi``; NaN and
+        text are refused as out of range."""
+
+        def parse(text):
+            try:
+                v = float(text)
+            except ValueError:
+                v = float("nan")
+            if not lo <= v <= hi:
+                raise argparse.ArgumentTypeError(
+                    f"{flag}: expected {what} from {lo:g} to {hi:g}, got {text!r}"
+                )
+            return v
+
+        return parse
+
     def view_graph_count(flag: str, field: str):
         """:func:`integer` within ``view_graph.field``'s bounds (read from
         :class:`ViewGraphConfig`, where they are defined)."""
@@ -361,38 +378,14 @@ def add_search_arguments(parser) -> None:
         "(search.planner.look_around; default 1)",
     )  # fmt: skip
 
-    def share(text):
-        """An argparse type for --look-around-share: a share from 0 to 1."""
-        try:
-            v = float(text)
-        except ValueError:
-            v = -1.0
-        if not 0.0 <= v <= 1.0:
-            raise argparse.ArgumentTypeError(
-                f"--look-around-share: expected a share from 0 to 1, got {text!r}"
-            )
-        return v
-
     group.add_argument(
-        "--look-around-share", type=share, metavar="S",
+        "--look-around-share", type=number("--look-around-share", 0.0, 1.0, "a share"), metavar="S",
         help="with --look-around, a chained look is kept only if it sees S of what the node's "
         "first look sees (search.planner.look_around_share; default 0)",
     )  # fmt: skip
 
-    def revisit(text):
-        """An argparse type for --revisit-cost: seconds within planner.revisit_cost's bounds."""
-        try:
-            v = float(text)
-        except ValueError:
-            v = float("nan")
-        if not 0.0 <= v <= MAX_REVISIT_COST_S:
-            raise argparse.ArgumentTypeError(
-                f"--revisit-cost: expected seconds from 0 to {MAX_REVISIT_COST_S:g}, got {text!r}"
-            )
-        return v
-
     group.add_argument(
-        "--revisit-cost", type=revisit, metavar="S",
+        "--revisit-cost", type=number("--revisit-cost", 0.0, MAX_REVISIT_COST_S, "seconds"), metavar="S",
         help="seconds a POUCT Move back to a node the robot has been at costs more than its "
         "travel (search.planner.revisit_cost; default 0, no memory)",
     )  # fmt: skip
