@@ -40,7 +40,7 @@ import numpy as np
 from genmos.agent import MoveAction, Observation, RegionRequest
 from genmos.bench.motion import move_duration, move_frames
 from genmos.geometry import Box3D, Pose, yaw_pitch_pose
-from genmos.global2d.fov2d import fan_visible, heading
+from genmos.global2d.fov2d import camera_fan
 from genmos.global2d.graph2d import floor_distances
 from genmos.global2d.region2d import SearchRegion2D
 from genmos.local3d.grid import VoxelGrid
@@ -230,10 +230,7 @@ class FloorWorld:
 
     def look(self, pose: Pose) -> None:
         """Count the cells in the camera's 2D field of view from ``pose`` as covered."""
-        hfov = float(np.degrees(2 * np.arctan(self.camera.tan_h)))
-        self.seen |= fan_visible(
-            self.region, pose.position[:2], heading(pose), hfov, self.camera.far, self.camera.near
-        )
+        self.seen |= camera_fan(self.region, self.camera, pose)
 
     def frame_points(self, pose: Pose) -> np.ndarray:
         """The floor's points a depth camera at ``pose`` shows (explore): those in the cells of
@@ -242,10 +239,7 @@ class FloorWorld:
             cells, inside = self.region.cell_of(self.floor.points)
             flat = np.ravel_multi_index(tuple(cells.T), self.region.shape)
             self._point_cell = np.where(inside, flat, -1)
-        hfov = float(np.degrees(2 * np.arctan(self.camera.tan_h)))
-        fan = fan_visible(
-            self.region, pose.position[:2], heading(pose), hfov, self.camera.far, self.camera.near
-        ).ravel()
+        fan = camera_fan(self.region, self.camera, pose).ravel()
         cell = self._point_cell
         keep = (cell >= 0) & fan[np.maximum(cell, 0)]
         near = np.linalg.norm(self.floor.points[keep, :2] - pose.position[:2], axis=1)

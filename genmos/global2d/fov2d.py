@@ -12,10 +12,15 @@ piece between two crossings (a fixed sampling step would let thin clips of a cor
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from genmos.geometry import Pose
 from genmos.global2d.region2d import SearchRegion2D
+
+if TYPE_CHECKING:
+    from genmos.local3d.camera import FrustumCamera
 
 _EPS = 1e-9  # in cells: how close to a grid line a crossing point counts as on it
 
@@ -24,6 +29,14 @@ def heading(pose: Pose) -> float:
     """The heading (rad, from +x) of a camera pose's optical axis: its fan's ``yaw``."""
     f = pose.rotation[:, 2]
     return float(np.arctan2(f[1], f[0]))
+
+
+def camera_fan(region: SearchRegion2D, camera: FrustumCamera, pose: Pose) -> np.ndarray:
+    """Bool mask [ix, iy] of the cells in ``camera``'s 2D field of view from ``pose``: the
+    :func:`fan_visible` along the pose's :func:`heading`, over the camera's horizontal field of
+    view and its range."""
+    hfov = float(np.degrees(2 * np.arctan(camera.tan_h)))
+    return fan_visible(region, pose.position[:2], heading(pose), hfov, camera.far, camera.near)
 
 
 def fan_visible(

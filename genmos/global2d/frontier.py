@@ -43,7 +43,7 @@ from genmos.agent import (
 )
 from genmos.geometry import Pose, yaw_pitch_pose
 from genmos.global2d.config import HierarchicalConfig
-from genmos.global2d.fov2d import fan_visible, heading
+from genmos.global2d.fov2d import camera_fan, fan_visible, heading
 from genmos.global2d.graph2d import floor_distances
 from genmos.global2d.known_floor import KnownFloor, area_bounds, near_cells, region_from_points
 from genmos.global2d.region2d import SearchRegion2D
@@ -325,14 +325,7 @@ class FrontierSearch(SearchAgent):
 
     # ----------------------------------------------------------------------------- observations
     def _mark_seen(self, pose: Pose) -> None:
-        self.seen |= fan_visible(
-            self.region,
-            pose.position[:2],
-            heading(pose),
-            self.hfov_deg,
-            self.camera.far,
-            self.camera.near,
-        )
+        self.seen |= camera_fan(self.region, self.camera, pose)
 
     # ----------------------------------------------------------------------------- explore
     def _add_points(self, points: np.ndarray) -> None:

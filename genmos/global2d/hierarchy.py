@@ -56,7 +56,7 @@ from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.areamap import AreaMap, map_grid, prior_weights
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
-from genmos.global2d.fov2d import fan_visible, heading
+from genmos.global2d.fov2d import camera_fan
 from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
 from genmos.global2d.handback import handback_view, raised_voxels
 from genmos.global2d.handover import LocalSearches
@@ -399,11 +399,7 @@ class HierarchicalSearch(SearchAgent):
 
     def _note_looked(self, pose: Pose) -> None:
         """Add the cells in the camera's 2D field of view from ``pose`` to :attr:`looked`."""
-        cam = self.camera
-        hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
-        self.looked |= fan_visible(
-            self.region, pose.position[:2], heading(pose), hfov, cam.far, cam.near
-        )
+        self.looked |= camera_fan(self.region, self.camera, pose)
 
     def _context(self) -> PlanningContext:
         unfound = [t for t in self.targets if t.object_id not in self._found]
@@ -568,9 +564,7 @@ class HierarchicalSearch(SearchAgent):
                 self.map_occ.add_points(new)
                 self.region.occluders = self.region.occluders | self.known.occluders
         self.known.stand(pose)
-        cam = self.camera
-        hfov = float(np.degrees(2 * np.arctan(cam.tan_h)))
-        fan = fan_visible(self.region, pose.position[:2], heading(pose), hfov, cam.far, cam.near)
+        fan = camera_fan(self.region, self.camera, pose)
         if (fan & ~self.seen).any():
             self.seen |= fan
             self.known.dirty = True
