@@ -1,6 +1,9 @@
-"""Shared test helpers: the leaf invariants every LinearOctree must keep."""
+"""Shared test helpers: the leaf invariants every LinearOctree must keep; SIGINT handled as in
+a terminal, for the tests that press Ctrl-C."""
 
 from __future__ import annotations
+
+import signal
 
 import numpy as np
 import pytest
@@ -32,3 +35,13 @@ def assert_leaf_invariants(tree) -> None:
 @pytest.fixture(scope="session")
 def leaf_invariants():
     return assert_leaf_invariants
+
+
+@pytest.fixture
+def sigint_handled():
+    """SIGINT with Python's own handler for the test, as a terminal's process has it: a shell
+    starts background jobs with SIGINT ignored, and then ``_thread.interrupt_main``'s simulated
+    Ctrl-C does nothing (the test would wait out its plan or its hanging move)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)

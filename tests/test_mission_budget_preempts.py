@@ -83,7 +83,7 @@ def test_each_plan_gets_the_budget_left(registry):
     assert max(deadlines) - min(deadlines) < 0.5
 
 
-def test_ctrl_c_while_planning_cancels_the_plan(registry):
+def test_ctrl_c_while_planning_cancels_the_plan(registry, sigint_handled):
     agent = SlowPlanner(["cup"], think_s=30.0)
     timer = threading.Timer(0.5, _thread.interrupt_main)
     timer.start()

@@ -256,7 +256,7 @@ def test_seed_override_reaches_the_agent(registry):
     assert agents == [11]
 
 
-def test_real_ctrl_c_while_the_robot_moves(registry):
+def test_real_ctrl_c_while_the_robot_moves(registry, sigint_handled):
     """SIGINT arrives in the tree's thread while a move hangs in the worker: the driver is
     closed (which releases the move) and the run ends as interrupted."""
     import _thread
