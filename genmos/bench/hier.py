@@ -52,6 +52,9 @@ HANDBACK_LOOK: HandbackLook | None = None
 # 8: 16 frame the small table's cat from more nodes and found more on the development seeds,
 # but fewer on seeds nobody tuned on (README, bench hier), so today's 8.
 VIEW_HEADINGS = 8
+# A Stay may first take the robot this far (m) along the floor into a box of more mass
+# (HierarchicalConfig.stay_reach) in the lobby trials; None: the box holds the robot.
+STAY_REACH: float | None = None
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -117,12 +120,14 @@ def config(
     belief_looks: int = 0,
     handback_look: HandbackLook | None = None,
     headings: int = DEFAULT_HEADINGS,
+    stay_reach: float | None = None,
 ) -> HierarchicalConfig:
     """The lobby search's configuration; ``belief_looks`` and ``headings``: its local searches'
     ``view_graph.belief_looks`` and ``view_graph.headings``, ``handback_look``: its
-    ``handback_look`` (the lobby trials take :data:`BELIEF_LOOKS`, :data:`VIEW_HEADINGS` and
-    :data:`HANDBACK_LOOK`; the benches that borrow this configuration, floor and global, keep
-    the defaults, 0, 8 and None, until measured there)."""
+    ``handback_look`` and ``stay_reach``: its own (the lobby trials take :data:`BELIEF_LOOKS`,
+    :data:`VIEW_HEADINGS`, :data:`HANDBACK_LOOK` and :data:`STAY_REACH`; the benches that
+    borrow this configuration, floor and global, keep the defaults, 0, 8, None and None, until
+    measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
@@ -145,6 +150,7 @@ def config(
         local=local,
         seed=seed,
         handback_look=handback_look,
+        stay_reach=stay_reach,
     )
 
 
@@ -153,7 +159,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
     agent = HierarchicalSearch(
-        config(seed, BELIEF_LOOKS, HANDBACK_LOOK, VIEW_HEADINGS), world.points, pose
+        config(seed, BELIEF_LOOKS, HANDBACK_LOOK, VIEW_HEADINGS, STAY_REACH), world.points, pose
     )
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
@@ -183,6 +189,7 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
         "area_covered_m2": float(seen_cells.sum() * agent.region.cell_size**2),
         "local_searches": len(agent.local_visits),
         "handback_looks": agent.handback_looks,
+        "reach_moves": agent.reach_moves,
         "steps": steps,
     }
 

@@ -146,6 +146,13 @@ class HierarchicalConfig:
             frame's 2D field of view counting this share less (None: no discount; 1: only the
             cells not looked at yet count): the mass left where the floor was seen is in hidden
             voxels a box there mostly re-searches, so the box goes where the floor is unseen.
+        stay_reach: a Stay may take the robot up to this path length (m) along the floor to
+            a box that does not hold it (:func:`~genmos.global2d.views2d.reach_box_center`: of
+            the boxes with a reachable cell this near, at least BOX_MARGIN inside their edges,
+            the one with the most mass a Stay's box is placed by), if that box holds more than
+            the best box holding the robot: the robot first moves into it, then the local search
+            starts there. None: the box must hold the robot. The global model's Stay at each
+            node is the same rule from that node.
         handback_look: a local search that hands back first takes one frame at its box's
             raised surfaces (:class:`HandbackLook`; None: never).
         max_local_searches: at most this many local searches are kept (their octrees, views and
@@ -219,6 +226,12 @@ class HierarchicalConfig:
         le=1,
         description="a Stay's box is placed by the unfound mass with cells already looked at "
         "counting this share less (null: no discount)",
+    )
+    stay_reach: float | None = Field(
+        None,
+        gt=0,
+        description="a Stay may first move the robot this far along the floor (m) to the box "
+        "of most mass in reach (null: the box must hold the robot)",
     )
     handback_look: HandbackLook | None = Field(
         None,

@@ -107,6 +107,12 @@ class LocalSearches:
         """Local regions are kept by their box centre, rounded to a quarter of the box."""
         return tuple(np.round(np.asarray(center_xy[:2]) / (self.extent / 4)).astype(int).tolist())
 
+    def holds(self, center_xy, xy, slack: float = 0.0) -> bool:
+        """Whether the box centred at ``center_xy`` holds ``xy`` at least BOX_MARGIN (less
+        ``slack``) from its edges."""
+        half = self.extent / 2 - BOX_MARGIN + slack
+        return bool(np.all(np.abs(np.asarray(xy, float)[:2] - np.asarray(center_xy)[:2]) <= half))
+
     def box_center(self, robot_xy, mass: np.ndarray, box_mass: BoxMass | None = None) -> np.ndarray:
         """Where a Stay at ``robot_xy`` puts its local box: the box holding the robot with the
         most unfound 2D ``mass`` (flat; :func:`best_box_center`), or a kept region holding the

@@ -51,19 +51,32 @@ from genmos.agent import (
     check_action_id,
     check_can_plan,
 )
-from genmos.geometry import Box3D, Pose
+from genmos.geometry import Box3D, Pose, yaw_pitch_pose
 from genmos.global2d.area_belief import AreaBelief
 from genmos.global2d.areamap import AreaMap, map_grid, prior_weights
 from genmos.global2d.belief2d import GridBelief
 from genmos.global2d.config import HierarchicalConfig
 from genmos.global2d.fov2d import camera_fan
-from genmos.global2d.graph2d import TopoGraph, coverage_dropped, sample_topo_graph
+from genmos.global2d.graph2d import (
+    TopoGraph,
+    coverage_dropped,
+    floor_distances,
+    sample_topo_graph,
+)
 from genmos.global2d.handback import handback_view, raised_voxels
-from genmos.global2d.handover import LocalSearches
+from genmos.global2d.handover import BOX_MARGIN, LocalSearches
 from genmos.global2d.known_floor import KnownFloor, area_bounds, region_from_points
 from genmos.global2d.project import ColumnMap
 from genmos.global2d.region2d import SearchRegion2D
-from genmos.global2d.views2d import NodeViews2D, ViewSet2D, build_views_2d, node_views_2d
+from genmos.global2d.views2d import (
+    NodeViews2D,
+    ReachBox,
+    ViewSet2D,
+    build_views_2d,
+    local_box_cells,
+    node_views_2d,
+    reach_box_center,
+)
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.observation import UNCHANGED, UpdateReport, same_pose
 from genmos.local3d.occupancy import load_points
@@ -146,6 +159,11 @@ class HierarchicalSearch(SearchAgent):
         self._detected: dict = {}
         self._pending = None
         self._pending_level: str | None = None  # "global" or "local": who planned _pending
+        # stay_reach: the centre (x, y) of the box a Stay moved the robot into; its local
+        # search starts at the next plan (None: no Stay waits)
+        self._pending_stay: np.ndarray | None = None
+        self.reach_moves = 0  # moves into a box within stay_reach made for a Stay
+        self._node_dist: tuple | None = None  # (graph, region, per node path lengths)
         self._graph: TopoGraph | None = None
         self._node_views: NodeViews2D | None = None  # the graph's node views (per graph)
         self._graph_coverage = 1.0  # what the graph's views covered when it was sampled
@@ -293,29 +311,31 @@ class HierarchicalSearch(SearchAgent):
         try:
             if self.explore and self.known.dirty:
                 self._refresh_known_region()
-            ctx = self._context()
-            choice = self.planner.plan(ctx)
-            self.last_stats = {"level": "global", **ctx.stats}
-            self._step += 1
-            level = "global"
-            if isinstance(choice, Stay):
-                action, level = self._stay()
-            elif isinstance(choice, Find):
-                action = FindAction(f"g{self._step}-find")
-            else:
-                view = ctx.stats.get("look_view", ctx.look_views[choice.node])
-                pose = self._views.poses[view]
-                if self._repeats_last_frame(pose):
-                    # the same image again folds in nothing (a real detector repeats itself),
-                    # so looking again from here can never confirm a detection: search here
-                    action, level = self._stay()
-                else:
-                    action = MoveAction(f"g{self._step}-move-{choice.node}", pose)
+            followed = self._follow_pending_stay() if self._pending_stay is not None else None
+            action, level = followed or self._global_choice()
         finally:
             # a resumed search's first plan is in its own planning_s already (see _stay)
             self._global_planning_s += time.perf_counter() - t0 - self._nested_local_s
         self._pending, self._pending_level = action, level
         return action
+
+    def _global_choice(self) -> tuple[MoveAction | FindAction | RegionRequest, str]:
+        """The global planner's choice as an action, and its level."""
+        ctx = self._context()
+        choice = self.planner.plan(ctx)
+        self.last_stats = {"level": "global", **ctx.stats}
+        self._step += 1
+        if isinstance(choice, Stay):
+            return self._stay()
+        if isinstance(choice, Find):
+            return FindAction(f"g{self._step}-find"), "global"
+        view = ctx.stats.get("look_view", ctx.look_views[choice.node])
+        pose = self._views.poses[view]
+        if self._repeats_last_frame(pose):
+            # the same image again folds in nothing (a real detector repeats itself), so
+            # looking again from here can never confirm a detection: search here
+            return self._stay()
+        return MoveAction(f"g{self._step}-move-{choice.node}", pose), "global"
 
     def _handback_look(self, agent: LocalSearchAgent) -> MoveAction | None:
         """The frame ``agent`` owes its box's raised surfaces as it hands back
@@ -355,9 +375,88 @@ class HierarchicalSearch(SearchAgent):
             and same_pose(pose, self._folded_pose)
         )
 
-    def _stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str]:
-        """Start (or resume) a local search around the robot: the action and its level."""
-        center = self._box_center(self.camera_pose.position[:2])
+    def _stay(self, at_robot: bool = False) -> tuple[MoveAction | FindAction | RegionRequest, str]:
+        """A Stay: start (or resume) a local search around the robot, the action and its level;
+        with ``stay_reach`` (unless ``at_robot``), first a move into a box within reach that
+        holds more (:meth:`_reach_box`), its search left pending for the next plan."""
+        here = self.camera_pose.position[:2]
+        if self.config.stay_reach is not None and not at_robot:
+            far = self._reach_box(here, self._robot_distances())
+            if far is not None:
+                self._pending_stay = far.center
+                self.reach_moves += 1
+                return MoveAction(f"g{self._step}-reach", self._entry_pose(far)), "global"
+        return self._stay_at(self._box_center(here))
+
+    def _follow_pending_stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str] | None:
+        """The local search a Stay moved the robot for, at the plan after the move: there if
+        the robot is in its box, else (a refused or failed move) today's Stay at the robot, once
+        (the pending Stay is dropped either way). None: the move's frame detected a target, the
+        global planner decides (a Find)."""
+        center, self._pending_stay = self._pending_stay, None
+        if self._detected:
+            return None
+        self._step += 1
+        self.last_stats = {"level": "global", "reach_stay": True}
+        here = self.camera_pose.position[:2]
+        if self.locals.holds(center, here, slack=self.region.cell_size / 2):
+            return self._stay_at(center)
+        return self._stay(at_robot=True)
+
+    def _robot_distances(self) -> np.ndarray:
+        """Path lengths (m, [ix, iy]; inf: unreachable) along the floor from the reachable cell
+        nearest the robot."""
+        cell, _ = self.region.cell_of(self._floor_anchor()[None])
+        return floor_distances(self.region, cell).reshape(self.region.shape)
+
+    def _node_distances(self) -> np.ndarray:
+        """Per graph node, path lengths (K, n_cells) along the floor (kept per graph)."""
+        g = self._graph
+        kept = self._node_dist
+        if kept is None or kept[0] is not g or kept[1] is not self.region:
+            cells, _ = self.region.cell_of(g.positions)
+            self._node_dist = (g, self.region, floor_distances(self.region, cells))
+        return self._node_dist[2]
+
+    def _reach_box(
+        self, xy, dist: np.ndarray, mass: np.ndarray | None = None, box_mass=None
+    ) -> ReachBox | None:
+        """With ``stay_reach``: the box of most Stay mass (:meth:`_stay_mass`) within reach of
+        ``xy`` (path lengths ``dist`` from it) if it does not hold ``xy`` and holds more than
+        the box a Stay at ``xy`` puts today (:meth:`_box_center`); None: today's box."""
+        if mass is None:
+            mass = self._stay_mass(self._unfound_mass())
+        if box_mass is None:
+            box_mass = self.locals.box_mass(mass)
+        far = reach_box_center(
+            dist,
+            self.locals.extent,
+            self.region,
+            box_mass,
+            self.config.stay_reach,
+            *self.area,
+            BOX_MARGIN,
+        )
+        if far is None or self.locals.holds(far.center, xy):
+            return None
+        today = self._box_center(xy, mass, box_mass)
+        if box_mass.held(far.center)[0] <= box_mass.held(today)[0] + 1e-12:
+            return None
+        return far
+
+    def _entry_pose(self, far: ReachBox) -> Pose:
+        """The pose a Stay's move takes the robot to: the entry cell's centre at the global
+        camera height, facing the centroid of the box's Stay mass, 20 deg down."""
+        xy = self.region.centers(np.array([far.entry]))[0]
+        box = local_box_cells(self.region, far.center, self.locals.extent).ravel()
+        mass = self._stay_mass(self._unfound_mass()) * box
+        to = far.center if mass.sum() <= 0 else mass @ self.region.centers() / mass.sum()
+        d = np.asarray(to, float) - xy
+        yaw = float(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else 0.0
+        return yaw_pitch_pose([xy[0], xy[1], self.config.camera_height], yaw, GLOBAL_PITCHES[0])
+
+    def _stay_at(self, center) -> tuple[MoveAction | FindAction | RegionRequest, str]:
+        """Start (or resume) the local search of the box centred at ``center``."""
         key = self.locals.key(center)
         self.local_visits.append((float(center[0]), float(center[1])))
         if key in self.locals.agents:
@@ -469,9 +568,7 @@ class HierarchicalSearch(SearchAgent):
             extent,
             box_extent=extent,
             area=self.area,
-            box_centers=np.array(
-                [self._box_center(p, mass, box_mass) for p in self._graph.positions]
-            ),
+            box_centers=self._node_box_centers(mass, box_mass),
             nodes=self._node_views,
         )
         # The planner's detection model: from each view, a target in a cell is seen with the
@@ -496,6 +593,20 @@ class HierarchicalSearch(SearchAgent):
             fractional_rows=True,
             seconds_per_step=self.config.seconds_per_step,
         )
+
+    def _node_box_centers(self, mass: np.ndarray, box_mass) -> np.ndarray:
+        """(K, 2): the box a Stay at each graph node searches in the planner's model, by the
+        rule the Stay is carried out by (with ``stay_reach``: a box within reach of the node
+        that holds more, :meth:`_reach_box`), so that the model values the Stay it gets."""
+        nodes = self._graph.positions
+        out = np.array([self._box_center(p, mass, box_mass) for p in nodes])
+        if self.config.stay_reach is not None:
+            dist = self._node_distances()
+            for n, p in enumerate(nodes):
+                far = self._reach_box(p, dist[n], mass, box_mass)
+                if far is not None:
+                    out[n] = far.center
+        return out
 
     def _view_voxels(self, pose: Pose) -> np.ndarray:
         """Flat indices of the in-area map voxels the camera sees from ``pose``."""

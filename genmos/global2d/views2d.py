@@ -128,6 +128,76 @@ def best_box_center(
     return cand[best]
 
 
+def _inner_spans(axis_centers: np.ndarray, centers: np.ndarray, half: float):
+    """Per box centre (N,), the first and one-past-last cell (of cells centred at
+    ``axis_centers`` along one axis) within ``half`` of it (empty: lo == hi)."""
+    inside = np.abs(axis_centers[None, :] - centers[:, None]) <= half + 1e-9
+    lo = np.argmax(inside, axis=1)
+    hi = inside.shape[1] - np.argmax(inside[:, ::-1], axis=1)
+    empty = ~inside.any(axis=1)
+    lo[empty] = hi[empty] = 0
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class ReachBox:
+    """A Stay's box placed within reach (:func:`reach_box_center`): its ``center`` (x, y), the
+    reachable ``entry`` cell inside it nearest the robot by path, and that path's ``length``."""
+
+    center: np.ndarray
+    entry: tuple[int, int]
+    length: float
+
+
+def reach_box_center(
+    dist: np.ndarray,
+    extent: float,
+    region: SearchRegion2D,
+    box_mass: BoxMass,
+    reach: float,
+    area_lo=None,
+    area_hi=None,
+    margin: float = 0.3,
+) -> ReachBox | None:
+    """The box a Stay may go to: of the boxes of side ``extent`` inside the area (centred over
+    the cells, shifted inside as :func:`local_box_center`), the one with the most mass of
+    ``box_mass`` among those with a reachable cell at least ``margin`` inside their edges whose
+    path length from the robot, ``dist`` ([ix, iy] m along the floor; inf: unreachable), is at
+    most ``reach`` (ties: the shortest path, then the first centre). None: no box is in reach.
+
+    A hard bound on the path rather than mass discounted by travel time: the global planner
+    already weighs time (its discount per second); the bound only says how far a Stay may take
+    the robot before its search starts, so a Stay stays what the planner's model prices (a
+    local search of ``stay_cost`` seconds plus at most ``reach`` metres of travel)."""
+    dist = np.asarray(dist, float).reshape(region.shape)
+    cand = local_box_center(region.centers(), extent, area_lo, area_hi)
+    cand = np.unique(np.round(cand, 9), axis=0)
+    axes = region.centers(np.stack([np.arange(max(region.shape))] * 2, axis=1))
+    half = max(extent / 2 - margin, 0.0)
+    (x0, x1), (y0, y1) = (
+        _inner_spans(axes[: region.shape[a], a], cand[:, a], half) for a in (0, 1)
+    )
+    held = np.round(box_mass.held(cand), 12)
+    best: ReachBox | None = None
+    best_key = None
+    for k in np.lexsort((np.arange(len(cand)), -held)):
+        if best_key is not None and held[k] < best_key[0]:
+            break  # the rest hold less than the best in reach
+        sub = dist[x0[k] : x1[k], y0[k] : y1[k]]
+        if sub.size == 0:
+            continue
+        flat = int(np.argmin(sub))
+        length = float(sub.flat[flat])
+        if not length <= reach:
+            continue
+        key = (held[k], -length)
+        if best_key is None or key > best_key:
+            i, j = np.unravel_index(flat, sub.shape)
+            best = ReachBox(cand[k], (int(x0[k] + i), int(y0[k] + j)), length)
+            best_key = key
+    return best
+
+
 @dataclass
 class NodeViews2D:
     """The part of a :class:`ViewSet2D` that depends on the graph alone (not on the robot's
