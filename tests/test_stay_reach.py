@@ -185,7 +185,7 @@ def test_the_default_takes_todays_actions_and_the_key_changes_them(world, monkey
     assert repr(nothing_in_reach) == repr(base) and hn.reach_moves == 0
 
 
-def test_the_lobby_trials_take_stay_reach_from_its_constant(monkeypatch):
+def test_the_lobby_trials_take_stay_reach_and_the_seen_weight_from_their_constants(monkeypatch):
     made = []
 
     class Recording(hier.HierarchicalSearch):
@@ -193,11 +193,14 @@ def test_the_lobby_trials_take_stay_reach_from_its_constant(monkeypatch):
             made.append(cfg)
             super().__init__(cfg, *args, **kwargs)
 
-    assert hier.STAY_REACH is None
+    # the benches that borrow the lobby's configuration (floor, global) keep the defaults
+    assert config(0).stay_reach is None and config(0).stay_seen_weight is None
     monkeypatch.setattr(hier, "HierarchicalSearch", Recording)
     monkeypatch.setattr(hier, "STAY_REACH", 1.5)
+    monkeypatch.setattr(hier, "STAY_SEEN_WEIGHT", 0.5)
     out = hier.run_trial(0, max_steps=0)
-    assert [c.stay_reach for c in made] == [1.5] and out["reach_moves"] == 0
+    assert [(c.stay_reach, c.stay_seen_weight) for c in made] == [(1.5, 0.5)]
+    assert out["reach_moves"] == 0
 
 
 @pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), "far"])

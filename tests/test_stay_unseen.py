@@ -122,7 +122,7 @@ def test_the_default_takes_the_same_actions_as_a_discount_with_nothing_looked_at
     assert any(kind == "RegionRequest" for kind, _, _ in base)  # a Stay was placed
 
 
-def test_the_default_is_no_discount_and_only_bench_floor_sets_it():
+def test_the_default_is_no_discount_and_the_lobby_config_others_borrow_keeps_it():
     assert HierarchicalConfig(targets=(TargetSpec("cat", (0.1,) * 3),)).stay_seen_weight is None
     assert config(0).stay_seen_weight is None
     floor = bench_floor.floor_for_trial(100.0, 0)

@@ -53,8 +53,13 @@ HANDBACK_LOOK: HandbackLook | None = None
 # but fewer on seeds nobody tuned on (README, bench hier), so today's 8.
 VIEW_HEADINGS = 8
 # A Stay may first take the robot this far (m) along the floor into a box of more mass
-# (HierarchicalConfig.stay_reach) in the lobby trials; None: the box holds the robot.
-STAY_REACH: float | None = None
+# (HierarchicalConfig.stay_reach) in the lobby trials; None: the box holds the robot. 2 m with
+# the seen weight below found more on the development seeds, sooner (README, bench hier); to
+# be judged on seeds nobody developed on.
+STAY_REACH: float | None = 2.0
+# A Stay's box placed by the mass with cells already in a frame's field of view counting this
+# share less (HierarchicalConfig.stay_seen_weight) in the lobby trials; None: no discount.
+STAY_SEEN_WEIGHT: float | None = 1.0
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
@@ -121,13 +126,14 @@ def config(
     handback_look: HandbackLook | None = None,
     headings: int = DEFAULT_HEADINGS,
     stay_reach: float | None = None,
+    stay_seen_weight: float | None = None,
 ) -> HierarchicalConfig:
     """The lobby search's configuration; ``belief_looks`` and ``headings``: its local searches'
     ``view_graph.belief_looks`` and ``view_graph.headings``, ``handback_look``: its
-    ``handback_look`` and ``stay_reach``: its own (the lobby trials take :data:`BELIEF_LOOKS`,
-    :data:`VIEW_HEADINGS`, :data:`HANDBACK_LOOK` and :data:`STAY_REACH`; the benches that
-    borrow this configuration, floor and global, keep the defaults, 0, 8, None and None, until
-    measured there)."""
+    ``handback_look``, ``stay_reach`` and ``stay_seen_weight``: its own (the lobby trials take
+    :data:`BELIEF_LOOKS`, :data:`VIEW_HEADINGS`, :data:`HANDBACK_LOOK`, :data:`STAY_REACH` and
+    :data:`STAY_SEEN_WEIGHT`; the benches that borrow this configuration, floor and global,
+    keep the defaults, 0, 8 and None, until measured there)."""
     local = LocalSearchConfig(
         targets=(),
         octree_size=32,
@@ -151,6 +157,7 @@ def config(
         seed=seed,
         handback_look=handback_look,
         stay_reach=stay_reach,
+        stay_seen_weight=stay_seen_weight,
     )
 
 
@@ -159,7 +166,9 @@ def run_trial(seed: int, max_steps: int = MAX_STEPS) -> dict:
     world = make_lobby(seed)
     pose = yaw_pitch_pose([2.8, 0.45, 1.0], np.radians(90), np.radians(20))
     agent = HierarchicalSearch(
-        config(seed, BELIEF_LOOKS, HANDBACK_LOOK, VIEW_HEADINGS, STAY_REACH), world.points, pose
+        config(seed, BELIEF_LOOKS, HANDBACK_LOOK, VIEW_HEADINGS, STAY_REACH, STAY_SEEN_WEIGHT),
+        world.points,
+        pose,
     )
     seen_cells = np.zeros(agent.region.shape, bool)
     agent.update(Observation(pose, world.detect(pose)))
