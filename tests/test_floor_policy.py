@@ -148,3 +148,38 @@ def test_the_floor_bench_uses_the_policy_across_rooms_and_hier_does_not():
     assert agent.config.local_max_s == bench_floor.LOCAL_MAX_S
     assert config(0).graph.selection == "score" and config(0).local_leave_share is None
     assert config(0).local_max_s is None
+
+
+def test_the_floor_bench_passes_its_local_search_shape_into_the_config(monkeypatch):
+    from genmos.bench.hier import config
+
+    base = config(0)
+    today = bench_floor.floor_policy(base)
+    assert today.local == base.local  # None: bench hier's box, steps and simulations
+    assert today.local_max_steps == base.local_max_steps == 15
+    monkeypatch.setattr(bench_floor, "LOCAL_OCTREE_SIZE", 64)
+    monkeypatch.setattr(bench_floor, "LOCAL_MAX_STEPS", 8)
+    monkeypatch.setattr(bench_floor, "LOCAL_NUM_SIMS", 300)
+    cfg = bench_floor.floor_policy(base)
+    assert cfg.local.octree_size == 64 and cfg.local.resolution == base.local.resolution
+    assert cfg.local_max_steps == 8
+    assert cfg.local.planner.num_sims == 300
+    assert cfg.local.planner.model_dump() == base.local.planner.model_dump() | {"num_sims": 300}
+    agent = bench_floor.make_agent("pouct", bench_floor.floor_for_trial(100.0, 0), 0)
+    assert agent.config.local.octree_size == 64 and agent.config.local_max_steps == 8
+
+
+@pytest.mark.parametrize(
+    "name, value, field",
+    [
+        ("LOCAL_OCTREE_SIZE", 48, "octree_size"),
+        ("LOCAL_MAX_STEPS", 0, "local_max_steps"),
+        ("LOCAL_NUM_SIMS", 0, "num_sims"),
+    ],
+)
+def test_a_bad_local_search_shape_names_the_field(monkeypatch, name, value, field):
+    from genmos.bench.hier import config
+
+    monkeypatch.setattr(bench_floor, name, value)
+    with pytest.raises(ValueError, match=field):
+        bench_floor.floor_policy(config(0))

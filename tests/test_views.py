@@ -1,8 +1,9 @@
 """ViewSet: the discrete views at the view graph's nodes and the occlusion-aware table rows.
 
 Every row of the table must equal what :meth:`FrustumCamera.visible_volume` says the same pose
-sees at the planning level (occlusion included, with the grazing-angle ``surface`` rule the
-agent's belief update uses); the per-node best view must see a voxel when
+sees at the ground level (occlusion included, with the grazing-angle ``surface`` rule the
+agent's belief update uses), or, at a coarser planning level, that answer pooled (a planning
+voxel seen when all its free ground voxels are); the per-node best view must see a voxel when
 any view of the node does.
 """
 
@@ -78,9 +79,8 @@ def test_planning_level_is_the_finest_with_at_most_32_a_side():
     assert planning_level(VoxelGrid((0, 0, 0), 0.1, 64), max_side=16) == 2
 
 
-@pytest.mark.parametrize("scene", ["fine", "coarse"])
-def test_rows_equal_the_visible_volume_at_the_planning_level(scene, request):
-    grid, occ, views = request.getfixturevalue(scene)
+def test_rows_equal_the_visible_volume_at_the_ground_level(fine):
+    grid, occ, views = fine
     side = grid.side(views.level)
     assert views.visible.shape == (3 * D + 1, side**3)
     assert views.visible.any(axis=1).sum() > 3 * D // 2, "most views see something"
@@ -96,6 +96,60 @@ def test_rows_equal_the_visible_volume_at_the_planning_level(scene, request):
         assert not np.any(strict & ~truth) and not np.any((truth & ~strict) & ~occupied)
         grazing += int((truth & ~strict).sum())
     assert grazing > 0, "the wall must show some grazing-angle surface voxels"
+
+
+def pooled_by_loops(grid, occ, pose, level) -> np.ndarray:
+    """A planning voxel is seen when every free ground voxel in it is (any, if none is free),
+    by a loop over the planning voxels of the ground view's answer."""
+    seen0 = visible_mask(grid, occ, pose, 0).reshape((grid.side(0),) * 3)
+    occ0, k, side = occ.dense(0), 1 << level, grid.side(level)
+    out = np.zeros((side,) * 3, dtype=bool)
+    for i, j, m in np.argwhere(seen0.reshape(side, k, side, k, side, k).any(axis=(1, 3, 5))):
+        block = (slice(i * k, (i + 1) * k), slice(j * k, (j + 1) * k), slice(m * k, (m + 1) * k))
+        free = ~occ0[block]
+        out[i, j, m] = bool(seen0[block][free].all()) if free.any() else True
+    return out.ravel()
+
+
+def test_rows_at_a_coarse_level_are_the_ground_views_pooled(coarse):
+    grid, occ, views = coarse
+    assert views.level == 1 and views.visible.shape == (3 * D + 1, grid.side(1) ** 3)
+    assert views.visible.any(axis=1).sum() > 3 * D // 2, "most views see something"
+    for v, pose in enumerate(views.poses):
+        truth = pooled_by_loops(grid, occ, pose, 1)
+        assert np.array_equal(views.visible[v], truth), f"view {v} differs from the pooled view"
+        assert views.rows[v] == truth.astype(np.uint8).tobytes()
+
+
+def slab_scene():
+    """A 6.4 m cube of 0.1 m voxels (planned at 0.2 m) with a table top: one voxel thick at
+    0.7-0.8 m over 2.0-4.0 m x 2.0-4.0 m, so every 0.2 m planning voxel it lies in also holds
+    free ground voxels under the board."""
+    grid = VoxelGrid((0.0, 0.0, 0.0), 0.1, 64)
+    occ = OccupancyOctree(grid)
+    ij = np.stack(np.meshgrid(np.arange(20, 40), np.arange(20, 40), indexing="ij"), -1)
+    occ.add_voxels(np.column_stack([ij.reshape(-1, 2), np.full(400, 7)]))
+    return grid, occ
+
+
+def test_a_coarse_view_is_charged_only_with_ground_voxels_it_clears():
+    """The planner charges a view with the whole mass of every planning voxel its row marks,
+    the belief update clears only the ground voxels the camera sees: judged at the coarse
+    level, the voxels holding the table top count as seen from above while the free voxels
+    under the board stay hidden, and a local search went back to them again and again."""
+    grid, occ = slab_scene()
+    assert planning_level(grid) == 1
+    positions = np.array([[1.2, 3.0, 1.2], [3.0, 1.2, 1.2]])
+    graph = connect(positions, (1, 1), occ, free_space(grid, occ, 0.0))
+    views = build_views(graph, CAMERA, grid, occ, look_at(positions[0], [3.0, 3.0, 0.75]), 1)
+    free0 = ~occ.dense(0).reshape(32, 2, 32, 2, 32, 2)
+    coarse_hidden = 0
+    for v, pose in enumerate(views.poses):
+        seen0 = visible_mask(grid, occ, pose, 0).reshape(32, 2, 32, 2, 32, 2)
+        hidden = (free0 & ~seen0).any(axis=(1, 3, 5)).ravel()
+        assert not np.any(views.visible[v] & hidden), f"view {v} is charged with hidden voxels"
+        coarse_hidden += int((visible_mask(grid, occ, pose, 1) & hidden).sum())
+    assert coarse_hidden > 0, "the coarse rule must mark voxels whose ground voxels are hidden"
 
 
 def test_views_are_every_heading_and_tilt_at_every_node_plus_the_camera(fine):

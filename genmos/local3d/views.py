@@ -3,7 +3,8 @@
 A Move to a node is followed by an implicit Look (paper IV-C). Orientations are discretised
 per node (``view_graph.headings`` headings, 8 by default, x 5 tilts), optionally followed by a few *belief looks* per node: axes
 aimed where the belief mass in line of sight of that node is (:func:`belief_look_directions`); for each view the occlusion-aware visible volume is computed
-once, at a coarse *planning level*, and kept as a byte row over the voxels of that level. The
+once, at a coarse *planning level* (judged from the ground voxels, :func:`pooled_view_table`,
+when it is not the ground level), and kept as a byte row over the voxels of that level. The
 planner's observation model is then a table look-up: cheap enough for thousands of POUCT
 simulations per second, yet it respects occlusion (the reference's planning model ignored it).
 The table is rebuilt only when the graph is resampled or the map changes.
@@ -333,21 +334,24 @@ def build_views(
     cams = np.array([p.position for p in poses])
     local = camera.corners(Pose(np.zeros(3)))  # the camera frame's corners
     world = np.einsum("cj,vjk->vck", local, rots) + cams[:, None, :]
-    blo, bhi = frustum_boxes(world, grid.lo, grid.voxel_size(level), side)
-    table = view_table(
-        np.ascontiguousarray(occ),
-        grid.lo,
-        grid.voxel_size(level),
-        cams,
-        rots,
-        camera.tan_h,
-        camera.tan_v,
-        camera.near,
-        camera.far,
-        blo,
-        bhi,
-        True,
-    )
+    if level == 0:
+        blo, bhi = frustum_boxes(world, grid.lo, grid.voxel_size(level), side)
+        table = view_table(
+            np.ascontiguousarray(occ),
+            grid.lo,
+            grid.voxel_size(level),
+            cams,
+            rots,
+            camera.tan_h,
+            camera.tan_v,
+            camera.near,
+            camera.far,
+            blo,
+            bhi,
+            True,
+        )
+    else:
+        table = pooled_view_table(occupancy, grid, level, cams, rots, world, camera)
     visible = table.view(bool)
     centers = grid.center(np.argwhere(np.ones((side,) * 3, bool)), level)
     best, cone = node_facing(
@@ -365,6 +369,46 @@ def build_views(
     )  # fmt: skip
     find_bits = np.packbits(find_visible, axis=1, bitorder="little")
     return ViewSet(poses, node_of, dirs, visible, rows, best, level, grid, find_bits)
+
+
+POOL_VIEWS = 64  # views whose ground-level rows are held at once while pooling them
+
+
+def pooled_view_table(
+    occupancy: OccupancyOctree,
+    grid: VoxelGrid,
+    level: int,
+    cams: np.ndarray,
+    rots: np.ndarray,
+    corners: np.ndarray,
+    camera: FrustumCamera,
+) -> np.ndarray:
+    """uint8 (V, n) rows over the voxels of ``level`` > 0: a voxel is seen by a view when the
+    view sees every free ground voxel inside it (a voxel with none free: when it sees any).
+
+    The planner charges a view with the whole mass of each planning voxel it marks, and the
+    belief update clears only the ground voxels the camera sees: a planning voxel judged by
+    its centre against the coarse occupancy counts as seen while the ground voxels holding its
+    mass (beside a table top, behind a board) stay hidden, so a local search goes back to the
+    same views for mass it never clears. Judged from the ground rows, a view is charged only
+    with what its update will clear. Views are taken :data:`POOL_VIEWS` at a time, so the
+    ground rows held at once stay a few tens of MB whatever the octree's size."""
+    occ0 = np.ascontiguousarray(occupancy.dense(0))
+    side0, side, k = grid.side(0), grid.side(level), 1 << level
+    blo, bhi = frustum_boxes(corners, grid.lo, grid.voxel_size(0), side0)
+    occupied = occ0.reshape(side, k, side, k, side, k)
+    solid = occupied.all(axis=(1, 3, 5)).ravel()
+    out = np.zeros((len(cams), side**3), dtype=np.uint8)
+    for a in range(0, len(cams), POOL_VIEWS):
+        b = min(a + POOL_VIEWS, len(cams))
+        rows = view_table(
+            occ0, grid.lo, grid.voxel_size(0), cams[a:b], rots[a:b], camera.tan_h, camera.tan_v,
+            camera.near, camera.far, blo[a:b], bhi[a:b], True,
+        ).view(bool).reshape(b - a, side, k, side, k, side, k)  # fmt: skip
+        every_free = (rows | occupied).all(axis=(2, 4, 6)).reshape(b - a, -1)
+        any_seen = rows.any(axis=(2, 4, 6)).reshape(b - a, -1)
+        out[a:b] = np.where(solid, any_seen, every_free)
+    return out
 
 
 def _unpack(bits: np.ndarray, n: int) -> np.ndarray:
