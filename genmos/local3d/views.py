@@ -396,19 +396,38 @@ def pooled_view_table(
     occ0 = np.ascontiguousarray(occupancy.dense(0))
     side0, side, k = grid.side(0), grid.side(level), 1 << level
     blo, bhi = frustum_boxes(corners, grid.lo, grid.voxel_size(0), side0)
-    occupied = occ0.reshape(side, k, side, k, side, k)
-    solid = occupied.all(axis=(1, 3, 5)).ravel()
     out = np.zeros((len(cams), side**3), dtype=np.uint8)
     for a in range(0, len(cams), POOL_VIEWS):
         b = min(a + POOL_VIEWS, len(cams))
         rows = view_table(
             occ0, grid.lo, grid.voxel_size(0), cams[a:b], rots[a:b], camera.tan_h, camera.tan_v,
             camera.near, camera.far, blo[a:b], bhi[a:b], True,
-        ).view(bool).reshape(b - a, side, k, side, k, side, k)  # fmt: skip
-        every_free = (rows | occupied).all(axis=(2, 4, 6)).reshape(b - a, -1)
-        any_seen = rows.any(axis=(2, 4, 6)).reshape(b - a, -1)
-        out[a:b] = np.where(solid, any_seen, every_free)
+        )  # fmt: skip
+        _pool_rows(rows, occ0, blo[a:b], bhi[a:b], k, out[a:b])
     return out
+
+
+@njit(cache=True, parallel=True)
+def _pool_rows(rows, occ0, blo, bhi, k, out):
+    """Into ``out`` (V, n) at the level ``k`` ground voxels a side: 1 where a planning voxel
+    within the view's frustum box holds a seen ground voxel and every free one is seen (or
+    none is free); ``rows`` (V, n0) are the views' ground rows."""
+    n1, n2 = occ0.shape[1], occ0.shape[2]
+    s1, s2 = n1 // k, n2 // k
+    for v in prange(rows.shape[0]):
+        for ci in range(blo[v, 0] // k, (bhi[v, 0] + k - 1) // k):
+            for cj in range(blo[v, 1] // k, (bhi[v, 1] + k - 1) // k):
+                for ck in range(blo[v, 2] // k, (bhi[v, 2] + k - 1) // k):
+                    seen, hidden = False, False
+                    for a in range(ci * k, ci * k + k):
+                        for b in range(cj * k, cj * k + k):
+                            for c in range(ck * k, ck * k + k):
+                                if rows[v, (a * n1 + b) * n2 + c]:
+                                    seen = True
+                                elif not occ0[a, b, c]:
+                                    hidden = True
+                    if seen and not hidden:
+                        out[v, (ci * s1 + cj) * s2 + ck] = 1
 
 
 def _unpack(bits: np.ndarray, n: int) -> np.ndarray:
