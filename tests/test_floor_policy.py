@@ -157,16 +157,19 @@ def test_the_floor_bench_passes_its_local_search_shape_into_the_config(monkeypat
     today = bench_floor.floor_policy(base)
     assert today.local == base.local  # None: bench hier's box, steps and simulations
     assert today.local_max_steps == base.local_max_steps == 15
+    assert today.stay_reach is None and base.stay_reach is None
     monkeypatch.setattr(bench_floor, "LOCAL_OCTREE_SIZE", 64)
+    monkeypatch.setattr(bench_floor, "STAY_REACH", 2.0)
     monkeypatch.setattr(bench_floor, "LOCAL_MAX_STEPS", 8)
     monkeypatch.setattr(bench_floor, "LOCAL_NUM_SIMS", 300)
     cfg = bench_floor.floor_policy(base)
     assert cfg.local.octree_size == 64 and cfg.local.resolution == base.local.resolution
-    assert cfg.local_max_steps == 8
+    assert cfg.local_max_steps == 8 and cfg.stay_reach == 2.0
     assert cfg.local.planner.num_sims == 300
     assert cfg.local.planner.model_dump() == base.local.planner.model_dump() | {"num_sims": 300}
     agent = bench_floor.make_agent("pouct", bench_floor.floor_for_trial(100.0, 0), 0)
     assert agent.config.local.octree_size == 64 and agent.config.local_max_steps == 8
+    assert agent.config.stay_reach == 2.0
 
 
 @pytest.mark.parametrize(

@@ -356,6 +356,9 @@ LOCAL_MAX_S: float | None = None
 # A Stay's box placed by the unfound mass with the cells already looked at counting this share
 # less (None: bench hier's, no discount): ``stay_seen_weight``.
 STAY_SEEN_WEIGHT: float | None = None
+# A Stay may first take the robot this far (m) along the floor into a box of more mass (None:
+# bench hier's config, the box holds the robot): ``stay_reach``.
+STAY_REACH: float | None = None
 # The local search's shape on floors (None: bench hier's): the octree's voxels a side (a power
 # of two, at bench hier's 0.1 m, the cat's side: 32 is a 3.2 m box), the steps a Stay may take
 # (``local_max_steps``) and the local planner's simulations a step (``planner.num_sims``).
@@ -366,8 +369,8 @@ LOCAL_NUM_SIMS: int | None = None
 
 def floor_policy(cfg):
     """``cfg`` (a HierarchicalConfig) with the floor's policy across rooms (see
-    :data:`GRAPH_SELECTION`, :data:`LEAVE_SHARE`, :data:`LOCAL_MAX_S` and
-    :data:`STAY_SEEN_WEIGHT`) and its local search's shape (:data:`LOCAL_OCTREE_SIZE`,
+    :data:`GRAPH_SELECTION`, :data:`LEAVE_SHARE`, :data:`LOCAL_MAX_S`,
+    :data:`STAY_SEEN_WEIGHT` and :data:`STAY_REACH`) and its local search's shape (:data:`LOCAL_OCTREE_SIZE`,
     :data:`LOCAL_MAX_STEPS`, :data:`LOCAL_NUM_SIMS`); a bad value raises the config's own
     error, which names the field."""
     graph = cfg.graph.model_copy(update={"selection": GRAPH_SELECTION})
@@ -385,6 +388,7 @@ def floor_policy(cfg):
         local_max_s=LOCAL_MAX_S,
         local_max_steps=cfg.local_max_steps if LOCAL_MAX_STEPS is None else LOCAL_MAX_STEPS,
         stay_seen_weight=STAY_SEEN_WEIGHT,
+        stay_reach=STAY_REACH,
     )
 
 
