@@ -32,6 +32,7 @@ from genmos.judging import false_finds, judge_find
 from genmos.local3d.agent import LocalSearchAgent
 from genmos.local3d.camera import FrustumCamera
 from genmos.local3d.config import (
+    MAX_MACRO_LOOKS,
     MAX_REVISIT_COST_S,
     LocalSearchConfig,
     PlannerConfig,
@@ -84,6 +85,7 @@ PLANNER_OPTIONS = (
     "look_around_share",
     "revisit_cost",
     "revisit_by",
+    "macro_looks",
 )
 
 
@@ -105,7 +107,7 @@ def agent_config(
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
     the planner's ``reuse_tree``, ``rollout``, ``look_around``, ``look_around_share`` and
-    ``revisit_cost`` and ``revisit_by``, for the greedy and random
+    ``revisit_cost``, ``revisit_by`` and ``macro_looks``, for the greedy and random
     rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
     ``above``, for the rows with that prior)."""
     search = search or {}
@@ -395,6 +397,11 @@ def add_search_arguments(parser) -> None:
         "landing on a view already taken (search.planner.revisit_by; default node)",
     )  # fmt: skip
     group.add_argument(
+        "--macro-looks", type=integer("--macro-looks", 1, MAX_MACRO_LOOKS), metavar="K",
+        help="looks a POUCT Move to another node takes there as one action, the next while "
+        "nothing is detected (search.planner.macro_looks; default 1)",
+    )  # fmt: skip
+    group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
     )  # fmt: skip
@@ -413,6 +420,7 @@ def search_overrides(args) -> dict:
         "look_around_share": getattr(args, "look_around_share", None),
         "revisit_cost": getattr(args, "revisit_cost", None),
         "revisit_by": getattr(args, "revisit_by", None),
+        "macro_looks": getattr(args, "macro_looks", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

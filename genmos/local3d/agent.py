@@ -171,6 +171,9 @@ class LocalSearchAgent(SearchAgent):
         self._pending_node = -1
         self._last_move: Move | None = None  # the planned Move that last arrived (tree reuse)
         self._find_failed = False  # the last Find found nothing: not again before a move
+        # the two-look Move under way (planner.macro_looks): (tables, chain, look taken), its
+        # next look taken without planning while nothing is detected
+        self._macro: tuple[Tables, dict[int, int], int] | None = None
         self._visited: list[np.ndarray] = []  # where each frame folded in was taken
         self._visited_axes: list[np.ndarray] = []  # and its camera's view axis
         self._step = 0
@@ -232,6 +235,7 @@ class LocalSearchAgent(SearchAgent):
                 )
             self.octree_beliefs[oid] = belief
         self._last_move = None  # the camera moved while paused: no plan continues
+        self._macro = None
         for oid, f in (found or {}).items():
             if oid in self.octree_beliefs and oid not in self._found:
                 self.mark_found(f)
@@ -275,6 +279,9 @@ class LocalSearchAgent(SearchAgent):
             # rollout sees the sampled target, so it rates "turn once more, then Find" above
             # a Find whose cone misses part of the belief, and could turn back and forth.)
             choice, self.last_stats = FIND, {"sure_find": True}
+        elif (follow := self._macro_look()) is not None:
+            # the planned Move's next look: the planner valued the Move with it
+            choice, self.last_stats = follow, {"macro_look": True}
         else:
             ctx = self._context()
             choice = self.planner.plan(ctx)
@@ -282,8 +289,15 @@ class LocalSearchAgent(SearchAgent):
         self._step += 1
         if isinstance(choice, Find):
             action: MoveAction | FindAction = FindAction(f"{self._step}-find")
+            self._macro = None
         else:
-            view = ctx.stats.get("look_view", ctx.look_views[choice.node])
+            if self.last_stats.get("macro_look"):
+                view = self._macro[2]
+            else:
+                view = ctx.stats.get("look_view", ctx.look_views[choice.node])
+                chain = ctx.macro_looks
+                moved = choice.node != self._tables.node_of[self._views.current]
+                self._macro = (self._tables, chain, view) if chain and moved else None
             pose = self._views.poses[view]
             action = MoveAction(f"{self._step}-move-{choice.node}", pose)
             self._pending_node = choice.node
@@ -354,6 +368,10 @@ class LocalSearchAgent(SearchAgent):
             self._last_move = (
                 Move(self._pending_node) if isinstance(self._pending, MoveAction) else None
             )
+            if self.last_stats.get("macro_look"):
+                self._last_move = None  # a planned Move's next look: no branch of its own
+            if any(d.object_id in unfound for d in observation.detections):
+                self._macro = None  # the Move's looks stop at a detection, as planned
         if (
             isinstance(self._pending, MoveAction)
             and observation.action_finished
@@ -361,6 +379,7 @@ class LocalSearchAgent(SearchAgent):
             and np.linalg.norm(pose.position - self._pending.viewpoint.position) > REFUSED_M
         ):
             self._last_move = None  # it did not arrive: no planned branch continues from here
+            self._macro = None
             if not any(d.object_id in unfound for d in observation.detections):
                 # The robot could not get there: never plan that viewpoint again. (A move
                 # that ends early on a detection was stopped by its detector, not refused.)
@@ -449,6 +468,7 @@ class LocalSearchAgent(SearchAgent):
             look_views=looks,
             last_move=self._last_move,
             next_looks=self._next_looks(mass, looks),
+            macro_looks=self._macro_chains(mass, looks),
             visited=self._taken_views()
             if self.config.planner.revisit_by == "view"
             else self._visited_nodes(),
@@ -625,6 +645,37 @@ class LocalSearchAgent(SearchAgent):
             exclude=near_current(self._views),
             min_share=self.config.planner.look_around_share,
         )
+
+    def _macro_chains(self, mass: np.ndarray, looks: list[int]) -> dict[int, int] | None:
+        """With ``planner.macro_looks`` > 1, the looks a Move to a node takes after its first
+        (``looks``) while nothing is detected: the node's chain of looks, each the best at
+        what the looks before it left unseen (:func:`~genmos.local3d.look_around.look_chains`);
+        else None (one look a Move, today's)."""
+        k = self.config.planner.macro_looks
+        if k == 1 or self.config.planner.kind != "pouct":
+            return None  # the baselines take one look a Move, as the paper's
+        return look_chains(
+            self._views.look_matrix,
+            self._views.visible,
+            mass,
+            looks,
+            k,
+            exclude=near_current(self._views),
+        )
+
+    def _macro_look(self) -> Move | None:
+        """The next look of the two-look Move under way (``planner.macro_looks``), if its
+        looks so far detected nothing, arrived, and the tables are still those it was planned
+        on: a Move to that look's node (a turn in place there); else None (plan afresh)."""
+        if self._macro is None:
+            return None
+        tables, chain, view = self._macro
+        nxt = chain.get(view)
+        if tables is not self._tables or nxt is None:
+            self._macro = None
+            return None
+        self._macro = (tables, chain, nxt)
+        return Move(tables.node_of[nxt])
 
     def _look_views(self, mass: np.ndarray) -> list[int]:
         """Per node, the view that sees the most of ``mass`` (the unfound targets' belief)."""

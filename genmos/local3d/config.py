@@ -37,6 +37,8 @@ from genmos.sections import (
     VoxelSide,
 )
 
+# planner.macro_looks' bound: looks a Move takes at its node as one action
+MAX_MACRO_LOOKS = 4
 # planner.revisit_cost's bound: a return dearer than this is a ban, not a cost
 MAX_REVISIT_COST_S = 100.0
 
@@ -214,6 +216,19 @@ class PlannerConfig(Section):
         le=1.0,
         description="with look_around > 1, a chained look is kept only if it sees at least this "
         "share of the belief mass the node's first look sees (0: every look that adds mass)",
+    )
+    # The two-look Move: a node's best look often leaves the mass beside it unseen, and the
+    # planner, valuing a node by one look, left after it and came back for the rest (a return
+    # crossing the room). With more looks a Move is one action that takes them in turn until
+    # one detects a target, so a node is valued by what its looks see together without the
+    # tree being deepened by turns; the robot takes the looks it planned.
+    macro_looks: int = Field(
+        1,
+        ge=1,
+        le=MAX_MACRO_LOOKS,
+        description="looks a planned Move to another node takes there as one action: the "
+        "node's best look, then while nothing is detected the best at what the looks before "
+        "left unseen (1: one look, today's)",
     )
     # The memory of visits: the views' seen volume already lowers the belief where the robot
     # looked; what the belief does not hold is the travel a return costs, and with chained

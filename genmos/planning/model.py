@@ -75,18 +75,35 @@ class MosModel(pomdp_py.BlackboxModel):
                 cost += t.revisit[view]  # a look taken before, from a Move or a turn
             elif action.node != t.node_of[state.view]:
                 cost += t.revisit[action.node]
+        bits = self._look(view, state)
+        steps = 1 if t.view_steps is None else t.view_steps[state.view][view]
+        if t.macro_next is not None and action.node != t.node_of[state.view]:
+            # the two-look Move: the node's next looks in turn while nothing is detected (the
+            # robot stops turning at a detection, where a Find or a closer look is planned)
+            nxt = t.macro_next.get(view)
+            while not bits and nxt is not None:
+                cost += t.view_cost[view][nxt]
+                steps += 1 if t.view_steps is None else t.view_steps[view][nxt]
+                view, nxt = nxt, t.macro_next.get(nxt)
+                bits = self._look(view, state)
+        return (
+            MosState(view, state.found, state.targets, bits),
+            observation(bits),
+            -cost,
+            steps,
+        )
+
+    def _look(self, view: int, state: MosState) -> int:
+        """The unfound targets of ``state`` a look from ``view`` detects (bits), with the
+        model's misses."""
+        t = self.t
         bits = t.detected(view, state.targets, rng=self.rng if t.fractional else None)
         bits &= ~state.found
         if bits and self.miss_rate > 0:
             for k in range(t.n_targets):
                 if bits >> k & 1 and self.rng.random() < self.miss_rate:
                     bits &= ~(1 << k)
-        return (
-            MosState(view, state.found, state.targets, bits),
-            observation(bits),
-            -cost,
-            1 if t.view_steps is None else t.view_steps[state.view][view],
-        )
+        return bits
 
 
 class MosPolicy(pomdp_py.RolloutPolicy):

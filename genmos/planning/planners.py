@@ -83,6 +83,9 @@ class PlanningContext:
     # planner's ``revisit_by`` view, per view whether it was taken; else None: with the
     # planner's ``revisit_cost``, a return there costs that much more (Tables.set_revisits)
     visited: np.ndarray | None = None
+    # per look at a node, the look a Move there takes next when nothing was detected
+    # (``planner.macro_looks``, the two-look Move), else None: one look a Move
+    macro_looks: dict[int, int] | None = None
 
 
 class POUCTPlanner:
@@ -155,6 +158,7 @@ class POUCTPlanner:
             show_progress=False,
         )
         ctx.tables.next_look = ctx.next_looks
+        ctx.tables.macro_next = ctx.macro_looks
         if ctx.visited is not None:
             ctx.tables.set_revisits(
                 ctx.visited,
@@ -176,6 +180,7 @@ class POUCTPlanner:
         finally:
             ctx.tables.belief_looks = None
             ctx.tables.next_look = None
+            ctx.tables.macro_next = None
             ctx.tables.revisit = None
             ctx.tables.revisit_by_view = False
         if reuse:

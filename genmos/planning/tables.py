@@ -93,6 +93,9 @@ class Tables:
         self.belief_looks: list[int] | None = None  # see look_view
         # per look at a node, the node's next look: a turn in place after it (see look_view)
         self.next_look: dict[int, int] | None = None
+        # the two-look Move (one plan's, planner.macro_looks): per node look, the look a Move
+        # there takes next when the ones before it detected nothing; None: one look a Move
+        self.macro_next: dict[int, int] | None = None
         # the memory of visits (one plan's, see set_revisits): per node, the seconds a Move
         # there from another node costs more (the robot was there before), or with
         # revisit_by_view per view, the seconds any action landing on it costs more; else None
