@@ -156,11 +156,27 @@ def test_the_agent_takes_the_planned_next_look_without_planning():
 
 
 def test_config_defaults_to_one_look_and_names_the_field_when_wrong():
-    assert PlannerConfig().macro_looks == 1
-    assert PlannerConfig(macro_looks=2).macro_looks == 2
+    assert PlannerConfig().macro_looks == 1 and PlannerConfig().macro_looks_share == 0.0
+    assert PlannerConfig(macro_looks=2, macro_looks_share=0.5).macro_looks_share == 0.5
     for bad in (0, 5, "2", True, 1.5):
         with pytest.raises(ValueError, match="macro_looks"):
             PlannerConfig(macro_looks=bad)
+    for bad in (-0.1, 1.5, float("nan"), "0.5"):
+        with pytest.raises(ValueError, match="macro_looks_share"):
+            PlannerConfig(macro_looks_share=bad)
+
+
+def test_the_share_reaches_the_chains(monkeypatch):
+    asked = []
+    real = agent_module.look_chains
+
+    def spy(*args, **kwargs):
+        asked.append(kwargs.get("min_share"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(agent_module, "look_chains", spy)
+    search(4, 2, {"macro_looks": 2, "macro_looks_share": 0.5})
+    assert asked and all(s == 0.5 for s in asked)
 
 
 def test_bench_paper_takes_macro_looks_and_leaves_the_rows_alone_without_it():
@@ -177,3 +193,11 @@ def test_bench_paper_takes_macro_looks_and_leaves_the_rows_alone_without_it():
     for bad in ("0", "5", "x", "1.5"):
         with pytest.raises(SystemExit):
             parser.parse_args(["--macro-looks", bad])
+    both = ["--macro-looks", "2", "--macro-looks-share", "0.5"]
+    search = paper.search_overrides(parser.parse_args(both))
+    assert search == {"macro_looks": 2, "macro_looks_share": 0.5}
+    on = paper.agent_config(setting, room.targets, 1, search=search)
+    assert on.planner.macro_looks_share == 0.5 and off.planner.macro_looks_share == 0.0
+    for bad in ("-0.1", "1.5", "nan", "x"):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["--macro-looks-share", bad])

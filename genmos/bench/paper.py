@@ -86,6 +86,7 @@ PLANNER_OPTIONS = (
     "revisit_cost",
     "revisit_by",
     "macro_looks",
+    "macro_looks_share",
 )
 
 
@@ -107,7 +108,7 @@ def agent_config(
     """The agent's configuration of a setting; ``search`` (:func:`search_overrides`) sets the
     local search's options under trial (``line_of_sight``, ``belief_looks``, ``cover_peak``,
     the planner's ``reuse_tree``, ``rollout``, ``look_around``, ``look_around_share`` and
-    ``revisit_cost``, ``revisit_by`` and ``macro_looks``, for the greedy and random
+    ``revisit_cost``, ``revisit_by``, ``macro_looks`` and ``macro_looks_share``, for the greedy and random
     rows too, whose planners ignore them; ``occupancy_above``, the occupancy prior's
     ``above``, for the rows with that prior)."""
     search = search or {}
@@ -402,6 +403,11 @@ def add_search_arguments(parser) -> None:
         "nothing is detected (search.planner.macro_looks; default 1)",
     )  # fmt: skip
     group.add_argument(
+        "--macro-looks-share", type=number("--macro-looks-share", 0.0, 1.0, "a share"), metavar="S",
+        help="with --macro-looks, a Move's next look is kept only if it sees S of what the "
+        "node's first look sees (search.planner.macro_looks_share; default 0)",
+    )  # fmt: skip
+    group.add_argument(
         "--rollout", choices=["state", "observed"],
         help="POUCT's rollout (search.planner.rollout; default state)",
     )  # fmt: skip
@@ -421,6 +427,7 @@ def search_overrides(args) -> dict:
         "revisit_cost": getattr(args, "revisit_cost", None),
         "revisit_by": getattr(args, "revisit_by", None),
         "macro_looks": getattr(args, "macro_looks", None),
+        "macro_looks_share": getattr(args, "macro_looks_share", None),
     }
     return {k: v for k, v in fields.items() if v is not None}
 

@@ -649,8 +649,9 @@ class LocalSearchAgent(SearchAgent):
     def _macro_chains(self, mass: np.ndarray, looks: list[int]) -> dict[int, int] | None:
         """With ``planner.macro_looks`` > 1, the looks a Move to a node takes after its first
         (``looks``) while nothing is detected: the node's chain of looks, each the best at
-        what the looks before it left unseen (:func:`~genmos.local3d.look_around.look_chains`);
-        else None (one look a Move, today's)."""
+        what the looks before it left unseen and at least ``macro_looks_share`` of what the
+        first sees (:func:`~genmos.local3d.look_around.look_chains`); else None (one look a
+        Move, today's)."""
         k = self.config.planner.macro_looks
         if k == 1 or self.config.planner.kind != "pouct":
             return None  # the baselines take one look a Move, as the paper's
@@ -661,6 +662,7 @@ class LocalSearchAgent(SearchAgent):
             looks,
             k,
             exclude=near_current(self._views),
+            min_share=self.config.planner.macro_looks_share,
         )
 
     def _macro_look(self) -> Move | None:

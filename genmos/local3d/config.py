@@ -230,6 +230,15 @@ class PlannerConfig(Section):
         "node's best look, then while nothing is detected the best at what the looks before "
         "left unseen (1: one look, today's)",
     )
+    macro_looks_share: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        allow_inf_nan=False,
+        description="with macro_looks > 1, a Move's next look is kept only if it sees at least "
+        "this share of the belief mass the node's first look sees (0: every look that adds "
+        "mass)",
+    )
     # The memory of visits: the views' seen volume already lowers the belief where the robot
     # looked; what the belief does not hold is the travel a return costs, and with chained
     # looks or a flat belief the root's Moves are within noise of each other, so the robot

@@ -14,6 +14,10 @@ of two kinds:
   independently of the state (one per simulated world, from :attr:`Tables.rollout_goals`), so
   a rollout is a belief-guided search that finds the target only where its views pass it.
 
+With :attr:`Tables.macro_next` (``planner.macro_looks``), a Move to another node takes the node's
+next looks in turn while none detects an unfound target, as one action: its cost and steps are
+the looks' sum, its observation the last look's.
+
 Both draw from the ``random.Random`` they are given.
 """
 
