@@ -146,6 +146,12 @@ class HierarchicalConfig:
             frame's 2D field of view counting this share less (None: no discount; 1: only the
             cells not looked at yet count): the mass left where the floor was seen is in hidden
             voxels a box there mostly re-searches, so the box goes where the floor is unseen.
+        stay_seen_view: what counts as looked at for ``stay_seen_weight``: ``fan`` (each
+            cell in a frame's 2D field of view, whole; the 2D occluders are the map's occlusion
+            band, so a cell behind a low couch seen over its back counts as looked at though
+            its floor was never seen) or ``voxels`` (per cell, the share of its column's
+            belief mass in map voxels a frame's 3D visible volume held, the voxels the frame
+            was folded into: a cell counts only as far as its mass was seen).
         stay_reach: a Stay may take the robot up to this path length (m) along the floor to
             a box that does not hold it (:func:`~genmos.global2d.views2d.reach_box_center`: of
             the boxes with a reachable cell this near, at least BOX_MARGIN inside their edges,
@@ -226,6 +232,11 @@ class HierarchicalConfig:
         le=1,
         description="a Stay's box is placed by the unfound mass with cells already looked at "
         "counting this share less (null: no discount)",
+    )
+    stay_seen_view: Literal["fan", "voxels"] = Field(
+        "fan",
+        description="what stay_seen_weight counts as looked at: fan (cells in a frame's 2D "
+        "field of view) or voxels (the share of a column's mass in voxels a frame saw in 3D)",
     )
     stay_reach: float | None = Field(
         None,

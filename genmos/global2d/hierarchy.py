@@ -185,6 +185,8 @@ class HierarchicalSearch(SearchAgent):
         self._find_failed = False  # the last global Find found nothing
         # cells in a frame's 2D field of view so far (kept with stay_seen_weight only)
         self.looked = np.zeros(self.region.shape, bool)
+        # map voxels in a frame's 3D visible volume so far (stay_seen_view: voxels only)
+        self.seen_voxels = np.zeros(self.area_belief.shape, bool)
 
     def _map_prior(self, target, map_mask: np.ndarray) -> np.ndarray:
         """Prior weights of one target over the map, from its named prior (plugin priors
@@ -488,13 +490,31 @@ class HierarchicalSearch(SearchAgent):
 
     def _stay_mass(self, mass: np.ndarray) -> np.ndarray:
         """The flat 2D ``mass`` a Stay's box is placed by: in explore mode only where the map
-        is known; with ``stay_seen_weight``, the cells already looked at count that share less."""
+        is known; with ``stay_seen_weight``, the cells already looked at count that share less
+        (``stay_seen_view``: whole cells in a 2D field of view, or the share of each cell's
+        mass a frame saw in 3D, :meth:`seen_share`)."""
         if self.explore:  # local searches where the map is known
             mass = mass * self.known_cells().ravel()
         w = self.config.stay_seen_weight
         if w is not None:
-            mass = mass * (1.0 - w * self.looked.ravel())
+            mass = mass * (1.0 - w * self.seen_share())
         return mass
+
+    def seen_share(self) -> np.ndarray:
+        """Flat (n_cells,): how far each cell counts as looked at for ``stay_seen_weight``.
+        ``fan``: 1 where a frame's 2D field of view held the cell. ``voxels``: the share of the
+        cell's column mass (the unfound targets' 3D beliefs, each normalised; the map voxels
+        where every target is found) in voxels a frame's visible volume held."""
+        if self.config.stay_seen_view == "fan":
+            return self.looked.ravel().astype(float)
+        unfound = [t.object_id for t in self.targets if t.object_id not in self._found]
+        if unfound:
+            w = sum(self.area_belief.normalised(o) for o in unfound)
+        else:
+            w = np.ones(self.area_belief.shape)
+        column = self.columns.project(w)
+        seen = self.columns.project(w * self.seen_voxels)
+        return np.divide(seen, column, out=np.zeros_like(seen), where=column > 0).clip(0.0, 1.0)
 
     def _note_looked(self, pose: Pose) -> None:
         """Add the cells in the camera's 2D field of view from ``pose`` to :attr:`looked`."""
@@ -797,6 +817,8 @@ class HierarchicalSearch(SearchAgent):
         """Fold a frame into the record: on the map grid, except the voxels under ``local`` (the
         local search that took the frame), which take what it now believes there."""
         volume = self.map_occ.visible_volume(self.camera, observation.camera_pose, surface=True)
+        if self.config.stay_seen_weight is not None and self.config.stay_seen_view == "voxels":
+            self.seen_voxels[tuple(np.asarray(volume.coords, np.int64).reshape(-1, 3).T)] = True
         unfound = {t.object_id for t in self.targets if t.object_id not in self._found}
         recorded = unfound & self.locals.recorded(local) if local is not None else set()
         dets, model = observation.detections, self.detector
