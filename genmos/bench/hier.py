@@ -54,12 +54,13 @@ HANDBACK_LOOK: HandbackLook | None = None
 VIEW_HEADINGS = 8
 # A Stay may first take the robot this far (m) along the floor into a box of more mass
 # (HierarchicalConfig.stay_reach) in the lobby trials; None: the box holds the robot. 2 m with
-# the seen weight below found more on the development seeds, sooner (README, bench hier); to
-# be judged on seeds nobody developed on.
-STAY_REACH: float | None = 2.0
+# the seen weight below found more on the development seeds and was faster on seeds nobody
+# tuned on, but found fewer there (it loses the cat behind the couch: README, bench hier), so
+# today's None.
+STAY_REACH: float | None = None
 # A Stay's box placed by the mass with cells already in a frame's field of view counting this
 # share less (HierarchicalConfig.stay_seen_weight) in the lobby trials; None: no discount.
-STAY_SEEN_WEIGHT: float | None = 1.0
+STAY_SEEN_WEIGHT: float | None = None
 EXTRA_SPOTS = (("on the couch seat", (1.4, 3.85, 0.45)), ("under the small table", (3.9, 0.9, 0.0)))
 
 
