@@ -634,16 +634,10 @@ class LocalSearchAgent(SearchAgent):
         """With ``planner.look_around`` > 1, each node's chain of looks after ``looks``
         (:func:`~genmos.local3d.look_around.look_chains`); else None (one look a node)."""
         k = self.config.planner.look_around
-        if k == 1:
-            return None
-        return look_chains(
-            self._views.look_matrix,
-            self._views.visible,
-            mass,
-            looks,
-            k,
-            exclude=near_current(self._views),
-            min_share=self.config.planner.look_around_share,
+        return (
+            None
+            if k == 1
+            else self._look_chains(mass, looks, k, self.config.planner.look_around_share)
         )
 
     def _macro_chains(self, mass: np.ndarray, looks: list[int]) -> dict[int, int] | None:
@@ -655,6 +649,13 @@ class LocalSearchAgent(SearchAgent):
         k = self.config.planner.macro_looks
         if k == 1 or self.config.planner.kind != "pouct":
             return None  # the baselines take one look a Move, as the paper's
+        return self._look_chains(mass, looks, k, self.config.planner.macro_looks_share)
+
+    def _look_chains(
+        self, mass: np.ndarray, looks: list[int], k: int, min_share: float
+    ) -> dict[int, int]:
+        """Each node's chain of up to ``k`` looks after ``looks`` on this view set, the views
+        near the current one left out (:func:`~genmos.local3d.look_around.look_chains`)."""
         return look_chains(
             self._views.look_matrix,
             self._views.visible,
@@ -662,7 +663,7 @@ class LocalSearchAgent(SearchAgent):
             looks,
             k,
             exclude=near_current(self._views),
-            min_share=self.config.planner.macro_looks_share,
+            min_share=min_share,
         )
 
     def _macro_look(self) -> Move | None:
