@@ -122,7 +122,7 @@ def test_the_box_is_the_best_in_reach_and_the_move_pose_is_a_free_reachable_cell
         assert best <= today + 1e-9
         return
     assert np.isclose(float(box_mass.held(far.center)[0]), best) and best > today
-    pose = hs._entry_pose(far)
+    pose = hs._entry_pose(far, hs._stay_mass(mass))
     cell, ok = hs.region.cell_of(pose.position[None])
     assert ok[0] and tuple(cell[0]) == far.entry and hs.region.reachable[far.entry]
     assert inside(hs, far.center, pose.position[:2], BOX_MARGIN)[0]

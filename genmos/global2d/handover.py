@@ -128,10 +128,9 @@ class LocalSearches:
             return float(box_mass.held(c)[0])
 
         best, best_mass = fresh, held(fresh)
-        reach = self.extent / 2 - BOX_MARGIN
         for agent in self.agents.values():
             c = (agent.grid.lo + agent.grid.extent / 2)[:2]
-            if agent.done or np.any(np.abs(np.asarray(robot_xy)[:2] - c) > reach):
+            if agent.done or not self.holds(c, robot_xy):
                 continue
             kept = held(c)
             if kept >= REUSE_SHARE * best_mass:

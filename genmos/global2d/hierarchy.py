@@ -383,11 +383,12 @@ class HierarchicalSearch(SearchAgent):
         holds more (:meth:`_reach_box`), its search left pending for the next plan."""
         here = self.camera_pose.position[:2]
         if self.config.stay_reach is not None and not at_robot:
-            far = self._reach_box(here, self._robot_distances())
+            mass = self._stay_mass(self._unfound_mass())
+            far = self._reach_box(here, self._robot_distances(), mass)
             if far is not None:
                 self._pending_stay = far.center
                 self.reach_moves += 1
-                return MoveAction(f"g{self._step}-reach", self._entry_pose(far)), "global"
+                return MoveAction(f"g{self._step}-reach", self._entry_pose(far, mass)), "global"
         return self._stay_at(self._box_center(here))
 
     def _follow_pending_stay(self) -> tuple[MoveAction | FindAction | RegionRequest, str] | None:
@@ -446,12 +447,13 @@ class HierarchicalSearch(SearchAgent):
             return None
         return far
 
-    def _entry_pose(self, far: ReachBox) -> Pose:
+    def _entry_pose(self, far: ReachBox, mass: np.ndarray) -> Pose:
         """The pose a Stay's move takes the robot to: the entry cell's centre at the global
-        camera height, facing the centroid of the box's Stay mass, 20 deg down."""
+        camera height, facing the centroid of the box's Stay ``mass`` (flat, the one the box
+        was chosen by), 20 deg down."""
         xy = self.region.centers(np.array([far.entry]))[0]
         box = local_box_cells(self.region, far.center, self.locals.extent).ravel()
-        mass = self._stay_mass(self._unfound_mass()) * box
+        mass = mass * box
         to = far.center if mass.sum() <= 0 else mass @ self.region.centers() / mass.sum()
         d = np.asarray(to, float) - xy
         yaw = float(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else 0.0
